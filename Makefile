@@ -1,0 +1,37 @@
+# Two commands set everything up: `make paper` (the paper experiment) and `make test`.
+# Each creates .venv with the package installed (editable) when it is missing.
+PYTHON ?= python3
+VENV ?= .venv
+PY := $(VENV)/bin/python
+STAMP := $(VENV)/.installed-stamp
+OUT ?= results/paper
+PYTEST_ARGS ?=
+
+.PHONY: paper test bench lint typecheck venv clean
+
+venv: $(STAMP)
+
+$(STAMP): pyproject.toml
+	test -x $(PY) || $(PYTHON) -m venv $(VENV)
+	$(PY) -m pip install --quiet --upgrade pip
+	$(PY) -m pip install --quiet -e ".[test,dev]"
+	touch $(STAMP)
+
+paper: $(STAMP)
+	$(VENV)/bin/smcvel-pin paper --out $(OUT)
+
+test: $(STAMP)
+	$(PY) -m pytest -n 2 $(PYTEST_ARGS)
+
+bench: $(STAMP)
+	$(VENV)/bin/smcvel-pin bench --json results/bench.json
+
+lint: $(STAMP)
+	$(VENV)/bin/ruff check smcvel_pin tests benchmarks examples
+	$(VENV)/bin/ruff format --check smcvel_pin tests benchmarks examples
+
+typecheck: $(STAMP)
+	$(VENV)/bin/mypy smcvel_pin
+
+clean:
+	rm -rf $(VENV) results test-artifacts .pytest_cache .mypy_cache .ruff_cache

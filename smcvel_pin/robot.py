@@ -1,0 +1,438 @@
+"""Rigid-body models: a Pinocchio model with its data, for the paper's arm or any arm.
+
+The manipulator dynamics of eq. (1) of the paper,
+
+    M(q) q̈ + C(q, q̇) q̇ + g(q) = τ,
+
+come from Pinocchio: M from CRBA, C from ``computeCoriolisMatrix`` (the Christoffel
+form, which satisfies eqs. 2 and 3: Ṁ − 2C is skew and Ṁ = C + Cᵀ), g from
+``computeGeneralizedGravity``, τ from RNEA and q̈ from ABA. Rotor inertias
+(``model.armature``) enter all of them.
+
+A *true plant* is a perturbed copy of the nominal model: link masses and rotational
+inertias scaled ("50 % variation" is a factor 1.5), a point-mass payload at the tool
+frame, and rotor inertias on the joints. The nominal model is never touched.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import sys
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from . import _validation as val
+from .exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
+
+#: The paper arm's URDF file name, looked up in the source tree and the installed data.
+PAPER_ARM_URDF = "dd3dof.urdf"
+
+
+@dataclass(frozen=True)
+class ExampleRobot:
+    """An arm shipped by example-robot-data.
+
+    Attributes:
+        urdf: path of the URDF below example-robot-data's ``robots`` folder.
+        tool_frame: the frame a payload is attached to.
+        locked_joints: joints held at zero (grippers), so the model is the arm alone.
+    """
+
+    urdf: str
+    tool_frame: str
+    locked_joints: tuple[str, ...] = ()
+
+
+#: Arms from example-robot-data that :meth:`RobotModel.example_robot` knows.
+EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
+    "panda": ExampleRobot(
+        "panda_description/urdf/panda.urdf",
+        "panda_hand_tcp",
+        ("panda_finger_joint1", "panda_finger_joint2"),
+    ),
+    "ur3": ExampleRobot("ur_description/urdf/ur3_robot.urdf", "tool0"),
+    "ur5": ExampleRobot("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    "ur10": ExampleRobot("ur_description/urdf/ur10_robot.urdf", "tool0"),
+    "xarm7": ExampleRobot("xarm_description/urdf/xarm7.urdf", "link_eef"),
+    "z1": ExampleRobot("z1_description/urdf/z1.urdf", "gripperStator", ("jointGripper",)),
+}
+
+
+@dataclass(frozen=True)
+class Perturbation:
+    """How a true plant differs from the nominal model it was copied from.
+
+    Attributes:
+        inertia_scale: factor on mass and rotational inertia, one per link (moving body).
+        payload: point mass at the tool frame in [kg].
+        armature: rotor inertia per joint in [kg·m²], or None when left as it was.
+    """
+
+    inertia_scale: tuple[float, ...]
+    payload: float = 0.0
+    armature: tuple[float, ...] | None = None
+
+
+def example_robot_data_dir() -> Path:
+    """The ``robots`` folder of the installed example-robot-data (nothing is downloaded)."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise ModelNotFoundError(
+            "example-robot-data is not installed; install it with "
+            "'pip install example-robot-data' (it ships the URDFs and meshes)"
+        ) from exc
+    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    if not root.is_dir():
+        raise ModelNotFoundError(f"example-robot-data is installed but {root} does not exist")
+    return root
+
+
+def paper_arm_urdf() -> Path:
+    """Path of ``dd3dof.urdf``: the source tree's ``urdf/`` or the installed data files."""
+    candidates = [
+        Path(__file__).resolve().parent.parent / "urdf" / PAPER_ARM_URDF,
+        Path(sys.prefix) / "share" / "smcvel-pin" / "urdf" / PAPER_ARM_URDF,
+    ]
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ModelNotFoundError(
+        f"{PAPER_ARM_URDF} not found; looked in: " + ", ".join(str(p) for p in candidates)
+    )
+
+
+class RobotModel:
+    """A Pinocchio model and its data, with the dynamics quantities of eq. (1).
+
+    Only arms whose joints all have one degree of freedom (revolute or prismatic, so
+    nq = nv) are accepted. Arrays given to the methods are checked: a wrong length or a
+    non-finite value raises an error that names the argument.
+
+    Attributes:
+        model: the ``pinocchio.Model``.
+        data: its ``pinocchio.Data`` (each RobotModel owns one; not thread-safe).
+        visual_model: the visual ``GeometryModel`` for viewers, or None.
+        name: a short name ("dd3dof", "ur5"...).
+        perturbation: how this model was derived from its nominal one, or None.
+    """
+
+    def __init__(
+        self,
+        model: pin.Model,
+        *,
+        visual_model: pin.GeometryModel | None = None,
+        name: str | None = None,
+        tool_frame: str | None = None,
+        package_dirs: Sequence[str | Path] = (),
+        perturbation: Perturbation | None = None,
+    ) -> None:
+        if model.nq != model.nv:
+            raise InvalidInputError(
+                f"model {model.name!r} has nq = {model.nq} but nv = {model.nv}; only arms "
+                "with one-degree-of-freedom joints (revolute, prismatic) are supported "
+                "(a 'continuous' URDF joint has nq = 2: declare it 'revolute')"
+            )
+        if model.nv == 0:
+            raise InvalidInputError(f"model {model.name!r} has no moving joint")
+        for joint in list(model.joints)[1:]:
+            if joint.nq != 1 or joint.nv != 1:
+                raise InvalidInputError(
+                    f"joint {joint.shortname()} of model {model.name!r} has nq = {joint.nq}, "
+                    f"nv = {joint.nv}; only one-degree-of-freedom joints are supported"
+                )
+        self.model = model
+        self.data = model.createData()
+        self.visual_model = visual_model
+        self.name = name or model.name or "robot"
+        self.package_dirs = tuple(str(p) for p in package_dirs)
+        self.perturbation = perturbation
+        if tool_frame is None:
+            tool_frame = model.frames[len(model.frames) - 1].name
+        if not model.existFrame(tool_frame):
+            names = sorted({f.name for f in model.frames})
+            raise UnknownNameError(
+                f"tool frame {tool_frame!r} is not in model {self.name!r}; frames: {', '.join(names)}"
+            )
+        self.tool_frame = tool_frame
+        self.tool_frame_id = _frame_id(model, tool_frame)
+
+    # ------------------------------------------------------------------ loading
+    @classmethod
+    def from_urdf(
+        cls,
+        path: str | Path,
+        *,
+        tool_frame: str | None = None,
+        package_dirs: Sequence[str | Path] | None = None,
+        locked_joints: Sequence[str] = (),
+        name: str | None = None,
+    ) -> RobotModel:
+        """Load a fixed-base arm from a URDF file.
+
+        Args:
+            path: the URDF file.
+            tool_frame: frame of the tool (payload attachment); default: the last frame.
+            package_dirs: folders that ``package://`` mesh paths are resolved against;
+                default: the URDF's own folder and its parents.
+            locked_joints: joints to hold at zero and remove (e.g. gripper fingers).
+            name: a short name for tables and plots; default: the URDF robot name.
+        """
+        path = Path(path)
+        if not path.is_file():
+            raise ModelNotFoundError(f"URDF file {str(path)!r} does not exist")
+        if package_dirs is None:
+            package_dirs = [path.resolve().parent, *path.resolve().parents]
+        dirs = [str(p) for p in package_dirs]
+        try:
+            model = pin.buildModelFromUrdf(str(path))
+        except (RuntimeError, ValueError) as exc:
+            raise InvalidInputError(f"URDF file {str(path)!r} could not be parsed: {exc}") from exc
+        visual: pin.GeometryModel | None
+        try:
+            visual = pin.buildGeomFromUrdf(
+                model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs
+            )
+        except (RuntimeError, ValueError):
+            visual = None  # meshes missing: the dynamics still work, viewers draw nothing
+        if locked_joints:
+            missing = [j for j in locked_joints if not model.existJointName(j)]
+            if missing:
+                known = ", ".join(model.names[1:])
+                raise UnknownNameError(f"locked joints {missing} not in the model; joints: {known}")
+            ids = [model.getJointId(j) for j in locked_joints]
+            q_lock = pin.neutral(model)
+            if visual is not None:
+                model, visual = pin.buildReducedModel(model, visual, ids, q_lock)
+            else:
+                model = pin.buildReducedModel(model, ids, q_lock)
+        return cls(
+            model,
+            visual_model=visual,
+            name=name or model.name,
+            tool_frame=tool_frame,
+            package_dirs=dirs,
+        )
+
+    @staticmethod
+    def paper_arm_path() -> Path:
+        """Path of the paper arm's URDF file."""
+        return paper_arm_urdf()
+
+    @classmethod
+    def paper_arm(cls) -> RobotModel:
+        """The paper's 3-DOF direct-drive arm (``urdf/dd3dof.urdf``), nominal parameters."""
+        path = paper_arm_urdf()
+        return cls.from_urdf(path, tool_frame="tool", package_dirs=[path.parent], name="dd3dof")
+
+    @classmethod
+    def example_robot(cls, name: str) -> RobotModel:
+        """An arm shipped by example-robot-data: one of :data:`EXAMPLE_ROBOTS`."""
+        entry = EXAMPLE_ROBOTS.get(name) if isinstance(name, str) else None
+        if entry is None:
+            raise UnknownNameError(
+                f"unknown example robot {name!r}; known: {', '.join(sorted(EXAMPLE_ROBOTS))}"
+            )
+        root = example_robot_data_dir()
+        urdf = root / entry.urdf
+        # URDFs say package://example-robot-data/robots/...: resolve against share/.
+        return cls.from_urdf(
+            urdf,
+            tool_frame=entry.tool_frame,
+            package_dirs=[root.parent.parent],
+            locked_joints=entry.locked_joints,
+            name=name,
+        )
+
+    # ------------------------------------------------------------------ description
+    @property
+    def nq(self) -> int:
+        """Number of configuration variables."""
+        return int(self.model.nq)
+
+    @property
+    def nv(self) -> int:
+        """Number of velocity variables (= nq here)."""
+        return int(self.model.nv)
+
+    @property
+    def joint_names(self) -> tuple[str, ...]:
+        """Names of the moving joints, in the order of q."""
+        return tuple(self.model.names[1:])
+
+    @property
+    def link_masses(self) -> np.ndarray:
+        """Mass carried by each joint's body in [kg] (fixed children merged in)."""
+        return np.array([self.model.inertias[j].mass for j in range(1, self.model.njoints)])
+
+    @property
+    def armature(self) -> np.ndarray:
+        """Rotor inertia on each joint in [kg·m²] (copy)."""
+        return np.array(self.model.armature, dtype=float)
+
+    def neutral(self) -> np.ndarray:
+        """The neutral configuration (zeros for revolute and prismatic joints)."""
+        return np.array(pin.neutral(self.model))
+
+    def summary(self) -> str:
+        """A few lines describing the model."""
+        lines = [
+            f"{self.name}: nq = {self.nq}, nv = {self.nv}, tool frame {self.tool_frame!r}",
+            "joints: " + ", ".join(self.joint_names),
+            "link masses [kg]: " + ", ".join(f"{m:.4g}" for m in self.link_masses),
+            "armature [kg m^2]: " + ", ".join(f"{a:.4g}" for a in self.armature),
+        ]
+        if self.perturbation is not None:
+            p = self.perturbation
+            lines.append(
+                "perturbed: inertia scale "
+                + ", ".join(f"{s:.4g}" for s in p.inertia_scale)
+                + f"; payload {p.payload:.4g} kg"
+            )
+        return "\n".join(lines)
+
+    def __repr__(self) -> str:
+        return f"RobotModel(name={self.name!r}, nq={self.nq}, tool_frame={self.tool_frame!r})"
+
+    # ------------------------------------------------------------------ dynamics
+    def _q(self, q: Any) -> np.ndarray:
+        return val.vector(q, self.nq, "q", f"the model has nq = {self.nq}")
+
+    def _v(self, v: Any, name: str = "v") -> np.ndarray:
+        return val.vector(v, self.nv, name, f"the model has nv = {self.nv}")
+
+    def mass_matrix(self, q: Any) -> np.ndarray:
+        """M(q) of eq. (1) in [kg·m²], full and symmetric (CRBA)."""
+        M = np.array(pin.crba(self.model, self.data, self._q(q)))
+        return np.triu(M) + np.triu(M, 1).T
+
+    def coriolis_matrix(self, q: Any, v: Any) -> np.ndarray:
+        """C(q, q̇) of eq. (1), Christoffel form: Ṁ = C + Cᵀ (eq. 3)."""
+        return np.array(pin.computeCoriolisMatrix(self.model, self.data, self._q(q), self._v(v)))
+
+    def gravity(self, q: Any) -> np.ndarray:
+        """Generalized gravity g(q) in [N·m]."""
+        return np.array(pin.computeGeneralizedGravity(self.model, self.data, self._q(q)))
+
+    def nonlinear_effects(self, q: Any, v: Any) -> np.ndarray:
+        """C(q, q̇) q̇ + g(q) in [N·m]."""
+        return np.array(pin.nonLinearEffects(self.model, self.data, self._q(q), self._v(v)))
+
+    def inverse_dynamics(self, q: Any, v: Any, a: Any) -> np.ndarray:
+        """τ = M(q) a + C(q, q̇) q̇ + g(q) in [N·m], by RNEA."""
+        return np.array(
+            pin.rnea(self.model, self.data, self._q(q), self._v(v), self._v(a, "a"))
+        )
+
+    def forward_dynamics(self, q: Any, v: Any, tau: Any) -> np.ndarray:
+        """q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) in [rad/s²], by ABA."""
+        return np.array(
+            pin.aba(self.model, self.data, self._q(q), self._v(v), self._v(tau, "tau"))
+        )
+
+    def kinetic_energy(self, q: Any, v: Any) -> float:
+        """½ q̇ᵀ M(q) q̇ in [J], rotor inertia included."""
+        v = self._v(v)
+        return 0.5 * float(v @ self.mass_matrix(q) @ v)
+
+    def potential_energy(self, q: Any) -> float:
+        """Gravitational potential energy in [J] (zero at the base height)."""
+        return float(pin.computePotentialEnergy(self.model, self.data, self._q(q)))
+
+    def tool_position(self, q: Any) -> np.ndarray:
+        """Position of the tool frame in the world in [m]."""
+        q = self._q(q)
+        pin.framesForwardKinematics(self.model, self.data, q)
+        return np.array(self.data.oMf[self.tool_frame_id].translation)
+
+    # ------------------------------------------------------------------ true plants
+    def perturbed(
+        self,
+        inertia_scale: float | Sequence[float] = 1.0,
+        payload: float = 0.0,
+        armature: float | Sequence[float] | None = None,
+    ) -> RobotModel:
+        """A perturbed copy, for use as the true plant; this model is left untouched.
+
+        Args:
+            inertia_scale: factor on each link's mass and rotational inertia, one value
+                or one per link (1.5 is the paper's "50 % variation"); must be > 0.
+            payload: point mass in [kg] at the tool frame (3 kg in the paper); >= 0.
+            armature: rotor inertia per joint in [kg·m²] (one value or one per joint),
+                replacing the model's; None keeps it.
+        """
+        nb = self.model.njoints - 1
+        scales = val.per_joint(inertia_scale, nb, "inertia_scale", minimum=0.0, strict=True)
+        mass = val.scalar(payload, "payload", minimum=0.0, unit="kg")
+        arm = (
+            None
+            if armature is None
+            else val.per_joint(armature, self.nv, "armature", minimum=0.0, unit="kg m^2")
+        )
+        model = pin.Model(self.model)
+        for j, k in enumerate(scales, start=1):
+            inertia = model.inertias[j]
+            model.inertias[j] = pin.Inertia(
+                k * inertia.mass, np.array(inertia.lever), k * np.array(inertia.inertia)
+            )
+        if mass > 0.0:
+            frame = model.frames[self.tool_frame_id]
+            point = pin.Inertia(mass, np.array(frame.placement.translation), np.zeros((3, 3)))
+            model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
+        if arm is not None:
+            model.armature = np.array(arm, dtype=float)
+        base = self.perturbation
+        if base is not None:  # compose with an earlier perturbation
+            scales = tuple(a * b for a, b in zip(base.inertia_scale, scales, strict=True))
+            mass += base.payload
+            arm = arm if arm is not None else base.armature
+        return RobotModel(
+            model,
+            visual_model=self.visual_model,
+            name=self.name,
+            tool_frame=self.tool_frame,
+            package_dirs=self.package_dirs,
+            perturbation=Perturbation(scales, mass, arm),
+        )
+
+    def randomly_perturbed(
+        self,
+        spread: float,
+        *,
+        seed: int | np.random.Generator | None = None,
+        payload: float = 0.0,
+        armature: float | Sequence[float] | None = None,
+    ) -> RobotModel:
+        """A perturbed copy with one inertia factor per link drawn uniformly in [1-p, 1+p].
+
+        Args:
+            spread: p in [0, 1).
+            seed: an int or a ``numpy.random.Generator``, for reproducible Monte Carlo runs.
+            payload, armature: as in :meth:`perturbed`.
+
+        The factors drawn are in ``result.perturbation.inertia_scale``.
+        """
+        p = val.scalar(spread, "spread", minimum=0.0)
+        if not p < 1.0:
+            raise InvalidInputError(f"spread = {p} is not allowed: it must be < 1 (factors > 0)")
+        rng = seed if isinstance(seed, np.random.Generator) else np.random.default_rng(seed)
+        factors = rng.uniform(1.0 - p, 1.0 + p, size=self.model.njoints - 1)
+        return self.perturbed(factors.tolist(), payload=payload, armature=armature)
+
+
+def _frame_id(model: pin.Model, name: str) -> int:
+    """Id of the frame called ``name``; a link (body) frame wins over a joint's of that name."""
+    ids = [k for k, f in enumerate(model.frames) if f.name == name]
+    preferred = [pin.FrameType.OP_FRAME, pin.FrameType.BODY, pin.FrameType.FIXED_JOINT]
+    ids.sort(key=lambda k: preferred.index(model.frames[k].type) if model.frames[k].type in preferred else 9)
+    return ids[0]
+
+
+def example_robot_names() -> tuple[str, ...]:
+    """Names accepted by :meth:`RobotModel.example_robot`."""
+    return tuple(sorted(EXAMPLE_ROBOTS))
