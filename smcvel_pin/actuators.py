@@ -1,0 +1,217 @@
+"""Permanent-magnet DC motors on the joints, and the drives that feed them (eq. 12).
+
+Each joint j carries a direct-drive PMDC motor (no gearing):
+
+    L_j di_j/dt = V_j − R_j i_j − Kb_j q̇_j          (armature circuit)
+    τ_j        = Km_j i_j − B_j q̇_j                  (torque on the joint, viscous friction)
+
+and its rotor inertia Jm_j adds to the joint's diagonal of M (``model.armature``).
+
+A *drive* turns the controller's command into the armature voltage V:
+
+- ``"torque"`` (default): an amplifier inverts the nominal static motor model,
+  V = (R/Km) τ_cmd + Kb q̇. In steady state the motor then delivers τ_cmd; the current,
+  hence the torque, lags the command with the time constant L/R, and B and Jm stay
+  unmodelled actuator dynamics.
+- ``"voltage"``: the command *is* the armature voltage in [V] (the reading of eq. 17).
+- ``"ideal"``: no motor: the command is the joint torque in [N·m].
+
+An optional symmetric voltage limit clips V.
+
+Discretisation. Over one integration step of length h the voltage and the speed are held,
+so the current equation is linear with constant input and is integrated *exactly*:
+
+    i(t_k + h) = i∞ + (i_k − i∞) e^(−h R/L),       i∞ = (V − Kb q̇) / R.
+
+This stays exact for any h (no stability limit at h = 2L/R, no accuracy loss at h = L/R).
+The torque applied over the step uses the exact mean current over the step,
+ī = i∞ + (i_k − i∞)(1 − e^(−hR/L)) / (hR/L). With the RK4 integrator the current is
+advanced by the integrating-factor (Lawson) RK4 scheme, exact on this linear part too.
+
+The default motor data are representative values for a small PMDC motor
+(R = 1.26 Ω, L = 1 mH, Kb = 0.26 V·s/rad, Km = 0.26 N·m/A, Jm = 2e-4 kg·m²,
+B = 1e-3 N·m·s/rad): the paper takes its motor data from M. M. Fateh's work without
+printing them, and those tables could not be consulted.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from . import _validation as val
+from .exceptions import InvalidInputError
+
+Scalars = float | Sequence[float]
+
+#: Drive kinds: how a controller's command becomes an armature voltage.
+DRIVE_KINDS = ("ideal", "torque", "voltage")
+
+
+def _field_value(value: Any, name: str, minimum: float, strict: bool, unit: str) -> Any:
+    if np.ndim(value) == 0:
+        return val.scalar(value, name, minimum=minimum, strict=strict, unit=unit)
+    values = list(np.asarray(value, dtype=object).ravel())
+    if not values:
+        raise InvalidInputError(f"{name} is empty; give one value or one per joint")
+    return tuple(
+        val.scalar(v, f"{name}[{k}]", minimum=minimum, strict=strict, unit=unit)
+        for k, v in enumerate(values)
+    )
+
+
+@dataclass(frozen=True)
+class MotorParameters:
+    """PMDC motor data, one value for every joint or one per joint.
+
+    Defaults: representative small-motor values (see the module docstring).
+    """
+
+    resistance: Scalars = 1.26  # R, armature resistance [Ω], > 0
+    inductance: Scalars = 1e-3  # L, armature inductance [H], > 0
+    back_emf: Scalars = 0.26  # Kb, back-EMF constant [V·s/rad], >= 0
+    torque_constant: Scalars = 0.26  # Km, torque constant [N·m/A], > 0
+    rotor_inertia: Scalars = 2e-4  # Jm, rotor inertia on the joint [kg·m²], >= 0
+    friction: Scalars = 1e-3  # B, viscous friction [N·m·s/rad], >= 0
+
+    _RULES = {
+        "resistance": (0.0, True, "ohm"),
+        "inductance": (0.0, True, "H"),
+        "back_emf": (0.0, False, "V s/rad"),
+        "torque_constant": (0.0, True, "N m/A"),
+        "rotor_inertia": (0.0, False, "kg m^2"),
+        "friction": (0.0, False, "N m s/rad"),
+    }
+
+    def __post_init__(self) -> None:
+        for f in fields(self):
+            minimum, strict, unit = self._RULES[f.name]
+            value = _field_value(getattr(self, f.name), f.name, minimum, strict, unit)
+            object.__setattr__(self, f.name, value)
+
+    def for_joints(self, n: int) -> MotorArrays:
+        """The parameters resolved to ``n`` joints (a scalar is repeated)."""
+        out = {}
+        for f in fields(self):
+            minimum, strict, unit = self._RULES[f.name]
+            out[f.name] = np.array(
+                val.per_joint(getattr(self, f.name), n, f.name, minimum=minimum, strict=strict)
+            )
+        return MotorArrays(**out)
+
+    def as_dict(self) -> dict[str, Any]:
+        """Plain values, for summaries and JSON."""
+        return {
+            f.name: (list(v) if isinstance(v := getattr(self, f.name), tuple) else v)
+            for f in fields(self)
+        }
+
+
+@dataclass(frozen=True)
+class MotorArrays:
+    """Motor parameters resolved to one numpy value per joint (see :class:`MotorParameters`)."""
+
+    resistance: np.ndarray
+    inductance: np.ndarray
+    back_emf: np.ndarray
+    torque_constant: np.ndarray
+    rotor_inertia: np.ndarray
+    friction: np.ndarray
+
+    @property
+    def time_constant(self) -> np.ndarray:
+        """Electrical time constant L/R per joint in [s]."""
+        return self.inductance / self.resistance
+
+    @property
+    def n(self) -> int:
+        return int(self.resistance.shape[0])
+
+
+@dataclass(frozen=True)
+class Drive:
+    """How the controller's command reaches the motor.
+
+    Attributes:
+        kind: ``"torque"`` (command in [N·m], V = (R/Km) τ + Kb q̇ from the nominal
+            static motor model), ``"voltage"`` (command is V in [V]) or ``"ideal"``
+            (command is the joint torque, no motor).
+        voltage_limit: symmetric limit on V in [V] (> 0), or None for none.
+        nominal_motor: the motor data the torque drive believes in; None means the
+            plant's own motor (a perfectly calibrated amplifier).
+    """
+
+    kind: str = "torque"
+    voltage_limit: float | None = None
+    nominal_motor: MotorParameters | None = None
+
+    def __post_init__(self) -> None:
+        val.choice(self.kind, "drive", DRIVE_KINDS)
+        if self.voltage_limit is not None:
+            lim = val.scalar(self.voltage_limit, "voltage_limit", minimum=0.0, strict=True, unit="V")
+            object.__setattr__(self, "voltage_limit", lim)
+        if self.nominal_motor is not None and not isinstance(self.nominal_motor, MotorParameters):
+            raise InvalidInputError(
+                f"nominal_motor must be a MotorParameters or None, got {self.nominal_motor!r}"
+            )
+
+    @property
+    def uses_motor(self) -> bool:
+        """False for the ideal drive (no electrical state)."""
+        return self.kind != "ideal"
+
+    def voltage_coefficients(self, motor: MotorArrays) -> tuple[np.ndarray, np.ndarray]:
+        """(a, b) with V = a·command + b·q̇ before the limit, per joint."""
+        if self.kind == "torque":
+            nominal = (
+                motor if self.nominal_motor is None else self.nominal_motor.for_joints(motor.n)
+            )
+            return nominal.resistance / nominal.torque_constant, nominal.back_emf.copy()
+        if self.kind == "voltage":
+            return np.ones(motor.n), np.zeros(motor.n)
+        raise InvalidInputError("the ideal drive has no voltage: there is no motor")
+
+    def voltage(self, command: Any, velocity: Any, motor: MotorArrays) -> np.ndarray:
+        """Armature voltage V in [V] for a command and joint velocities q̇ in [rad/s]."""
+        n = motor.n
+        u = val.vector(command, n, "command", f"the motor bank has {n} joints")
+        qd = val.vector(velocity, n, "velocity", f"the motor bank has {n} joints")
+        a, b = self.voltage_coefficients(motor)
+        V = a * u + b * qd
+        if self.voltage_limit is not None:
+            V = np.clip(V, -self.voltage_limit, self.voltage_limit)
+        return V
+
+
+def current_step(
+    current: np.ndarray, voltage: np.ndarray, velocity: np.ndarray, h: float, motor: MotorArrays
+) -> tuple[np.ndarray, np.ndarray]:
+    """Exact current update over a step h with V and q̇ held.
+
+    Returns:
+        (i(t+h), mean current over the step), both in [A].
+    """
+    lam = motor.resistance / motor.inductance
+    i_inf = (voltage - motor.back_emf * velocity) / motor.resistance
+    decay = np.exp(-lam * h)
+    mean_factor = -np.expm1(-lam * h) / (lam * h)
+    d = current - i_inf
+    return i_inf + d * decay, i_inf + d * mean_factor
+
+
+def motor_torque(current: np.ndarray, velocity: np.ndarray, motor: MotorArrays) -> np.ndarray:
+    """Torque on the joints τ = Km i − B q̇ in [N·m]."""
+    return motor.torque_constant * current - motor.friction * velocity
+
+
+def decay_factors(h: float, motor: MotorArrays) -> tuple[list[float], list[float], list[float]]:
+    """Per joint e^(−hR/L), e^(−hR/(2L)) and the mean-current factor (1 − e^(−hR/L))/(hR/L)."""
+    lam = (motor.resistance / motor.inductance).tolist()
+    full = [math.exp(-x * h) for x in lam]
+    half = [math.exp(-0.5 * x * h) for x in lam]
+    mean = [-math.expm1(-x * h) / (x * h) for x in lam]
+    return full, half, mean

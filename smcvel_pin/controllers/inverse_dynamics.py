@@ -1,0 +1,139 @@
+"""Inverse-dynamics velocity control, eqs. (4)-(6) of the paper.
+
+    τ = M(q) v + C(q, q̇) q̇ + g(q)                       (4)
+    v = −Kv q̇ − Ki ψ + r                                 (5)
+    r = q̈_d + Kv q̇_d + Ki ψ_d                            (6)
+
+with ψ̇ = q̇ and ψ̇_d = q̇_d, i.e. v = q̈_d + Kv q̃̇ + Ki ξ, where q̃̇ = q̇_d − q̇ is the velocity
+error and ξ = ψ_d − ψ its integral. On an exact model the closed loop is linear and
+decoupled, ξ̈ + Kv ξ̇ + Ki ξ = 0 (eq. 7); Kv = 2ω, Ki = ω² make it critically damped.
+
+Eq. (4) is one RNEA call on the nominal model at (q, q̇, v): M and C are never formed.
+ψ = ∫q̇ is taken as q − q(0), its exact value (the position is measured anyway, for M(q)).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from ..exceptions import InvalidInputError
+from ..robot import RobotModel
+from .base import KernelController, check_gain, gain_vector
+
+Gain = float | Sequence[float]
+
+
+def _plain(g: Any) -> Any:
+    """A gain for JSON: a float or a list."""
+    return list(g) if isinstance(g, tuple) else g
+
+
+@dataclass(frozen=True)
+class VelocityGains:
+    """Gains of eq. (5): one value for all joints, or one per joint.
+
+    Attributes:
+        kv: velocity gain Kv in [1/s], >= 0.
+        ki: integral gain Ki in [1/s²], >= 0.
+    """
+
+    kv: Gain = 60.0
+    ki: Gain = 900.0
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "kv", check_gain(self.kv, "kv"))
+        object.__setattr__(self, "ki", check_gain(self.ki, "ki"))
+
+    @classmethod
+    def critically_damped(cls, omega: Gain) -> VelocityGains:
+        """Kv = 2ω, Ki = ω² (eq. 7 critically damped), ω in [rad/s]."""
+        w = check_gain(omega, "omega", strict=True)
+        if isinstance(w, float):
+            return cls(kv=2.0 * w, ki=w * w)
+        return cls(kv=tuple(2.0 * x for x in w), ki=tuple(x * x for x in w))
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"kv": _plain(self.kv), "ki": _plain(self.ki)}
+
+
+#: The paper's gains (Sec. VIII-A): Kv = 60, Ki = 900 for every joint (ω = 30 rad/s).
+PAPER_VELOCITY_GAINS = VelocityGains(kv=60.0, ki=900.0)
+
+
+class InverseDynamicsVelocityController(KernelController):
+    """Eqs. (4)-(6) on the nominal model: τ = RNEA(q, q̇, q̈_d + Kv q̃̇ + Ki ξ).
+
+    Args:
+        robot: the *nominal* model the controller believes in.
+        gains: Kv, Ki (default: the paper's).
+
+    Signals (see :meth:`signals`): ``error`` q̃̇, ``xi`` ξ, ``v`` (eq. 5), ``tau``.
+    """
+
+    def __init__(self, robot: RobotModel, gains: VelocityGains = PAPER_VELOCITY_GAINS) -> None:
+        super().__init__(robot.nv)
+        if not isinstance(gains, VelocityGains):
+            raise InvalidInputError(f"gains must be a VelocityGains, got {gains!r}")
+        self.robot = robot
+        self.gains = gains
+        self._kv = list(gain_vector(gains.kv, self.nv, "kv"))
+        self._ki = list(gain_vector(gains.ki, self.nv, "ki"))
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self._aa = np.zeros(self.nv)
+        self._ma = memoryview(self._aa)  # fast element writes
+        self._q0 = [0.0] * self.nv
+        self._last: tuple[Any, ...] | None = None
+        self._tau: list[float] | None = None
+
+    @classmethod
+    def paper(cls, robot: RobotModel) -> InverseDynamicsVelocityController:
+        """The paper's controller: Kv = 60, Ki = 900."""
+        return cls(robot, PAPER_VELOCITY_GAINS)
+
+    def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
+        super().reset(t0, q0, v0, period)
+        self._q0 = self.q0.tolist()
+        self._last = None
+        self._tau = None
+
+    def _kernel(
+        self,
+        t: float,
+        q: list[float],
+        v: list[float],
+        qa: np.ndarray,
+        va: np.ndarray,
+        vd: list[float],
+        ad: list[float],
+        psid: list[float],
+    ) -> list[float]:
+        kv, ki, q0, aa = self._kv, self._ki, self._q0, self._ma
+        for j in range(self.nv):
+            aa[j] = ad[j] + kv[j] * (vd[j] - v[j]) + ki[j] * (psid[j] - q[j] + q0[j])
+        tau: list[float] = pin.rnea(self._model, self._data, qa, va, self._aa).tolist()
+        self._last = (q, v, vd, ad, psid)
+        self._tau = tau
+        return tau
+
+    def signals(self) -> dict[str, np.ndarray]:
+        """q̃̇ (``error``), ξ (``xi``), v of eq. 5 and τ of the last step (numpy, recomputed)."""
+        if self._last is None or self._tau is None:
+            return {}
+        q, v, vd, ad, psid = (np.array(x) for x in self._last)
+        e = vd - v
+        xi = psid - (q - self.q0)
+        return {
+            "error": e,
+            "xi": xi,
+            "v": ad + np.array(self._kv) * e + np.array(self._ki) * xi,
+            "tau": np.array(self._tau),
+        }
+
+    def describe(self) -> dict[str, Any]:
+        return {"type": "InverseDynamicsVelocityController", **self.gains.as_dict()}

@@ -1,0 +1,293 @@
+"""The true plant: drive → DC motors → rigid body, with its state (q, q̇, i).
+
+Eq. (12) of the paper with the motor of :mod:`smcvel_pin.actuators`:
+
+    L di/dt = V − R i − Kb q̇,     V = drive(command, q̇)
+    (M'(q) + Jm) q̈ + C'(q, q̇) q̇ + g'(q) = Km i − B q̇
+
+M', C', g' are those of the true-plant :class:`~smcvel_pin.robot.RobotModel` (a perturbed
+copy of the nominal one); the motors' rotor inertias Jm are added to its armature.
+q̈ comes from ABA. The command is held over each integration step (zero-order hold).
+
+Integrators (``integrator=``):
+
+- ``"euler"`` (default): semi-implicit (symplectic) Euler, q̇ₖ₊₁ = q̇ₖ + h q̈ₖ,
+  qₖ₊₁ = qₖ + h q̇ₖ₊₁, with the current advanced exactly for held V and q̇ and the torque
+  from the exact mean current over the step (see :mod:`smcvel_pin.actuators`).
+- ``"rk4"``: classic fourth-order Runge–Kutta on (q, q̇), integrating-factor (Lawson) RK4 on
+  the current; the drive is re-evaluated at every stage (an analogue amplifier).
+
+The hot loop works on Python floats per joint: for a handful of joints that is several
+times faster than numpy calls on small vectors.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from . import _validation as val
+from .actuators import Drive, MotorArrays, MotorParameters, decay_factors
+from .robot import RobotModel
+
+#: Integrators of :class:`Plant`.
+INTEGRATORS = ("euler", "rk4")
+
+
+class Plant:
+    """The true plant with its state; advance it with :meth:`step`.
+
+    Args:
+        robot: the true rigid-body model (e.g. ``nominal.perturbed(1.5, payload=3.0)``).
+        motor: motor data (default: the representative set); ignored by the ideal drive.
+        drive: how commands become voltages (default: torque drive, no voltage limit).
+
+    Attributes:
+        robot: the rigid-body model actually integrated (rotor inertia added to armature).
+        q, v: joint positions [rad] and velocities [rad/s] (lists; replaced, not mutated,
+            by each step, so earlier references stay valid snapshots).
+        i: armature currents [A] (list, updated in place; zeros for the ideal drive).
+        voltage: V applied over the last step [V]; mean_current: ī over it [A];
+        torque: joint torque applied over it [N·m] (lists, updated in place).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        motor: MotorParameters | None = None,
+        drive: Drive | None = None,
+    ) -> None:
+        self.drive = drive if drive is not None else Drive()
+        if not isinstance(self.drive, Drive):
+            raise val.InvalidInputError(f"drive must be a Drive, got {self.drive!r}")
+        self.motor_parameters = motor if motor is not None else MotorParameters()
+        if not isinstance(self.motor_parameters, MotorParameters):
+            raise val.InvalidInputError(f"motor must be a MotorParameters, got {motor!r}")
+        n = robot.nv
+        self.n = n
+        self.motor: MotorArrays | None = None
+        if self.drive.uses_motor:
+            self.motor = self.motor_parameters.for_joints(n)
+            robot = robot.perturbed(armature=robot.armature + self.motor.rotor_inertia)
+        self.robot = robot
+        self._model = robot.model
+        self._data = robot.model.createData()
+        self.h: float | None = None
+        self.integrator = "euler"
+        self.reset(np.zeros(n), np.zeros(n))
+
+    # ------------------------------------------------------------------ state
+    def reset(self, q0: Any, v0: Any, i0: Any = None) -> None:
+        """Set the state: positions [rad], velocities [rad/s], currents [A] (default 0)."""
+        n = self.n
+        owner = f"the plant has nv = {n}"
+        self.q = val.vector(q0, n, "q0", owner).tolist()
+        self.v = val.vector(v0, n, "v0", owner).tolist()
+        self.i = [0.0] * n if i0 is None else val.vector(i0, n, "i0", owner).tolist()
+        if not self.drive.uses_motor and any(self.i):
+            raise val.InvalidInputError("the ideal drive has no motor: i0 must be zero")
+        self.qa = np.array(self.q)
+        self.va = np.array(self.v)
+        # element writes through a memoryview are about twice as fast as through numpy
+        self._mq = memoryview(self.qa)
+        self._mv = memoryview(self.va)
+        self.voltage = [0.0] * n
+        self.mean_current = [0.0] * n
+        self.torque = [0.0] * n
+
+    def configure(self, step: float, integrator: str = "euler") -> None:
+        """Fix the integration step h [s] and the integrator before stepping."""
+        self.h = val.scalar(step, "step", minimum=0.0, strict=True, unit="s")
+        self.integrator = val.choice(integrator, "integrator", INTEGRATORS)
+        h = self.h
+        n = self.n
+        self._tau_a = np.zeros(n)
+        self._mt = memoryview(self._tau_a)
+        self._qs = np.zeros(n)
+        self._vs = np.zeros(n)
+        if self.motor is not None:
+            m = self.motor
+            a_u, b_v = self.drive.voltage_coefficients(m)
+            full, half, mean = decay_factors(h, m)
+            lim = self.drive.voltage_limit
+            # per joint: (a_u, b_v, Kb, 1/R, 1/L, Km, B, e^-hR/L, e^-hR/2L, mean factor)
+            self._joint = [
+                (
+                    float(a_u[j]),
+                    float(b_v[j]),
+                    float(m.back_emf[j]),
+                    1.0 / float(m.resistance[j]),
+                    1.0 / float(m.inductance[j]),
+                    float(m.torque_constant[j]),
+                    float(m.friction[j]),
+                    full[j],
+                    half[j],
+                    mean[j],
+                )
+                for j in range(n)
+            ]
+            self._limit = float("inf") if lim is None else float(lim)
+        if self.integrator == "euler":
+            self.step = self._euler_motor if self.motor is not None else self._euler_ideal
+        else:
+            self.step = self._rk4_motor if self.motor is not None else self._rk4_ideal
+
+    def step(self, u: list[float]) -> None:  # replaced by configure()
+        """Advance one step h with the command u held (call :meth:`configure` first)."""
+        raise val.SmcvelError("Plant.configure(step, integrator) must be called before step()")
+
+    def outputs(self, u: list[float]) -> tuple[list[float], list[float]]:
+        """(V, τ) the drive and motors apply at the current state for command u, no step."""
+        if self.h is None:
+            raise val.SmcvelError("Plant.configure(step, integrator) must be called first")
+        if self.motor is None:
+            return [0.0] * self.n, [float(x) for x in u]
+        V, _, tau = self._motor_stage(u, self.v, self.i)
+        return V, tau
+
+    # ------------------------------------------------------------------ energy
+    def mechanical_energy(self) -> float:
+        """Kinetic (rotors included) plus gravitational energy of the current state [J]."""
+        return self.robot.kinetic_energy(self.q, self.v) + self.robot.potential_energy(self.q)
+
+    # ------------------------------------------------------------------ integrators
+    def _advance(self, acc: list[float]) -> None:
+        """Semi-implicit Euler update of (q, q̇) from q̈ (new lists; numpy mirrors refreshed)."""
+        h, mq, mv = self.h, self._mq, self._mv
+        qn: list[float] = []
+        vn: list[float] = []
+        j = 0
+        for qj, vj, aj in zip(self.q, self.v, acc):
+            w = vj + h * aj  # type: ignore[operator]
+            x = qj + h * w  # type: ignore[operator]
+            vn.append(w)
+            qn.append(x)
+            mv[j] = w
+            mq[j] = x
+            j += 1
+        self.q, self.v = qn, vn
+
+    def _euler_motor(self, u: list[float]) -> None:
+        lim = self._limit
+        v, cur = self.v, self.i
+        V, im, tau, mt = self.voltage, self.mean_current, self.torque, self._mt
+        j = 0
+        for a_u, b_v, kb, inv_r, _inv_l, km, b, decay, _half, mean in self._joint:
+            vj = v[j]
+            Vj = a_u * u[j] + b_v * vj
+            if Vj > lim:
+                Vj = lim
+            elif Vj < -lim:
+                Vj = -lim
+            i_inf = (Vj - kb * vj) * inv_r
+            d = cur[j] - i_inf
+            cur[j] = i_inf + d * decay
+            ij = i_inf + d * mean
+            V[j] = Vj
+            im[j] = ij
+            tj = km * ij - b * vj
+            tau[j] = tj
+            mt[j] = tj
+            j += 1
+        self._advance(pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist())
+
+    def _euler_ideal(self, u: list[float]) -> None:
+        tau, mt = self.torque, self._mt
+        j = 0
+        for x in u:
+            tau[j] = x
+            mt[j] = x
+            j += 1
+        self._advance(pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist())
+
+    def _accel(self, q: list[float], v: list[float], tau: list[float]) -> list[float]:
+        qs, vs, ta = self._qs, self._vs, self._tau_a
+        qs[:] = q
+        vs[:] = v
+        ta[:] = tau
+        out: list[float] = pin.aba(self._model, self._data, qs, vs, ta).tolist()
+        return out
+
+    def _motor_stage(
+        self, u: list[float], v: list[float], cur: list[float]
+    ) -> tuple[list[float], list[float], list[float]]:
+        """(V, di/dt forcing (V − Kb q̇)/L, τ) at one stage."""
+        lim = self._limit
+        V, g, tau = [], [], []
+        j = 0
+        for a_u, b_v, kb, _inv_r, inv_l, km, b, *_ in self._joint:
+            vj = v[j]
+            Vj = min(max(a_u * u[j] + b_v * vj, -lim), lim)
+            V.append(Vj)
+            g.append((Vj - kb * vj) * inv_l)
+            tau.append(km * cur[j] - b * vj)
+            j += 1
+        return V, g, tau
+
+    def _rk4_motor(self, u: list[float]) -> None:
+        h = self.h
+        assert h is not None
+        hh = 0.5 * h
+        q, v, c = self.q, self.v, self.i
+        E = [p[7] for p in self._joint]  # e^(-hR/L)
+        E2 = [p[8] for p in self._joint]  # e^(-hR/2L)
+        # stage 1
+        V1, g1, t1 = self._motor_stage(u, v, c)
+        a1 = self._accel(q, v, t1)
+        q2 = [x + hh * y for x, y in zip(q, v)]
+        v2 = [x + hh * y for x, y in zip(v, a1)]
+        c2 = [e2 * (x + hh * y) for e2, x, y in zip(E2, c, g1)]
+        _, g2, t2 = self._motor_stage(u, v2, c2)
+        a2 = self._accel(q2, v2, t2)
+        q3 = [x + hh * y for x, y in zip(q, v2)]
+        v3 = [x + hh * y for x, y in zip(v, a2)]
+        c3 = [e2 * x + hh * y for e2, x, y in zip(E2, c, g2)]
+        _, g3, t3 = self._motor_stage(u, v3, c3)
+        a3 = self._accel(q3, v3, t3)
+        q4 = [x + h * y for x, y in zip(q, v3)]
+        v4 = [x + h * y for x, y in zip(v, a3)]
+        c4 = [e * x + h * e2 * y for e, e2, x, y in zip(E, E2, c, g3)]
+        _, g4, t4 = self._motor_stage(u, v4, c4)
+        a4 = self._accel(q4, v4, t4)
+        h6 = h / 6.0
+        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
+        vn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)]
+        cn = [
+            e * x + h6 * (e * k1 + 2.0 * e2 * (k2 + k3) + k4)
+            for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
+        ]
+        mean = [(w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)]
+        self.voltage[:] = V1
+        self.mean_current[:] = mean
+        self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
+        self.i[:] = cn
+        self._set_state(qn, vn)
+
+    def _rk4_ideal(self, u: list[float]) -> None:
+        h = self.h
+        assert h is not None
+        hh = 0.5 * h
+        q, v = self.q, self.v
+        a1 = self._accel(q, v, u)
+        q2 = [x + hh * y for x, y in zip(q, v)]
+        v2 = [x + hh * y for x, y in zip(v, a1)]
+        a2 = self._accel(q2, v2, u)
+        q3 = [x + hh * y for x, y in zip(q, v2)]
+        v3 = [x + hh * y for x, y in zip(v, a2)]
+        a3 = self._accel(q3, v3, u)
+        q4 = [x + h * y for x, y in zip(q, v3)]
+        v4 = [x + h * y for x, y in zip(v, a3)]
+        a4 = self._accel(q4, v4, u)
+        h6 = h / 6.0
+        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
+        vn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)]
+        self.torque[:] = u
+        self._set_state(qn, vn)
+
+    def _set_state(self, q: list[float], v: list[float]) -> None:
+        self.q, self.v = q, v
+        self.qa[:] = q
+        self.va[:] = v
+

@@ -1,0 +1,318 @@
+"""Joint-velocity references q̇_d(t), with q̈_d(t) and ψ_d(t) = ∫₀ᵗ q̇_d.
+
+The velocity controller of eqs. (4)-(6) needs, at every control instant, the desired
+velocity q̇_d, its derivative q̈_d (in r = q̈_d + Kv q̇_d + Ki ψ_d) and its integral ψ_d.
+A :class:`Reference` gives all three on an array of times, vectorized.
+
+- :class:`PaperReference`: the profile of Sec. VIII-A, with its analytic derivative.
+- :class:`CallableReference`: any function of time (vectorized or scalar).
+- :class:`SampledReference`: samples interpolated by a cubic spline, which is
+  differentiated and integrated exactly.
+
+Integrals without a closed form are computed by composite 5-point Gauss–Legendre
+quadrature on each interval between requested times (subdivided to at most
+``max_quadrature_step``), accurate to round-off for smooth profiles.
+"""
+
+from __future__ import annotations
+
+from abc import ABC, abstractmethod
+from collections.abc import Callable
+from typing import Any, NamedTuple
+
+import numpy as np
+from scipy.interpolate import CubicSpline
+
+from . import _validation as val
+from .exceptions import DimensionError, InvalidInputError
+
+_GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
+
+
+class ReferenceSample(NamedTuple):
+    """The reference at one instant, as numpy vectors of nv entries."""
+
+    velocity: np.ndarray  # q̇_d [rad/s]
+    acceleration: np.ndarray  # q̈_d [rad/s²]
+    integral: np.ndarray  # ψ_d = ∫ q̇_d [rad]
+
+
+def _times(t: Any) -> np.ndarray:
+    arr = np.atleast_1d(np.asarray(t, dtype=np.float64))
+    if arr.ndim != 1:
+        raise InvalidInputError(f"times must be a 1-D array, got shape {arr.shape}")
+    if not np.all(np.isfinite(arr)):
+        raise InvalidInputError("times must be finite")
+    return arr
+
+
+class Reference(ABC):
+    """A desired joint-velocity profile for ``nv`` joints.
+
+    Subclasses implement :meth:`velocity` and :meth:`acceleration` (vectorized over an
+    array of K times, returning (K, nv) arrays); :meth:`integral` defaults to Gauss–Legendre
+    quadrature of :meth:`velocity` from t = 0.
+    """
+
+    #: longest sub-interval of the quadrature in [s]
+    max_quadrature_step: float = 1e-3
+
+    def __init__(self, nv: int) -> None:
+        if not isinstance(nv, int | np.integer) or nv < 1:
+            raise InvalidInputError(f"nv = {nv!r} is not allowed: it must be an integer >= 1")
+        self.nv = int(nv)
+
+    @abstractmethod
+    def velocity(self, t: Any) -> np.ndarray:
+        """q̇_d at the times t, shape (K, nv), in [rad/s]."""
+
+    @abstractmethod
+    def acceleration(self, t: Any) -> np.ndarray:
+        """q̈_d at the times t, shape (K, nv), in [rad/s²]."""
+
+    def integral(self, t: Any) -> np.ndarray:
+        """ψ_d(t) = ∫₀ᵗ q̇_d(σ) dσ at the times t (any order), shape (K, nv), in [rad]."""
+        t = _times(t)
+        order = np.argsort(t, kind="stable")
+        ts = t[order]
+        pieces = np.zeros((len(ts), self.nv))
+        if len(ts):
+            pieces[:1] = self._quad(np.zeros(1), ts[:1])
+            pieces[1:] = self._quad(ts[:-1], ts[1:])
+        out = np.empty_like(pieces)
+        out[order] = np.cumsum(pieces, axis=0)
+        return out
+
+    def _quad(self, a: np.ndarray, b: np.ndarray) -> np.ndarray:
+        """∫ q̇_d over each [a_k, b_k]: composite 5-point Gauss–Legendre, sub-intervals of at
+        most ``max_quadrature_step``."""
+        out = np.zeros((len(a), self.nv))
+        if not len(a):
+            return out
+        parts = np.maximum(1, np.ceil(np.abs(b - a) / self.max_quadrature_step)).astype(int)
+        for m in np.unique(parts):
+            sel = parts == m
+            frac = np.arange(int(m) + 1) / m
+            edges = a[sel, None] + (b[sel] - a[sel])[:, None] * frac[None, :]
+            lo, hi = edges[:, :-1], edges[:, 1:]
+            half = 0.5 * (hi - lo)
+            nodes = 0.5 * (hi + lo)[..., None] + half[..., None] * _GL_NODES  # (K, m, 5)
+            f = self.velocity(nodes.ravel()).reshape(*nodes.shape, self.nv)
+            out[sel] = np.einsum("kmpj,p,km->kj", f, _GL_WEIGHTS, half)
+        return out
+
+    def sample(self, t: float) -> ReferenceSample:
+        """The reference at one instant t in [s]."""
+        ts = np.array([val.scalar(t, "t")])
+        return ReferenceSample(
+            self.velocity(ts)[0], self.acceleration(ts)[0], self.integral(ts)[0]
+        )
+
+    def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
+        """(q̇_d, q̈_d) at the times t; subclasses may share work between the two."""
+        return self.velocity(t), self.acceleration(t)
+
+    def table(self, t: Any, psi0: Any = None) -> np.ndarray:
+        """(K, 3, nv) array of q̇_d, q̈_d, ψ_d at increasing times t (what the simulator uses).
+
+        ψ_d is carried from ``psi0`` = ψ_d(t[0]) when given (so that a long trip can be
+        tabulated piece by piece), else integrated from 0. Between consecutive times no
+        more than ``max_quadrature_step`` apart it uses the trapezoid rule with its
+        end-point derivative correction, h/2 (f_a + f_b) + h²/12 (f'_a − f'_b), which is
+        exact for cubics (error O(h⁵) per interval) and reuses the tabulated q̇_d, q̈_d.
+        """
+        t = _times(t)
+        if len(t) > 1 and not np.all(np.diff(t) > 0):
+            raise InvalidInputError("table times must be strictly increasing")
+        out = np.empty((len(t), 3, self.nv))
+        vel, acc = self.velocity_and_acceleration(t)
+        out[:, 0], out[:, 1] = vel, acc
+        if not len(t):
+            return out
+        if psi0 is None:
+            start = self.integral(t[:1])[0]
+        else:
+            start = val.vector(psi0, self.nv, "psi0", f"the reference has nv = {self.nv}")
+        dt = np.diff(t)[:, None]
+        pieces = 0.5 * dt * (vel[:-1] + vel[1:]) + dt**2 / 12.0 * (acc[:-1] - acc[1:])
+        long = dt[:, 0] > self.max_quadrature_step
+        if np.any(long):
+            pieces[long] = self._quad(t[:-1][long], t[1:][long])
+        out[0, 2] = start
+        out[1:, 2] = start + np.cumsum(pieces, axis=0)
+        return out
+
+    def describe(self) -> dict[str, Any]:
+        """A JSON-friendly description, for summaries."""
+        return {"type": type(self).__name__, "nv": self.nv}
+
+
+class PaperReference(Reference):
+    """The velocity reference of Sec. VIII-A (3 joints), q̇_d(0) = 0:
+
+        q̇_dj(t) = A_j t² e^(−2t³) + B_j t² e^(−2t³) sin(ω_j t) + D_j (1 − e^(−2t³)) cos(ω_j t)
+
+    with (A, B, D, ω) = (4.7124, 4.2, 4.2, 6), (6.2832, 7.089, 3.5448, 3), (7.88, 9.88, 2.75, 1.5).
+    The A-term integrates in closed form (A (1 − e^(−2t³)) / 6); the rest by quadrature.
+    """
+
+    A = np.array([4.7124, 6.2832, 7.88])
+    B = np.array([4.2, 7.089, 9.88])
+    D = np.array([4.2, 3.5448, 2.75])
+    OMEGA = np.array([6.0, 3.0, 1.5])
+
+    def __init__(self) -> None:
+        super().__init__(3)
+
+    def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
+        t = _times(t)[:, None]
+        t2 = t * t
+        e = np.exp(-2.0 * t2 * t)
+        wt = self.OMEGA * t
+        s, c = np.sin(wt), np.cos(wt)
+        amp = self.A + self.B * s  # A + B sin(ωt)
+        vel = amp * t2 * e + self.D * (1.0 - e) * c
+        de = -6.0 * t2 * e  # d/dt e^(-2t³)
+        acc = (
+            amp * (2.0 * t * e + t2 * de)
+            + self.B * self.OMEGA * c * t2 * e
+            - self.D * de * c
+            - self.D * (1.0 - e) * self.OMEGA * s
+        )
+        return vel, acc
+
+    def velocity(self, t: Any) -> np.ndarray:
+        t = _times(t)[:, None]
+        e = np.exp(-2.0 * t**3)
+        wt = self.OMEGA * t
+        return (self.A + self.B * np.sin(wt)) * t**2 * e + self.D * (1.0 - e) * np.cos(wt)
+
+    def acceleration(self, t: Any) -> np.ndarray:
+        return self.velocity_and_acceleration(t)[1]
+
+    def describe(self) -> dict[str, Any]:
+        return {"type": "PaperReference", "nv": 3, "section": "VIII-A"}
+
+
+class CallableReference(Reference):
+    """A reference from a function of time.
+
+    Args:
+        velocity: q̇_d(t); with ``vectorized=True`` it takes an array of K times and returns
+            (K, nv); otherwise it takes one float and returns nv values.
+        nv: number of joints.
+        acceleration: q̈_d(t) in the same calling convention; if None, central finite
+            differences of ``velocity`` with step ``fd_step`` (error O(fd_step²)).
+        integral: ψ_d(t); if None, Gauss–Legendre quadrature of ``velocity``.
+    """
+
+    def __init__(
+        self,
+        velocity: Callable[[Any], Any],
+        nv: int,
+        *,
+        acceleration: Callable[[Any], Any] | None = None,
+        integral: Callable[[Any], Any] | None = None,
+        vectorized: bool = False,
+        fd_step: float = 1e-5,
+    ) -> None:
+        super().__init__(nv)
+        if not callable(velocity):
+            raise InvalidInputError(f"velocity must be callable, got {velocity!r}")
+        self._v, self._a, self._i = velocity, acceleration, integral
+        self._vectorized = bool(vectorized)
+        self._fd = val.scalar(fd_step, "fd_step", minimum=0.0, strict=True, unit="s")
+
+    def _call(self, fn: Callable[[Any], Any], t: np.ndarray, what: str) -> np.ndarray:
+        if self._vectorized:
+            out = np.asarray(fn(t), dtype=np.float64).reshape(len(t), -1)
+        else:
+            out = np.array([np.asarray(fn(float(x)), dtype=np.float64).ravel() for x in t])
+            out = out.reshape(len(t), -1)
+        if out.shape[1] != self.nv:
+            raise DimensionError(f"{what}(t) returned {out.shape[1]} values, the reference has nv = {self.nv}")
+        return out
+
+    def velocity(self, t: Any) -> np.ndarray:
+        return self._call(self._v, _times(t), "velocity")
+
+    def acceleration(self, t: Any) -> np.ndarray:
+        t = _times(t)
+        if self._a is not None:
+            return self._call(self._a, t, "acceleration")
+        h = self._fd
+        return (self.velocity(t + h) - self.velocity(t - h)) / (2.0 * h)
+
+    def integral(self, t: Any) -> np.ndarray:
+        if self._i is not None:
+            return self._call(self._i, _times(t), "integral")
+        return super().integral(t)
+
+
+class SampledReference(Reference):
+    """Velocity samples q̇_d(t_k), interpolated by a cubic spline.
+
+    The spline's derivative gives q̈_d and its antiderivative ψ_d, both exact for the
+    spline. Before the first sample the profile is held at its first value (q̈_d = 0);
+    after the last one the spline is extrapolated. ψ_d counts from t = 0.
+
+    Args:
+        t: sample times in [s], strictly increasing, at least 2.
+        velocity: (K, nv) samples in [rad/s] (or (K,) for one joint).
+        boundary: scipy ``CubicSpline`` boundary condition ("not-a-knot", "natural"...).
+    """
+
+    def __init__(self, t: Any, velocity: Any, *, boundary: str = "not-a-knot") -> None:
+        ts = _times(t)
+        vs = np.asarray(velocity, dtype=np.float64)
+        if vs.ndim == 1:
+            vs = vs[:, None]
+        if vs.ndim != 2 or vs.shape[0] != ts.shape[0]:
+            raise DimensionError(
+                f"velocity has shape {vs.shape}, expected ({ts.shape[0]}, nv) "
+                f"to match {ts.shape[0]} sample times"
+            )
+        if ts.shape[0] < 2 or not np.all(np.diff(ts) > 0):
+            raise InvalidInputError("sample times must be strictly increasing, at least 2 of them")
+        if not np.all(np.isfinite(vs)):
+            raise InvalidInputError("velocity samples must be finite")
+        super().__init__(vs.shape[1])
+        self._t0 = float(ts[0])
+        self._v0 = vs[0].copy()
+        self._spline = CubicSpline(ts, vs, axis=0, bc_type=boundary)
+        self._dspline = self._spline.derivative()
+        self._ispline = self._spline.antiderivative()
+
+    def velocity(self, t: Any) -> np.ndarray:
+        t = _times(t)
+        out = self._spline(t)
+        out[t < self._t0] = self._v0
+        return out
+
+    def acceleration(self, t: Any) -> np.ndarray:
+        t = _times(t)
+        out = self._dspline(t)
+        out[t < self._t0] = 0.0
+        return out
+
+    def _from_t0(self, t: np.ndarray) -> np.ndarray:
+        """∫ from t_0 to t of the held-then-spline profile."""
+        late = self._ispline(np.maximum(t, self._t0)) - self._ispline(self._t0)
+        early = self._v0 * (np.minimum(t, self._t0) - self._t0)[:, None]
+        return late + early
+
+    def integral(self, t: Any) -> np.ndarray:
+        t = _times(t)
+        return self._from_t0(t) - self._from_t0(np.zeros(1))
+
+    def describe(self) -> dict[str, Any]:
+        return {"type": "SampledReference", "nv": self.nv, "t0": self._t0}
+
+
+__all__ = [
+    "CallableReference",
+    "PaperReference",
+    "Reference",
+    "ReferenceSample",
+    "SampledReference",
+]

@@ -1,0 +1,567 @@
+"""The fixed-step closed loop, and its log and result.
+
+One run goes, every integration step h (default 1e-5 s, the paper's):
+
+    reference → controller (nominal model) → drive → motor → true plant (ABA) → state → ...
+
+The controller runs every control period Tc = N·h (default N = 1) and its command is held
+in between (zero-order hold). The plant is advanced by semi-implicit Euler (default) or
+RK4 (see :mod:`smcvel_pin.plant`). The run starts at rest unless told otherwise.
+
+Metrics (:mod:`smcvel_pin.metrics`) are accumulated from every step; the log keeps rows
+at ``log_rate`` (default 1 kHz), so a 4 s trip at 100 kHz stays small. A run that
+diverges (a non-finite state, a speed beyond ``max_speed``) stops with
+:class:`~smcvel_pin.exceptions.SimulationDivergedError`, which says when and at which
+joint and carries the result recorded up to there.
+
+Speed: the loop works on Python floats (see :mod:`smcvel_pin.plant`); per-step records
+go into flat lists that are turned into arrays, checked and folded into the metrics once
+per chunk of steps.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import time
+from collections.abc import Callable
+from dataclasses import asdict, dataclass, field
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from . import _validation as val
+from ._io import atomic_open
+from .controllers.base import Controller, KernelController
+from .exceptions import DimensionError, LogFormatError, SimulationDivergedError
+from .metrics import MetricAccumulator, Metrics
+from .plant import INTEGRATORS, Plant
+from .references import Reference, ReferenceSample
+
+#: Per-joint arrays of a :class:`SimulationLog`, in file order.
+LOG_FIELDS = (
+    "q",
+    "v",
+    "q_ref",
+    "v_ref",
+    "error",
+    "command",
+    "voltage",
+    "current",
+    "torque",
+)
+
+
+def _multiple(value: float, step: float, name: str) -> int:
+    """value / step as an integer, or a clear error."""
+    ratio = value / step
+    k = round(ratio)
+    if k < 1 or abs(ratio - k) > 1e-6 * max(1.0, ratio):
+        raise val.InvalidInputError(
+            f"{name} = {value:g} s is not allowed: it must be a whole multiple of the "
+            f"step h = {step:g} s"
+        )
+    return int(k)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How to run the closed loop.
+
+    Attributes:
+        step: integration step h in [s] (> 0).
+        duration: trip time T in [s], a multiple of h.
+        controller_period: control period Tc in [s], a multiple of h; None means h.
+        integrator: "euler" (semi-implicit) or "rk4".
+        log_rate: rows per second in the log [Hz]; 1/log_rate must be a multiple of h.
+        max_speed: a joint speed beyond this [rad/s] counts as divergence.
+    """
+
+    step: float = 1e-5
+    duration: float = 4.0
+    controller_period: float | None = None
+    integrator: str = "euler"
+    log_rate: float = 1000.0
+    max_speed: float = 1e4
+
+    def __post_init__(self) -> None:
+        h = val.scalar(self.step, "step", minimum=0.0, strict=True, unit="s")
+        object.__setattr__(self, "step", h)
+        T = val.scalar(self.duration, "duration", minimum=0.0, strict=True, unit="s")
+        object.__setattr__(self, "duration", T)
+        _multiple(T, h, "duration")
+        if self.controller_period is not None:
+            tc = val.scalar(self.controller_period, "controller_period", minimum=0.0, strict=True)
+            object.__setattr__(self, "controller_period", tc)
+            _multiple(tc, h, "controller_period")
+        val.choice(self.integrator, "integrator", INTEGRATORS)
+        rate = val.scalar(self.log_rate, "log_rate", minimum=0.0, strict=True, unit="Hz")
+        object.__setattr__(self, "log_rate", rate)
+        if 1.0 / rate < h * (1 - 1e-9):
+            raise val.InvalidInputError(
+                f"log_rate = {rate:g} Hz is not allowed: at most 1/h = {1.0 / h:g} Hz"
+            )
+        _multiple(1.0 / rate, h, "the log period 1/log_rate")
+        ms = val.scalar(self.max_speed, "max_speed", minimum=0.0, strict=True, unit="rad/s")
+        object.__setattr__(self, "max_speed", ms)
+
+    @property
+    def n_steps(self) -> int:
+        """Integration steps in the trip, K = T / h."""
+        return _multiple(self.duration, self.step, "duration")
+
+    @property
+    def control_every(self) -> int:
+        """N = Tc / h."""
+        if self.controller_period is None:
+            return 1
+        return _multiple(self.controller_period, self.step, "controller_period")
+
+    @property
+    def log_every(self) -> int:
+        """D = (1 / log_rate) / h."""
+        return _multiple(1.0 / self.log_rate, self.step, "the log period 1/log_rate")
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["controller_period"] = self.control_every * self.step
+        return d
+
+
+@dataclass
+class SimulationLog:
+    """Decimated record of a run: arrays of shape (K,) for ``t``, (K, n) for the rest.
+
+    Attributes:
+        t: time [s].
+        q, v: joint positions [rad] and velocities [rad/s].
+        q_ref: the reference motion q(0) + ψ_d [rad]; v_ref: q̇_d [rad/s].
+        error: q̃̇ = q̇_d − q̇ [rad/s].
+        command: the controller's output, held [N·m or V].
+        voltage: armature voltage [V]; current: armature current [A];
+        torque: joint torque from the motors (or the ideal drive) [N·m].
+        signals: the controller's internal signals by name, (K, n) each.
+        joint_names, robot_name: what the columns are.
+        metadata: settings and descriptions (JSON-friendly).
+    """
+
+    t: np.ndarray
+    q: np.ndarray
+    v: np.ndarray
+    q_ref: np.ndarray
+    v_ref: np.ndarray
+    error: np.ndarray
+    command: np.ndarray
+    voltage: np.ndarray
+    current: np.ndarray
+    torque: np.ndarray
+    signals: dict[str, np.ndarray] = field(default_factory=dict)
+    joint_names: tuple[str, ...] = ()
+    robot_name: str = ""
+    metadata: dict[str, Any] = field(default_factory=dict)
+
+    def __len__(self) -> int:
+        return int(self.t.shape[0])
+
+    @property
+    def nv(self) -> int:
+        return int(self.q.shape[1])
+
+    # ------------------------------------------------------------------ files
+    def save(self, path: str | Path) -> Path:
+        """Write to ``.npz`` or ``.csv`` (by suffix), atomically."""
+        path = Path(path)
+        if path.suffix == ".npz":
+            return self.save_npz(path)
+        if path.suffix == ".csv":
+            return self.save_csv(path)
+        raise val.InvalidInputError(f"log file {str(path)!r}: use a .npz or .csv suffix")
+
+    def save_npz(self, path: str | Path) -> Path:
+        """Compressed NumPy archive with every array and the metadata (JSON)."""
+        arrays: dict[str, Any] = {"t": self.t}
+        arrays.update({name: getattr(self, name) for name in LOG_FIELDS})
+        arrays.update({f"signal__{k}": v for k, v in self.signals.items()})
+        header = {
+            "format": "smcvel-pin log 1",
+            "joint_names": list(self.joint_names),
+            "robot_name": self.robot_name,
+            "metadata": self.metadata,
+        }
+        arrays["header"] = np.array(json.dumps(header))
+        with atomic_open(path, "wb") as f:
+            np.savez_compressed(f, **arrays)
+        return Path(path)
+
+    def columns(self) -> list[str]:
+        """CSV column names: ``t``, then ``<field>[<joint>]`` per joint."""
+        names = list(self.joint_names) or [str(j) for j in range(self.nv)]
+        cols = ["t"]
+        for f in (*LOG_FIELDS, *(f"signal__{k}" for k in self.signals)):
+            cols.extend(f"{f}[{j}]" for j in names)
+        return cols
+
+    def save_csv(self, path: str | Path) -> Path:
+        """One row per logged instant; the first line (``# {...}``) holds the metadata."""
+        data = [self.t[:, None]]
+        data.extend(getattr(self, f) for f in LOG_FIELDS)
+        data.extend(self.signals.values())
+        table = np.hstack(data)
+        header = {
+            "format": "smcvel-pin log 1",
+            "joint_names": list(self.joint_names),
+            "robot_name": self.robot_name,
+            "metadata": self.metadata,
+        }
+
+        def write(f: Any) -> None:
+            f.write("# " + json.dumps(header) + "\n")
+            f.write(",".join(self.columns()) + "\n")
+            np.savetxt(f, table, delimiter=",", fmt="%.17g")
+
+        with atomic_open(path, "w") as f:
+            write(f)
+        return Path(path)
+
+    @classmethod
+    def load(cls, path: str | Path) -> SimulationLog:
+        """Read a log written by :meth:`save` (``.npz`` or ``.csv``)."""
+        path = Path(path)
+        if not path.is_file():
+            raise LogFormatError(f"log file {str(path)!r} does not exist")
+        try:
+            if path.suffix == ".npz":
+                return cls._load_npz(path)
+            if path.suffix == ".csv":
+                return cls._load_csv(path)
+        except (KeyError, ValueError, json.JSONDecodeError, OSError) as exc:
+            raise LogFormatError(f"log file {str(path)!r} could not be read: {exc}") from exc
+        raise LogFormatError(f"log file {str(path)!r}: expected a .npz or .csv suffix")
+
+    @classmethod
+    def _load_npz(cls, path: Path) -> SimulationLog:
+        with np.load(path, allow_pickle=False) as z:
+            header = json.loads(str(z["header"]))
+            signals = {k[len("signal__") :]: z[k] for k in z.files if k.startswith("signal__")}
+            return cls(
+                t=z["t"],
+                **{f: z[f] for f in LOG_FIELDS},
+                signals=signals,
+                joint_names=tuple(header["joint_names"]),
+                robot_name=header["robot_name"],
+                metadata=header["metadata"],
+            )
+
+    @classmethod
+    def _load_csv(cls, path: Path) -> SimulationLog:
+        with open(path, encoding="utf-8") as f:
+            first = f.readline()
+            if not first.startswith("# "):
+                raise ValueError("missing the '# {...}' header line")
+            header = json.loads(first[2:])
+            cols = f.readline().strip().split(",")
+            table = np.loadtxt(f, delimiter=",", ndmin=2)
+        n = len(header["joint_names"])
+        if table.shape[1] != len(cols) or (len(cols) - 1) % n:
+            raise ValueError(f"{table.shape[1]} columns for {len(cols)} names")
+        groups = [cols[1 + k * n].split("[", 1)[0] for k in range((len(cols) - 1) // n)]
+        arrays = {g: table[:, 1 + k * n : 1 + (k + 1) * n] for k, g in enumerate(groups)}
+        signals = {g[len("signal__") :]: a for g, a in arrays.items() if g.startswith("signal__")}
+        return cls(
+            t=table[:, 0],
+            **{f: arrays[f] for f in LOG_FIELDS},
+            signals=signals,
+            joint_names=tuple(header["joint_names"]),
+            robot_name=header["robot_name"],
+            metadata=header["metadata"],
+        )
+
+
+@dataclass
+class SimulationResult:
+    """What a run gives back.
+
+    Attributes:
+        log: the decimated log.
+        metrics: figures accumulated at every step.
+        settings: the settings used.
+        wall_time: seconds of computer time the loop took.
+        completed: False when the run stopped early (divergence).
+    """
+
+    log: SimulationLog
+    metrics: Metrics
+    settings: SimulationSettings
+    wall_time: float
+    completed: bool = True
+
+    @property
+    def real_time_factor(self) -> float:
+        """Simulated seconds per second of computer time."""
+        return self.metrics.duration / self.wall_time if self.wall_time > 0 else math.inf
+
+
+ProgressCallback = Callable[[float], None]
+
+
+def _kernel_of(controller: Controller, n: int) -> Callable[..., list[float]]:
+    """The per-step function the loop calls: the fast kernel, or a numpy adapter."""
+    if isinstance(controller, KernelController):
+        return controller._kernel
+    name = type(controller).__name__
+
+    def adapter(
+        t: float,
+        q: list[float],
+        v: list[float],
+        qa: np.ndarray,
+        va: np.ndarray,
+        vd: list[float],
+        ad: list[float],
+        psid: list[float],
+    ) -> list[float]:
+        ref = ReferenceSample(np.array(vd), np.array(ad), np.array(psid))
+        out = np.asarray(controller.compute(t, np.array(q), np.array(v), ref), dtype=np.float64)
+        if out.shape != (n,):
+            raise DimensionError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
+        result: list[float] = out.tolist()
+        return result
+
+    return adapter
+
+
+def simulate(
+    plant: Plant,
+    controller: Controller,
+    reference: Reference,
+    settings: SimulationSettings | None = None,
+    *,
+    q0: Any = None,
+    v0: Any = None,
+    progress: ProgressCallback | None = None,
+    chunk: int = 4096,
+) -> SimulationResult:
+    """Run the closed loop from t = 0 and return its log and metrics.
+
+    Args:
+        plant: the true plant (its state is reset to (q0, v0) and zero current).
+        controller: any :class:`~smcvel_pin.controllers.Controller`.
+        reference: the velocity reference (its nv must match).
+        settings: step, duration, controller period, integrator, log rate.
+        q0, v0: initial state [rad], [rad/s]; default: zeros (at rest, q = 0).
+        progress: called with the fraction done, about once per chunk.
+        chunk: steps per chunk (records are checked and folded into metrics per chunk).
+
+    Raises:
+        SimulationDivergedError: a state went non-finite or a speed exceeded
+            ``settings.max_speed``; ``error.result`` holds what was recorded until then.
+    """
+    settings = settings if settings is not None else SimulationSettings()
+    n = plant.n
+    for what, size in (("controller", controller.nv), ("reference", reference.nv)):
+        if size != n:
+            raise DimensionError(f"the {what} has nv = {size}, the plant has nv = {n}")
+    h = settings.step
+    K, N, D = settings.n_steps, settings.control_every, settings.log_every
+    chunk = max(1, int(chunk))
+    q_init = val.vector(np.zeros(n) if q0 is None else q0, n, "q0", f"the plant has nv = {n}")
+    v_init = val.vector(np.zeros(n) if v0 is None else v0, n, "v0", f"the plant has nv = {n}")
+    plant.reset(q_init, v_init)
+    plant.configure(h, settings.integrator)
+    controller.reset(0.0, q_init, v_init, N * h)
+    kernel = _kernel_of(controller, n)
+    step = plant.step
+    V_now, i_now, tau_now = plant.voltage, plant.mean_current, plant.torque
+
+    acc = MetricAccumulator(n, h)
+    rows: list[tuple[Any, ...]] = []  # log rows
+    row_ref: list[np.ndarray] = []  # (m, 3, n) reference rows of the logged instants
+    q, v = plant.q, plant.v
+    u: list[float] = [0.0] * n
+    psi_last: np.ndarray | None = None
+    wall0 = time.perf_counter()
+    ref0 = reference.table(np.zeros(1))
+    acc.add_errors(ref0[:, 0] - np.array([v]))
+    max_speed = settings.max_speed
+
+    def finish(k_done: int, completed: bool) -> SimulationResult:
+        log = _build_log(rows, row_ref, plant, controller, settings, q_init)
+        return SimulationResult(log, acc.result(), settings, time.perf_counter() - wall0, completed)
+
+    k0 = 0
+    while k0 < K:
+        k1 = min(K, k0 + chunk)
+        B = k1 - k0
+        tab = reference.table(np.arange(k0, k1 + 1) * h, psi0=psi_last)
+        psi_last = tab[-1, 2]
+        first_ctrl = -(-k0 // N) * N
+        ctrl_idx = np.arange(first_ctrl - k0, B, N)
+        vd_rows = tab[ctrl_idx, 0].tolist()
+        ad_rows = tab[ctrl_idx, 1].tolist()
+        ps_rows = tab[ctrl_idx, 2].tolist()
+        first_log = -(-k0 // D) * D
+        row_ref.append(tab[np.arange(first_log - k0, B, D)])
+        next_ctrl, next_log, ci = first_ctrl, first_log, 0
+        rec_v: list[float] = []
+        rec_V: list[float] = []
+        rec_i: list[float] = []
+        rec_u: list[float] = []
+        for k in range(k0, k1):
+            if k == next_ctrl:
+                u = kernel(k * h, q, v, plant.qa, plant.va, vd_rows[ci], ad_rows[ci], ps_rows[ci])
+                ci += 1
+                next_ctrl += N
+                rec_u.extend(u)
+            if k == next_log:
+                i_before = plant.i[:]
+                step(u)
+                rows.append((k * h, q, v, i_before, u, V_now[:], tau_now[:], controller.signals()))
+                next_log += D
+            else:
+                step(u)
+            q, v = plant.q, plant.v
+            rec_v.extend(v)
+            rec_V.extend(V_now)
+            rec_i.extend(i_now)
+        # ---- fold the chunk into the metrics, after checking it
+        vs = np.fromiter(rec_v, np.float64, B * n).reshape(B, n)
+        Vs = np.fromiter(rec_V, np.float64, B * n).reshape(B, n)
+        cs = np.fromiter(rec_i, np.float64, B * n).reshape(B, n)
+        us = np.fromiter(rec_u, np.float64, len(rec_u)).reshape(-1, n)
+        bad = _first_bad(vs, cs, Vs, us, ctrl_idx, max_speed)
+        if bad is not None:
+            kb, j, quantity, value = bad
+            m = kb  # steps of this chunk that were fine
+            acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
+            acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
+            acc.add_steps(Vs[:m], cs[:m])
+            t_bad = (k0 + kb + 1) * h
+            keep = [r for r in rows if r[0] < t_bad - 0.5 * h]
+            rows[:] = keep
+            result = finish(k0 + m, completed=False)
+            joint_name = plant.robot.joint_names[j]
+            raise SimulationDivergedError(
+                f"the simulation diverged at t = {t_bad:.6g} s: {quantity} of joint {j} "
+                f"({joint_name}) is {value:.6g}"
+                + (f" (limit {max_speed:g} rad/s)" if quantity == "velocity" else "")
+                + f"; {len(result.log)} log rows up to there are in error.result",
+                time=t_bad,
+                joint=j,
+                joint_name=joint_name,
+                quantity=quantity,
+                value=value,
+                result=result,
+            )
+        acc.add_errors(tab[1:, 0] - vs)
+        acc.add_commands(us)
+        acc.add_steps(Vs, cs)
+        k0 = k1
+        if progress is not None:
+            progress(k0 / K)
+    # final row at t = T
+    if K % D == 0:
+        tabK = reference.table(np.array([K * h]), psi0=psi_last)
+        if K % N == 0:
+            u = kernel(K * h, q, v, plant.qa, plant.va, *(tabK[0, r].tolist() for r in range(3)))
+        V_end, tau_end = plant.outputs(u)
+        rows.append((K * h, q, v, plant.i[:], u, V_end, tau_end, controller.signals()))
+        row_ref.append(tabK)
+    return finish(K, completed=True)
+
+
+def _first_bad(
+    vs: np.ndarray,
+    cs: np.ndarray,
+    Vs: np.ndarray,
+    us: np.ndarray,
+    ctrl_idx: np.ndarray,
+    max_speed: float,
+) -> tuple[int, int, str, float] | None:
+    """(step in chunk, joint, quantity, value) of the first bad record, or None."""
+    ok_v = np.abs(vs) <= max_speed  # False for NaN too
+    ok_c = np.isfinite(cs) & np.isfinite(Vs)
+    ok_u = np.isfinite(us)
+    if ok_v.all() and ok_c.all() and ok_u.all():
+        return None
+    candidates = []
+    for name, ok, rows_at in (
+        ("velocity", ok_v, None),
+        ("current", ok_c, None),
+        ("command", ok_u, ctrl_idx),
+    ):
+        if not ok.all():
+            r, j = np.argwhere(~ok)[0]
+            step = int(rows_at[r]) if rows_at is not None else int(r)
+            arr = {"velocity": vs, "current": cs, "command": us}[name]
+            candidates.append((step, int(j), name, float(arr[r, j])))
+    return min(candidates, key=lambda c: c[0])
+
+
+def _build_log(
+    rows: list[tuple[Any, ...]],
+    row_ref: list[np.ndarray],
+    plant: Plant,
+    controller: Controller,
+    settings: SimulationSettings,
+    q0: np.ndarray,
+) -> SimulationLog:
+    n = plant.n
+    m = len(rows)
+    refs = np.concatenate(row_ref, axis=0)[:m] if row_ref else np.zeros((0, 3, n))
+
+    def col(k: int) -> np.ndarray:
+        return np.array([r[k] for r in rows], dtype=np.float64).reshape(m, n)
+
+    t = np.array([r[0] for r in rows], dtype=np.float64)
+    v = col(2)
+    names: list[str] = []
+    for r in rows:
+        for key in r[7]:
+            if key not in names:
+                names.append(key)
+    nan = np.full(n, np.nan)
+
+    def per_joint(x: Any) -> np.ndarray:
+        arr = np.asarray(x, dtype=np.float64).reshape(-1)
+        return arr if arr.shape == (n,) else nan
+
+    # only per-joint signals (n values) are logged; others are left out
+    signals = {
+        k: np.array([per_joint(r[7].get(k, nan)) for r in rows]).reshape(m, n) for k in names
+    }
+    signals = {k: a for k, a in signals.items() if not np.all(np.isnan(a))}
+    return SimulationLog(
+        t=t,
+        q=col(1),
+        v=v,
+        q_ref=q0[None, :] + refs[:, 2],
+        v_ref=refs[:, 0],
+        error=refs[:, 0] - v,
+        command=col(4),
+        voltage=col(5),
+        current=col(3),
+        torque=col(6),
+        signals=signals,
+        joint_names=plant.robot.joint_names,
+        robot_name=plant.robot.name,
+        metadata={
+            "settings": settings.as_dict(),
+            "controller": controller.describe(),
+            "drive": plant.drive.kind,
+            "voltage_limit": plant.drive.voltage_limit,
+            "motor": plant.motor_parameters.as_dict() if plant.drive.uses_motor else None,
+            "perturbation": _perturbation_dict(plant),
+        },
+    )
+
+
+def _perturbation_dict(plant: Plant) -> dict[str, Any] | None:
+    p = plant.robot.perturbation
+    if p is None:
+        return None
+    return {
+        "inertia_scale": list(p.inertia_scale),
+        "payload": p.payload,
+        "armature": None if p.armature is None else list(p.armature),
+    }
