@@ -431,12 +431,11 @@ def simulate(
         us = np.fromiter(rec_u, np.float64, len(rec_u)).reshape(-1, n)
         bad = _first_bad(vs, cs, Vs, us, ctrl_idx, max_speed)
         if bad is not None:
-            kb, j, quantity, value = bad
-            m = kb  # steps of this chunk that were fine
+            m, instant, j, quantity, value = bad  # m: steps of this chunk that were fine
             acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
             acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
             acc.add_steps(Vs[:m], cs[:m])
-            t_bad = (k0 + kb + 1) * h
+            t_bad = (k0 + instant) * h
             keep = [r for r in rows if r[0] < t_bad - 0.5 * h]
             rows[:] = keep
             result = finish(k0 + m, completed=False)
@@ -477,25 +476,29 @@ def _first_bad(
     us: np.ndarray,
     ctrl_idx: np.ndarray,
     max_speed: float,
-) -> tuple[int, int, str, float] | None:
-    """(step in chunk, joint, quantity, value) of the first bad record, or None."""
+) -> tuple[int, int, int, str, float] | None:
+    """The first bad record of a chunk, or None.
+
+    Returns (good steps m, offset of the bad instant in steps, joint, quantity, value). A bad
+    command is reported at the instant it was issued; a bad state after the step that made it.
+    """
     ok_v = np.abs(vs) <= max_speed  # False for NaN too
     ok_c = np.isfinite(cs) & np.isfinite(Vs)
     ok_u = np.isfinite(us)
     if ok_v.all() and ok_c.all() and ok_u.all():
         return None
-    candidates = []
-    for name, ok, rows_at in (
-        ("velocity", ok_v, None),
-        ("current", ok_c, None),
-        ("command", ok_u, ctrl_idx),
-    ):
+    found = []  # (instant, priority, m, joint, quantity, value)
+    if not ok_u.all():
+        r, j = np.argwhere(~ok_u)[0]
+        c = int(ctrl_idx[r])
+        found.append((c, 0, c, int(j), "command", float(us[r, j])))
+    for prio, (name, ok, arr) in enumerate((("current", ok_c, cs), ("velocity", ok_v, vs)), 1):
         if not ok.all():
             r, j = np.argwhere(~ok)[0]
-            step = int(rows_at[r]) if rows_at is not None else int(r)
-            arr = {"velocity": vs, "current": cs, "command": us}[name]
-            candidates.append((step, int(j), name, float(arr[r, j])))
-    return min(candidates, key=lambda c: c[0])
+            value = float(arr[r, j]) if name == "velocity" or np.isfinite(cs[r, j]) else float(cs[r, j])
+            found.append((int(r) + 1, prio, int(r), int(j), name, value))
+    instant, _, m, j, name, value = min(found)
+    return m, instant, j, name, value
 
 
 def _build_log(

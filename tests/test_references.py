@@ -1,0 +1,136 @@
+"""References: the paper's profile, its derivative and integral; user references."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+from scipy.integrate import quad
+
+from smcvel_pin.exceptions import DimensionError, InvalidInputError
+from smcvel_pin.references import CallableReference, PaperReference, SampledReference
+
+
+def printed_profile(t: float) -> np.ndarray:
+    """Sec. VIII-A, typed in independently of the library."""
+    e = np.exp(-2 * t**3)
+    return np.array(
+        [
+            4.7124 * t**2 * e + 4.2 * t**2 * e * np.sin(6 * t) + 4.2 * (1 - e) * np.cos(6 * t),
+            6.2832 * t**2 * e + 7.089 * t**2 * e * np.sin(3 * t) + 3.5448 * (1 - e) * np.cos(3 * t),
+            7.88 * t**2 * e + 9.88 * t**2 * e * np.sin(1.5 * t) + 2.75 * (1 - e) * np.cos(1.5 * t),
+        ]
+    )
+
+
+def test_paper_profile_values_start_at_rest() -> None:
+    ref = PaperReference()
+    ts = np.array([0.0, 0.1, 0.5, 1.0, 2.5, 4.0])
+    np.testing.assert_allclose(ref.velocity(ts), [printed_profile(t) for t in ts], atol=1e-14)
+    np.testing.assert_array_equal(ref.velocity([0.0])[0], np.zeros(3))
+    np.testing.assert_array_equal(ref.acceleration([0.0])[0], np.zeros(3))
+
+
+def test_paper_acceleration_matches_finite_differences() -> None:
+    ref = PaperReference()
+    ts = np.linspace(0.0, 4.0, 97)
+    eps = 1e-5
+    fd = (ref.velocity(ts + eps) - ref.velocity(ts - eps)) / (2 * eps)
+    np.testing.assert_allclose(ref.acceleration(ts), fd, rtol=1e-8, atol=1e-7)
+    va, aa = ref.velocity_and_acceleration(ts)
+    np.testing.assert_allclose(va, ref.velocity(ts), rtol=1e-14, atol=1e-15)
+    np.testing.assert_allclose(aa, ref.acceleration(ts), rtol=1e-14, atol=1e-15)
+
+
+def test_paper_integral_matches_adaptive_quadrature() -> None:
+    ref = PaperReference()
+    ts = np.array([0.3, 1.0, 2.2, 4.0])
+    psi = ref.integral(ts)
+    for k, t in enumerate(ts):
+        for j in range(3):
+            exact, _ = quad(lambda s: printed_profile(s)[j], 0.0, t, epsabs=1e-13, epsrel=1e-13, limit=200)
+            assert psi[k, j] == pytest.approx(exact, abs=1e-12)
+    # the A-term alone integrates in closed form: A (1 - exp(-2 t^3)) / 6
+    assert PaperReference.A[0] / 6 == pytest.approx(np.pi / 4, rel=1e-5)
+
+
+def test_table_is_consistent_and_can_be_built_in_pieces() -> None:
+    ref = PaperReference()
+    t = np.arange(0, 20001) * 1e-4  # 2 s
+    whole = ref.table(t)
+    np.testing.assert_allclose(whole[:, 2][::2500], ref.integral(t[::2500]), atol=1e-12)
+    first = ref.table(t[:7001])
+    second = ref.table(t[7000:], psi0=first[-1, 2])
+    np.testing.assert_allclose(np.concatenate([first, second[1:]]), whole, atol=1e-13)
+    with pytest.raises(InvalidInputError, match="strictly increasing"):
+        ref.table(t[::-1])
+
+
+def test_integral_accepts_any_order_and_long_steps() -> None:
+    ref = PaperReference()
+    t = np.array([3.0, 0.5, 2.0])
+    np.testing.assert_allclose(ref.integral(t), ref.integral(np.sort(t))[[2, 0, 1]], atol=1e-14)
+    coarse = ref.table(np.array([0.0, 1.0, 4.0]))  # steps longer than max_quadrature_step
+    np.testing.assert_allclose(coarse[:, 2], ref.integral([0.0, 1.0, 4.0]), atol=1e-12)
+
+
+def sinusoid(t):  # type: ignore[no-untyped-def]
+    t = np.asarray(t, dtype=float)
+    return np.stack([np.sin(2 * t), 0.5 * np.cos(t)], axis=-1)
+
+
+def test_callable_reference_scalar_and_vectorized_agree() -> None:
+    vec = CallableReference(sinusoid, 2, vectorized=True)
+    sca = CallableReference(lambda t: sinusoid(t), 2)
+    t = np.linspace(0, 3, 31)
+    np.testing.assert_allclose(vec.velocity(t), sca.velocity(t))
+    # finite-difference acceleration, and the quadrature integral, against closed forms
+    acc = np.stack([2 * np.cos(2 * t), -0.5 * np.sin(t)], axis=-1)
+    np.testing.assert_allclose(vec.acceleration(t), acc, atol=1e-8)
+    integral = np.stack([(1 - np.cos(2 * t)) / 2, 0.5 * np.sin(t)], axis=-1)
+    np.testing.assert_allclose(vec.integral(t), integral, atol=1e-13)
+    np.testing.assert_allclose(vec.table(t)[:, 2], integral, atol=1e-12)
+
+
+def test_callable_reference_with_given_derivatives() -> None:
+    ref = CallableReference(
+        sinusoid,
+        2,
+        vectorized=True,
+        acceleration=lambda t: np.stack([2 * np.cos(2 * t), -0.5 * np.sin(t)], axis=-1),
+        integral=lambda t: np.stack([(1 - np.cos(2 * t)) / 2, 0.5 * np.sin(t)], axis=-1),
+    )
+    s = ref.sample(1.0)
+    np.testing.assert_allclose(s.acceleration, [2 * np.cos(2.0), -0.5 * np.sin(1.0)])
+    np.testing.assert_allclose(s.integral, [(1 - np.cos(2.0)) / 2, 0.5 * np.sin(1.0)])
+
+
+def test_sampled_reference_reproduces_a_cubic_exactly() -> None:
+    t = np.linspace(0.0, 2.0, 41)
+    f = lambda x: np.stack([x**3 - x, 2 * x**2], axis=-1)  # noqa: E731
+    ref = SampledReference(t, f(t))
+    x = np.linspace(0.0, 2.0, 17)
+    np.testing.assert_allclose(ref.velocity(x), f(x), atol=1e-12)
+    np.testing.assert_allclose(ref.acceleration(x), np.stack([3 * x**2 - 1, 4 * x], -1), atol=1e-10)
+    np.testing.assert_allclose(ref.integral(x), np.stack([x**4 / 4 - x**2 / 2, 2 * x**3 / 3], -1), atol=1e-12)
+
+
+def test_sampled_reference_holds_its_first_value_before_t0() -> None:
+    ref = SampledReference([1.0, 2.0, 3.0], [2.0, 2.0, 2.0])
+    np.testing.assert_allclose(ref.velocity([0.0, 0.5])[:, 0], [2.0, 2.0])
+    np.testing.assert_allclose(ref.acceleration([0.5])[:, 0], [0.0])
+    np.testing.assert_allclose(ref.integral([0.5, 1.0, 3.0])[:, 0], [1.0, 2.0, 6.0], atol=1e-13)
+
+
+def test_bad_references() -> None:
+    with pytest.raises(DimensionError, match=r"velocity has shape \(3, 2\), expected \(4, nv\)"):
+        SampledReference([0, 1, 2, 3], np.zeros((3, 2)))
+    with pytest.raises(InvalidInputError, match="strictly increasing"):
+        SampledReference([0, 2, 1], np.zeros(3))
+    with pytest.raises(InvalidInputError, match="must be finite"):
+        SampledReference([0, 1, 2], [0.0, np.nan, 1.0])
+    with pytest.raises(InvalidInputError, match="velocity must be callable"):
+        CallableReference(3.0, 2)  # type: ignore[arg-type]
+    with pytest.raises(DimensionError, match=r"velocity\(t\) returned 2 values, the reference has nv = 3"):
+        CallableReference(sinusoid, 3, vectorized=True).velocity([0.0])
+    with pytest.raises(InvalidInputError, match="nv = 0 is not allowed"):
+        CallableReference(sinusoid, 0)
