@@ -30,6 +30,7 @@ import pinocchio as pin
 
 from . import _validation as val
 from .actuators import Drive, MotorArrays, MotorParameters, decay_factors
+from .exceptions import SmcvelError
 from .robot import RobotModel
 
 #: Integrators of :class:`Plant`.
@@ -49,8 +50,8 @@ class Plant:
         q, v: joint positions [rad] and velocities [rad/s] (lists; replaced, not mutated,
             by each step, so earlier references stay valid snapshots).
         i: armature currents [A] (list, updated in place; zeros for the ideal drive).
-        voltage: V applied over the last step [V]; mean_current: ī over it [A];
-        torque: joint torque applied over it [N·m] (lists, updated in place).
+        voltage: V applied over the last step [V]; mean_current: ī over it [A] (lists,
+            updated in place); torque: joint torque applied over it [N·m] (a copy).
     """
 
     def __init__(
@@ -95,7 +96,8 @@ class Plant:
         self._mv = memoryview(self.va)
         self.voltage = [0.0] * n
         self.mean_current = [0.0] * n
-        self.torque = [0.0] * n
+        self._tau_a = np.zeros(n)  # joint torque over the last step, also ABA's input
+        self._mt = memoryview(self._tau_a)
 
     def configure(self, step: float, integrator: str = "euler") -> None:
         """Fix the integration step h [s] and the integrator before stepping."""
@@ -103,8 +105,6 @@ class Plant:
         self.integrator = val.choice(integrator, "integrator", INTEGRATORS)
         h = self.h
         n = self.n
-        self._tau_a = np.zeros(n)
-        self._mt = memoryview(self._tau_a)
         self._qs = np.zeros(n)
         self._vs = np.zeros(n)
         if self.motor is not None:
@@ -129,6 +129,9 @@ class Plant:
                 for j in range(n)
             ]
             self._limit = float("inf") if lim is None else float(lim)
+            self._clip = lim is not None
+            # the Euler step's per-joint constants: a_u, b_v, Kb, 1/R, Km, B, decay, mean
+            self._euler_joint = [(p[0], p[1], p[2], p[3], p[5], p[6], p[7], p[9]) for p in self._joint]
         if self.integrator == "euler":
             self.step = self._euler_motor if self.motor is not None else self._euler_ideal
         else:
@@ -136,12 +139,18 @@ class Plant:
 
     def step(self, u: list[float]) -> None:  # replaced by configure()
         """Advance one step h with the command u held (call :meth:`configure` first)."""
-        raise val.SmcvelError("Plant.configure(step, integrator) must be called before step()")
+        raise SmcvelError("Plant.configure(step, integrator) must be called before step()")
+
+    @property
+    def torque(self) -> list[float]:
+        """Joint torque applied over the last step [N·m] (a copy)."""
+        out: list[float] = self._tau_a.tolist()
+        return out
 
     def outputs(self, u: list[float]) -> tuple[list[float], list[float]]:
         """(V, τ) the drive and motors apply at the current state for command u, no step."""
         if self.h is None:
-            raise val.SmcvelError("Plant.configure(step, integrator) must be called first")
+            raise SmcvelError("Plant.configure(step, integrator) must be called first")
         if self.motor is None:
             return [0.0] * self.n, [float(x) for x in u]
         V, _, tau = self._motor_stage(u, self.v, self.i)
@@ -170,34 +179,29 @@ class Plant:
         self.q, self.v = qn, vn
 
     def _euler_motor(self, u: list[float]) -> None:
-        lim = self._limit
+        lim, clip = self._limit, self._clip
         v, cur = self.v, self.i
-        V, im, tau, mt = self.voltage, self.mean_current, self.torque, self._mt
+        V, im, mt = self.voltage, self.mean_current, self._mt
         j = 0
-        for a_u, b_v, kb, inv_r, _inv_l, km, b, decay, _half, mean in self._joint:
+        for a_u, b_v, kb, inv_r, km, b, decay, mean in self._euler_joint:
             vj = v[j]
             Vj = a_u * u[j] + b_v * vj
-            if Vj > lim:
-                Vj = lim
-            elif Vj < -lim:
-                Vj = -lim
+            if clip:
+                Vj = lim if Vj > lim else (-lim if Vj < -lim else Vj)
             i_inf = (Vj - kb * vj) * inv_r
             d = cur[j] - i_inf
             cur[j] = i_inf + d * decay
             ij = i_inf + d * mean
             V[j] = Vj
             im[j] = ij
-            tj = km * ij - b * vj
-            tau[j] = tj
-            mt[j] = tj
+            mt[j] = km * ij - b * vj
             j += 1
         self._advance(pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist())
 
     def _euler_ideal(self, u: list[float]) -> None:
-        tau, mt = self.torque, self._mt
+        mt = self._mt
         j = 0
         for x in u:
-            tau[j] = x
             mt[j] = x
             j += 1
         self._advance(pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist())
@@ -261,7 +265,7 @@ class Plant:
         mean = [(w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)]
         self.voltage[:] = V1
         self.mean_current[:] = mean
-        self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
+        self._tau_a[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
         self.i[:] = cn
         self._set_state(qn, vn)
 
@@ -283,7 +287,7 @@ class Plant:
         h6 = h / 6.0
         qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
         vn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)]
-        self.torque[:] = u
+        self._tau_a[:] = u
         self._set_state(qn, vn)
 
     def _set_state(self, q: list[float], v: list[float]) -> None:

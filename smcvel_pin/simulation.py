@@ -21,6 +21,7 @@ per chunk of steps.
 
 from __future__ import annotations
 
+import gc
 import json
 import math
 import time
@@ -312,17 +313,11 @@ def _kernel_of(controller: Controller, n: int) -> Callable[..., list[float]]:
     name = type(controller).__name__
 
     def adapter(
-        t: float,
-        q: list[float],
-        v: list[float],
-        qa: np.ndarray,
-        va: np.ndarray,
-        vd: list[float],
-        ad: list[float],
-        psid: list[float],
+        t: float, q: list[float], v: list[float], qa: np.ndarray, va: np.ndarray, ref: list[float]
     ) -> list[float]:
-        ref = ReferenceSample(np.array(vd), np.array(ad), np.array(psid))
-        out = np.asarray(controller.compute(t, np.array(q), np.array(v), ref), dtype=np.float64)
+        r = np.array(ref)
+        sample = ReferenceSample(r[:n], r[n : 2 * n], r[2 * n :])
+        out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
         if out.shape != (n,):
             raise DimensionError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
         result: list[float] = out.tolist()
@@ -363,110 +358,193 @@ def simulate(
         if size != n:
             raise DimensionError(f"the {what} has nv = {size}, the plant has nv = {n}")
     h = settings.step
-    K, N, D = settings.n_steps, settings.control_every, settings.log_every
-    chunk = max(1, int(chunk))
+    K, N = settings.n_steps, settings.control_every
     q_init = val.vector(np.zeros(n) if q0 is None else q0, n, "q0", f"the plant has nv = {n}")
     v_init = val.vector(np.zeros(n) if v0 is None else v0, n, "v0", f"the plant has nv = {n}")
     plant.reset(q_init, v_init)
     plant.configure(h, settings.integrator)
     controller.reset(0.0, q_init, v_init, N * h)
-    kernel = _kernel_of(controller, n)
-    step = plant.step
-    V_now, i_now, tau_now = plant.voltage, plant.mean_current, plant.torque
+    run = _Run(plant, controller, reference, settings, q_init, chunk)
+    # The loop allocates many short-lived lists and makes no reference cycles: the cyclic
+    # garbage collector would only spend time scanning them (about 7 % of a 4 s trip).
+    gc_was_enabled = gc.isenabled()
+    gc.disable()
+    try:
+        k0 = 0
+        while k0 < K:
+            k1 = min(K, k0 + run.chunk)
+            run.chunk_steps(k0, k1)
+            k0 = k1
+            if progress is not None:
+                progress(k0 / K)
+        run.final_row()
+    finally:
+        if gc_was_enabled:
+            gc.enable()
+    return run.result(completed=True)
 
-    acc = MetricAccumulator(n, h)
-    rows: list[tuple[Any, ...]] = []  # log rows
-    row_ref: list[np.ndarray] = []  # (m, 3, n) reference rows of the logged instants
-    q, v = plant.q, plant.v
-    u: list[float] = [0.0] * n
-    psi_last: np.ndarray | None = None
-    wall0 = time.perf_counter()
-    ref0 = reference.table(np.zeros(1))
-    acc.add_errors(ref0[:, 0] - np.array([v]))
-    max_speed = settings.max_speed
 
-    def finish(k_done: int, completed: bool) -> SimulationResult:
-        log = _build_log(rows, row_ref, plant, controller, settings, q_init)
-        return SimulationResult(log, acc.result(), settings, time.perf_counter() - wall0, completed)
+class _Run:
+    """The state of one :func:`simulate` call, advanced chunk by chunk."""
 
-    k0 = 0
-    while k0 < K:
-        k1 = min(K, k0 + chunk)
+    def __init__(
+        self,
+        plant: Plant,
+        controller: Controller,
+        reference: Reference,
+        settings: SimulationSettings,
+        q_init: np.ndarray,
+        chunk: int,
+    ) -> None:
+        n = plant.n
+        self.plant, self.controller, self.reference = plant, controller, reference
+        self.settings, self.q_init, self.n = settings, q_init, n
+        self.chunk = max(1, int(chunk))
+        self.kernel = _kernel_of(controller, n)
+        self.acc = MetricAccumulator(n, settings.step)
+        self.rows: list[tuple[Any, ...]] = []  # log rows
+        self.row_ref: list[np.ndarray] = []  # (m, 3, n) reference rows of the logged instants
+        self.u: list[float] = [0.0] * n
+        self.psi_last: np.ndarray | None = None
+        self.wall0 = time.perf_counter()
+        self.acc.add_errors(reference.table(np.zeros(1))[:, 0] - np.array([plant.v]))
+        # what a log row keeps of the controller: a cheap snapshot of the built-in ones
+        # (their signals are computed for all rows at once at the end), else signals()
+        self.snapshot: Callable[[], Any] = (
+            controller._snapshot if isinstance(controller, KernelController) else controller.signals
+        )
+
+    def result(self, completed: bool) -> SimulationResult:
+        log = _build_log(
+            self.rows, self.row_ref, self.plant, self.controller, self.settings, self.q_init
+        )
+        wall = time.perf_counter() - self.wall0
+        return SimulationResult(log, self.acc.result(), self.settings, wall, completed)
+
+    def chunk_steps(self, k0: int, k1: int) -> None:
+        """Steps k0 .. k1-1: the hot loop, then checks and metrics for the chunk."""
+        plant, controller, kernel, n = self.plant, self.controller, self.kernel, self.n
+        h = self.settings.step
+        N, D = self.settings.control_every, self.settings.log_every
         B = k1 - k0
-        tab = reference.table(np.arange(k0, k1 + 1) * h, psi0=psi_last)
-        psi_last = tab[-1, 2]
+        tab = self.reference.table(np.arange(k0, k1 + 1) * h, psi0=self.psi_last)
+        self.psi_last = tab[-1, 2]
         first_ctrl = -(-k0 // N) * N
         ctrl_idx = np.arange(first_ctrl - k0, B, N)
-        vd_rows = tab[ctrl_idx, 0].tolist()
-        ad_rows = tab[ctrl_idx, 1].tolist()
-        ps_rows = tab[ctrl_idx, 2].tolist()
+        # one flat row [q̇_d, q̈_d, ψ_d] per control instant (fewer lists: cheaper)
+        ref_rows = (tab[:B] if N == 1 else tab[ctrl_idx]).reshape(-1, 3 * n).tolist()
         first_log = -(-k0 // D) * D
-        row_ref.append(tab[np.arange(first_log - k0, B, D)])
-        next_ctrl, next_log, ci = first_ctrl, first_log, 0
+        self.row_ref.append(tab[np.arange(first_log - k0, B, D)])
+        step, qa, va = plant.step, plant.qa, plant.va
+        V_now, i_now = plant.voltage, plant.mean_current
+        rows = self.rows
+        q, v, u = plant.q, plant.v, self.u
         rec_v: list[float] = []
         rec_V: list[float] = []
         rec_i: list[float] = []
         rec_u: list[float] = []
-        for k in range(k0, k1):
-            if k == next_ctrl:
-                u = kernel(k * h, q, v, plant.qa, plant.va, vd_rows[ci], ad_rows[ci], ps_rows[ci])
-                ci += 1
-                next_ctrl += N
+
+        snapshot = self.snapshot
+
+        def logged_step(k: int, q: list[float], v: list[float], u: list[float]) -> None:
+            i_before = plant.i[:]
+            step(u)
+            rows.append((k * h, q, v, i_before, u, V_now[:], plant.torque, snapshot()))
+
+        next_log = first_log
+        if N == 1:  # the common case, one controller call per step: no counter to test
+            for k, r in zip(range(k0, k1), ref_rows):
+                u = kernel(k * h, q, v, qa, va, r)
                 rec_u.extend(u)
-            if k == next_log:
-                i_before = plant.i[:]
-                step(u)
-                rows.append((k * h, q, v, i_before, u, V_now[:], tau_now[:], controller.signals()))
-                next_log += D
-            else:
-                step(u)
-            q, v = plant.q, plant.v
-            rec_v.extend(v)
-            rec_V.extend(V_now)
-            rec_i.extend(i_now)
-        # ---- fold the chunk into the metrics, after checking it
+                if k == next_log:
+                    logged_step(k, q, v, u)
+                    next_log += D
+                else:
+                    step(u)
+                q, v = plant.q, plant.v
+                rec_v.extend(v)
+                rec_V.extend(V_now)
+                rec_i.extend(i_now)
+        else:
+            next_ctrl, ci = first_ctrl, 0
+            for k in range(k0, k1):
+                if k == next_ctrl:
+                    u = kernel(k * h, q, v, qa, va, ref_rows[ci])
+                    ci += 1
+                    next_ctrl += N
+                    rec_u.extend(u)
+                if k == next_log:
+                    logged_step(k, q, v, u)
+                    next_log += D
+                else:
+                    step(u)
+                q, v = plant.q, plant.v
+                rec_v.extend(v)
+                rec_V.extend(V_now)
+                rec_i.extend(i_now)
+        self.u = u
+        # ---- check the chunk, then fold it into the metrics
         vs = np.fromiter(rec_v, np.float64, B * n).reshape(B, n)
         Vs = np.fromiter(rec_V, np.float64, B * n).reshape(B, n)
         cs = np.fromiter(rec_i, np.float64, B * n).reshape(B, n)
         us = np.fromiter(rec_u, np.float64, len(rec_u)).reshape(-1, n)
-        bad = _first_bad(vs, cs, Vs, us, ctrl_idx, max_speed)
+        bad = _first_bad(vs, cs, Vs, us, ctrl_idx, self.settings.max_speed)
         if bad is not None:
-            m, instant, j, quantity, value = bad  # m: steps of this chunk that were fine
-            acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
-            acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
-            acc.add_steps(Vs[:m], cs[:m])
-            t_bad = (k0 + instant) * h
-            keep = [r for r in rows if r[0] < t_bad - 0.5 * h]
-            rows[:] = keep
-            result = finish(k0 + m, completed=False)
-            joint_name = plant.robot.joint_names[j]
-            raise SimulationDivergedError(
-                f"the simulation diverged at t = {t_bad:.6g} s: {quantity} of joint {j} "
-                f"({joint_name}) is {value:.6g}"
-                + (f" (limit {max_speed:g} rad/s)" if quantity == "velocity" else "")
-                + f"; {len(result.log)} log rows up to there are in error.result",
-                time=t_bad,
-                joint=j,
-                joint_name=joint_name,
-                quantity=quantity,
-                value=value,
-                result=result,
-            )
-        acc.add_errors(tab[1:, 0] - vs)
-        acc.add_commands(us)
-        acc.add_steps(Vs, cs)
-        k0 = k1
-        if progress is not None:
-            progress(k0 / K)
-    # final row at t = T
-    if K % D == 0:
-        tabK = reference.table(np.array([K * h]), psi0=psi_last)
+            self.fail(k0, tab, vs, Vs, cs, us, ctrl_idx, bad)
+        self.acc.add_errors(tab[1:, 0] - vs)
+        self.acc.add_commands(us)
+        self.acc.add_steps(Vs, cs)
+
+    def fail(
+        self,
+        k0: int,
+        tab: np.ndarray,
+        vs: np.ndarray,
+        Vs: np.ndarray,
+        cs: np.ndarray,
+        us: np.ndarray,
+        ctrl_idx: np.ndarray,
+        bad: tuple[int, int, int, str, float],
+    ) -> None:
+        """Keep what was good in the chunk and raise SimulationDivergedError."""
+        m, instant, j, quantity, value = bad  # m: steps of this chunk that were fine
+        h, max_speed = self.settings.step, self.settings.max_speed
+        self.acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
+        self.acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
+        self.acc.add_steps(Vs[:m], cs[:m])
+        t_bad = (k0 + instant) * h
+        self.rows[:] = [r for r in self.rows if r[0] < t_bad - 0.5 * h]
+        result = self.result(completed=False)
+        joint_name = self.plant.robot.joint_names[j]
+        raise SimulationDivergedError(
+            f"the simulation diverged at t = {t_bad:.6g} s: {quantity} of joint {j} "
+            f"({joint_name}) is {value:.6g}"
+            + (f" (limit {max_speed:g} rad/s)" if quantity == "velocity" else "")
+            + f"; {len(result.log)} log rows up to there are in error.result",
+            time=t_bad,
+            joint=j,
+            joint_name=joint_name,
+            quantity=quantity,
+            value=value,
+            result=result,
+        )
+
+    def final_row(self) -> None:
+        """The log row at t = T, when T is a log instant (the command there is not applied)."""
+        s = self.settings
+        K, N, D, h = s.n_steps, s.control_every, s.log_every, s.step
+        if K % D:
+            return
+        plant = self.plant
+        tab = self.reference.table(np.array([K * h]), psi0=self.psi_last)
         if K % N == 0:
-            u = kernel(K * h, q, v, plant.qa, plant.va, *(tabK[0, r].tolist() for r in range(3)))
-        V_end, tau_end = plant.outputs(u)
-        rows.append((K * h, q, v, plant.i[:], u, V_end, tau_end, controller.signals()))
-        row_ref.append(tabK)
-    return finish(K, completed=True)
+            row = tab[0].reshape(-1).tolist()
+            self.u = self.kernel(K * h, plant.q, plant.v, plant.qa, plant.va, row)
+        V_end, tau_end = plant.outputs(self.u)
+        self.rows.append(
+            (K * h, plant.q, plant.v, plant.i[:], self.u, V_end, tau_end, self.snapshot())
+        )
+        self.row_ref.append(tab)
 
 
 def _first_bad(
@@ -495,7 +573,9 @@ def _first_bad(
     for prio, (name, ok, arr) in enumerate((("current", ok_c, cs), ("velocity", ok_v, vs)), 1):
         if not ok.all():
             r, j = np.argwhere(~ok)[0]
-            value = float(arr[r, j]) if name == "velocity" or np.isfinite(cs[r, j]) else float(cs[r, j])
+            value = (
+                float(arr[r, j]) if name == "velocity" or np.isfinite(cs[r, j]) else float(cs[r, j])
+            )
             found.append((int(r) + 1, prio, int(r), int(j), name, value))
     instant, _, m, j, name, value = min(found)
     return m, instant, j, name, value
@@ -518,22 +598,7 @@ def _build_log(
 
     t = np.array([r[0] for r in rows], dtype=np.float64)
     v = col(2)
-    names: list[str] = []
-    for r in rows:
-        for key in r[7]:
-            if key not in names:
-                names.append(key)
-    nan = np.full(n, np.nan)
-
-    def per_joint(x: Any) -> np.ndarray:
-        arr = np.asarray(x, dtype=np.float64).reshape(-1)
-        return arr if arr.shape == (n,) else nan
-
-    # only per-joint signals (n values) are logged; others are left out
-    signals = {
-        k: np.array([per_joint(r[7].get(k, nan)) for r in rows]).reshape(m, n) for k in names
-    }
-    signals = {k: a for k, a in signals.items() if not np.all(np.isnan(a))}
+    signals = _log_signals(controller, [r[7] for r in rows], n)
     return SimulationLog(
         t=t,
         q=col(1),
@@ -557,6 +622,27 @@ def _build_log(
             "perturbation": _perturbation_dict(plant),
         },
     )
+
+
+def _log_signals(controller: Controller, snaps: list[Any], n: int) -> dict[str, np.ndarray]:
+    """The controller's signals at the log rows: from snapshots (built-in controllers), or
+    from the dicts ``signals()`` returned; only per-joint signals (n values) are kept."""
+    m = len(snaps)
+    if not m:
+        return {}
+    if isinstance(controller, KernelController):
+        return {k: np.asarray(a).reshape(m, n) for k, a in controller._signals_from(snaps).items()}
+    nan = np.full(n, np.nan)
+
+    def per_joint(x: Any) -> np.ndarray:
+        arr = np.asarray(x, dtype=np.float64).reshape(-1)
+        return arr if arr.shape == (n,) else nan
+
+    names: list[str] = []
+    for d in snaps:
+        names.extend(k for k in d if k not in names)
+    out = {k: np.array([per_joint(d.get(k, nan)) for d in snaps]).reshape(m, n) for k in names}
+    return {k: a for k, a in out.items() if not np.all(np.isnan(a))}
 
 
 def _perturbation_dict(plant: Plant) -> dict[str, Any] | None:

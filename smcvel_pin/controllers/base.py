@@ -65,7 +65,9 @@ def check_gain(value: Any, name: str, *, strict: bool = False) -> float | tuple[
             )
         arr = np.diag(arr)
     if arr.ndim != 1 or arr.size == 0:
-        raise InvalidInputError(f"{name} must be a scalar, one value per joint or a diagonal matrix")
+        raise InvalidInputError(
+            f"{name} must be a scalar, one value per joint or a diagonal matrix"
+        )
     return tuple(
         val.scalar(x, f"{name}[{k}]", minimum=0.0, strict=strict) for k, x in enumerate(arr)
     )
@@ -126,11 +128,28 @@ class Controller(ABC):
 class KernelController(Controller):
     """A controller whose step is a per-joint float kernel (the built-in ones).
 
-    Subclasses implement ``_kernel(t, q, v, qa, va, vd, ad, psid) -> list[float]`` where
-    q, v, vd, ad, psid are lists of floats and qa, va the same q, v as float64 arrays
-    (read-only). :meth:`compute` wraps it for numpy callers; the simulator calls the
-    kernel directly.
+    Subclasses implement ``_kernel(t, q, v, qa, va, ref) -> list[float]`` where q, v are
+    lists of floats, qa, va the same q, v as float64 arrays (read-only) and ref the flat
+    list [q̇_d (nv values), q̈_d (nv), ψ_d (nv)]. :meth:`compute` wraps it for numpy
+    callers; the simulator calls the kernel directly.
     """
+
+    _last: tuple[Any, ...] | None = None  # the last step's inputs and output (kernel)
+
+    def _snapshot(self) -> tuple[Any, ...] | None:
+        """The last step's inputs and output, frozen; cheap (the simulator keeps one per
+        log row and turns them into signals at the end, all rows at once)."""
+        return self._last
+
+    def _signals_from(self, snapshots: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
+        """Signals of several steps from their snapshots: name -> (m, nv) arrays."""
+        return {}
+
+    def signals(self) -> dict[str, np.ndarray]:
+        snap = self._snapshot()
+        if snap is None:
+            return {}
+        return {k: v[0] for k, v in self._signals_from([snap]).items()}
 
     def _require_reset(self) -> None:
         if self.period is None:
@@ -147,10 +166,8 @@ class KernelController(Controller):
         vd = val.vector(ref.velocity, n, "ref.velocity", owner)
         ad = val.vector(ref.acceleration, n, "ref.acceleration", owner)
         psid = val.vector(ref.integral, n, "ref.integral", owner)
-        out = self._kernel(
-            float(t), qa.tolist(), va.tolist(), qa, va, vd.tolist(), ad.tolist(), psid.tolist()
-        )
-        return np.array(out)
+        ref_row = vd.tolist() + ad.tolist() + psid.tolist()
+        return np.array(self._kernel(float(t), qa.tolist(), va.tolist(), qa, va, ref_row))
 
     @abstractmethod
     def _kernel(
@@ -160,9 +177,7 @@ class KernelController(Controller):
         v: list[float],
         qa: np.ndarray,
         va: np.ndarray,
-        vd: list[float],
-        ad: list[float],
-        psid: list[float],
+        ref: list[float],
     ) -> list[float]:
         """One control step on plain floats; returns the command."""
 
@@ -172,9 +187,7 @@ class ConstantCommand(Controller):
 
     def __init__(self, nv: int, command: Any = 0.0) -> None:
         super().__init__(nv)
-        self.command = np.array(
-            val.per_joint(command, self.nv, "command"), dtype=np.float64
-        )
+        self.command = np.array(val.per_joint(command, self.nv, "command"), dtype=np.float64)
 
     def compute(self, t: float, q: np.ndarray, v: np.ndarray, ref: ReferenceSample) -> np.ndarray:
         return self.command.copy()

@@ -28,6 +28,12 @@ from .base import KernelController, check_gain, gain_vector
 Gain = float | Sequence[float]
 
 
+def _unpack(snapshots: list[tuple[Any, ...]], n: int) -> list[np.ndarray]:
+    """Kernel snapshots (q, v, ref row, τ, ...) as (m, n) arrays: q, v, q̇_d, q̈_d, ψ_d, τ, ..."""
+    rows = [[s[0], s[1], s[2][:n], s[2][n : 2 * n], s[2][2 * n :], *s[3:]] for s in snapshots]
+    return list(np.array(rows, dtype=np.float64).transpose(1, 0, 2))
+
+
 def _plain(g: Any) -> Any:
     """A gain for JSON: a float or a list."""
     return list(g) if isinstance(g, tuple) else g
@@ -87,9 +93,7 @@ class InverseDynamicsVelocityController(KernelController):
         self._data = robot.model.createData()
         self._aa = np.zeros(self.nv)
         self._ma = memoryview(self._aa)  # fast element writes
-        self._q0 = [0.0] * self.nv
-        self._last: tuple[Any, ...] | None = None
-        self._tau: list[float] | None = None
+        self._joint_params: list[tuple[float, ...]] = []
 
     @classmethod
     def paper(cls, robot: RobotModel) -> InverseDynamicsVelocityController:
@@ -98,9 +102,12 @@ class InverseDynamicsVelocityController(KernelController):
 
     def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
         super().reset(t0, q0, v0, period)
-        self._q0 = self.q0.tolist()
+        n = self.nv
+        # per joint: Kv, Ki, q0 and the offsets of q̇_d, q̈_d, ψ_d in the reference row
+        self._joint_params = [
+            (self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j) for j in range(n)
+        ]
         self._last = None
-        self._tau = None
 
     def _kernel(
         self,
@@ -109,30 +116,28 @@ class InverseDynamicsVelocityController(KernelController):
         v: list[float],
         qa: np.ndarray,
         va: np.ndarray,
-        vd: list[float],
-        ad: list[float],
-        psid: list[float],
+        ref: list[float],
     ) -> list[float]:
-        kv, ki, q0, aa = self._kv, self._ki, self._q0, self._ma
-        for j in range(self.nv):
-            aa[j] = ad[j] + kv[j] * (vd[j] - v[j]) + ki[j] * (psid[j] - q[j] + q0[j])
+        # v = q̈_d + Kv (q̇_d − q̇) + Ki (ψ_d − (q − q0)); ref = [q̇_d, q̈_d, ψ_d]
+        aa = self._ma
+        j = 0
+        for kv, ki, q0, jv, ja, jp in self._joint_params:
+            aa[j] = ref[ja] + kv * (ref[jv] - v[j]) + ki * (ref[jp] - q[j] + q0)
+            j += 1
         tau: list[float] = pin.rnea(self._model, self._data, qa, va, self._aa).tolist()
-        self._last = (q, v, vd, ad, psid)
-        self._tau = tau
+        self._last = (q, v, ref, tau)
         return tau
 
-    def signals(self) -> dict[str, np.ndarray]:
-        """q̃̇ (``error``), ξ (``xi``), v of eq. 5 and τ of the last step (numpy, recomputed)."""
-        if self._last is None or self._tau is None:
-            return {}
-        q, v, vd, ad, psid = (np.array(x) for x in self._last)
+    def _signals_from(self, snapshots: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
+        """q̃̇ (``error``), ξ (``xi``), v of eq. 5 and τ, recomputed in numpy (eqs. 5, 6)."""
+        q, v, vd, ad, psid, tau = _unpack(snapshots, self.nv)
         e = vd - v
         xi = psid - (q - self.q0)
         return {
             "error": e,
             "xi": xi,
             "v": ad + np.array(self._kv) * e + np.array(self._ki) * xi,
-            "tau": np.array(self._tau),
+            "tau": tau,
         }
 
     def describe(self) -> dict[str, Any]:

@@ -39,7 +39,7 @@ from .. import _validation as val
 from ..exceptions import InvalidInputError
 from ..robot import RobotModel
 from .base import KernelController, check_gain, gain_vector
-from .inverse_dynamics import PAPER_VELOCITY_GAINS, VelocityGains, _plain
+from .inverse_dynamics import PAPER_VELOCITY_GAINS, VelocityGains, _plain, _unpack
 from .switching import SWITCHING_FUNCTIONS, _eq56_scalar, switching_function
 
 Gain = float | Sequence[float]
@@ -128,24 +128,14 @@ class SlidingModeCompensatedController(KernelController):
         # coefficient of s1 in u_sl: Ki for the printed law, 0 for the reduced one
         self._ks1 = list(self._ki) if self.law == "paper" else [0.0] * n
         self._on_error = self.beta_on == "error"
-        # per-joint constants of the kernel: Kv, Ki − ks1, ks1·C, C, α, β, γ, δ
-        self._joint_params = [
-            (kv, ki - k1, k1 * c, c, al, be, ga, de)
-            for kv, ki, k1, c, al, be, ga, de in zip(
-                self._kv, self._ki, self._ks1, self._c,
-                self._alpha, self._beta, self._gamma, self._delta, strict=True,
-            )
-        ]
+        self._joint_params: list[tuple[float, ...]] = []  # set by reset()
         self._model = robot.model
         self._data = robot.model.createData()
         self._aa = np.zeros(n)
         self._ma = memoryview(self._aa)  # fast element writes
-        self._q0 = [0.0] * n
         self._zeta = [0.0] * n
         self._xi_prev = [0.0] * n
         self._half_period = 0.0
-        self._last: tuple[Any, ...] | None = None
-        self._tau: list[float] | None = None
 
     @classmethod
     def paper(
@@ -165,12 +155,29 @@ class SlidingModeCompensatedController(KernelController):
     def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
         super().reset(t0, q0, v0, period)
         assert self.period is not None
-        self._q0 = self.q0.tolist()
+        n = self.nv
+        # per joint: Kv, Ki − ks1, ks1·C, C, α, β, γ, δ, q0, offsets of q̇_d, q̈_d, ψ_d in ref
+        self._joint_params = [
+            (
+                self._kv[j],
+                self._ki[j] - self._ks1[j],
+                self._ks1[j] * self._c[j],
+                self._c[j],
+                self._alpha[j],
+                self._beta[j],
+                self._gamma[j],
+                self._delta[j],
+                float(self.q0[j]),
+                j,
+                n + j,
+                2 * n + j,
+            )
+            for j in range(n)
+        ]
         self._zeta = [0.0] * self.nv
         self._xi_prev = [0.0] * self.nv
         self._half_period = 0.5 * self.period
         self._last = None
-        self._tau = None
 
     def _kernel(
         self,
@@ -179,37 +186,38 @@ class SlidingModeCompensatedController(KernelController):
         v: list[float],
         qa: np.ndarray,
         va: np.ndarray,
-        vd: list[float],
-        ad: list[float],
-        psid: list[float],
+        ref: list[float],
     ) -> list[float]:
         # v + u_sl = q̈_d + Kv e + Ki ξ + Δu_sl − ks1 (ξ + C ζ) = q̈_d + Kv e + kx ξ − kz ζ + Δu_sl
-        q0, zeta, xi_prev, hh, aa = self._q0, self._zeta, self._xi_prev, self._half_period, self._ma
+        zeta, xi_prev, hh, aa = self._zeta, self._xi_prev, self._half_period, self._ma
         phi = self.switching.scalar
         eq56 = phi is _eq56_scalar
         on_error = self._on_error
         j = 0
-        for kv, kx, kz, c, alpha, beta, gamma, delta in self._joint_params:
-            e = vd[j] - v[j]
-            xi = psid[j] - q[j] + q0[j]
+        for kv, kx, kz, c, alpha, beta, gamma, delta, q0, jv, ja, jp in self._joint_params:
+            e = ref[jv] - v[j]
+            xi = ref[jp] - q[j] + q0
             z = zeta[j] + hh * (xi + xi_prev[j])
             zeta[j] = z
             xi_prev[j] = xi
             s = e + c * xi
             sw = s / (abs(s) + delta) if eq56 else phi(s, delta)
             gain = alpha + beta * abs(e if on_error else v[j]) + gamma * abs(xi)
-            aa[j] = ad[j] + kv * e + kx * xi - kz * z + gain * sw
+            aa[j] = ref[ja] + kv * e + kx * xi - kz * z + gain * sw
             j += 1
         tau: list[float] = pin.rnea(self._model, self._data, qa, va, self._aa).tolist()
-        self._last = (q, v, vd, ad, psid, zeta)
-        self._tau = tau
+        self._last = (q, v, ref, tau, zeta)
         return tau
 
-    def signals(self) -> dict[str, np.ndarray]:
-        """The last step's signals, recomputed in numpy from its inputs (eqs. 5, 35, 41, 46, 47)."""
-        if self._last is None or self._tau is None:
-            return {}
-        q, v, vd, ad, psid, zeta = (np.array(x) for x in self._last)
+    def _snapshot(self) -> tuple[Any, ...] | None:
+        last = self._last
+        if last is None:
+            return None
+        return (*last[:4], last[4][:])  # ζ is updated in place: copy it
+
+    def _signals_from(self, snapshots: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
+        """Signals recomputed in numpy from the steps' inputs (eqs. 5, 35, 41, 46, 47)."""
+        q, v, vd, ad, psid, tau, zeta = _unpack(snapshots, self.nv)
         kv, ki, c = np.array(self._kv), np.array(self._ki), np.array(self._c)
         e = vd - v
         xi = psid - (q - self.q0)
@@ -233,7 +241,7 @@ class SlidingModeCompensatedController(KernelController):
             "du_sl": du,
             "u_sl": u_sl,
             "a": v_cmd + u_sl,
-            "tau": np.array(self._tau),
+            "tau": tau,
         }
 
     def describe(self) -> dict[str, Any]:
