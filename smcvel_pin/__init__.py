@@ -40,7 +40,13 @@ from .exceptions import (
 from .experiments import PaperExperiment, run_paper_experiment, sweep
 from .metrics import Metrics, l2_norm
 from .plant import INTEGRATORS, Plant
-from .references import CallableReference, PaperReference, Reference, ReferenceSample, SampledReference
+from .references import (
+    CallableReference,
+    PaperReference,
+    Reference,
+    ReferenceSample,
+    SampledReference,
+)
 from .robot import EXAMPLE_ROBOTS, Perturbation, RobotModel, example_robot_names
 from .simulation import SimulationLog, SimulationResult, SimulationSettings, simulate
 

@@ -21,9 +21,13 @@ def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
     target = Path(path)
     target.parent.mkdir(parents=True, exist_ok=True)
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
-    text = {} if "b" in mode else {"encoding": "utf-8", "newline": "\n"}
     try:
-        with os.fdopen(fd, mode, **text) as handle:
+        handle: IO[Any] = (
+            os.fdopen(fd, mode)
+            if "b" in mode
+            else os.fdopen(fd, mode, encoding="utf-8", newline="\n")
+        )
+        with handle:
             yield handle
             handle.flush()
             os.fsync(handle.fileno())
@@ -35,7 +39,9 @@ def atomic_open(path: str | Path, mode: str = "wb") -> Iterator[IO[Any]]:
         raise
 
 
-def atomic_write_with(path: str | Path, writer: Callable[[IO[Any]], None], mode: str = "wb") -> Path:
+def atomic_write_with(
+    path: str | Path, writer: Callable[[IO[Any]], None], mode: str = "wb"
+) -> Path:
     """Call ``writer(handle)`` on a temporary file, then move it to ``path``."""
     with atomic_open(path, mode) as handle:
         writer(handle)
@@ -45,4 +51,8 @@ def atomic_write_with(path: str | Path, writer: Callable[[IO[Any]], None], mode:
 def write_json(path: str | Path, data: Any) -> Path:
     """Write JSON (indented, UTF-8) atomically."""
     text = json.dumps(data, indent=2, sort_keys=False, allow_nan=True) + "\n"
-    return atomic_write_with(path, lambda f: f.write(text), mode="w")
+
+    def write(f: IO[Any]) -> None:
+        f.write(text)
+
+    return atomic_write_with(path, write, mode="w")

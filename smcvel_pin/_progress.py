@@ -37,10 +37,11 @@ class ProgressBar:
         eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
         if self._tty:
             width = 30
-            full = int(round(width * fraction))
+            full = round(width * fraction)
             bar = "#" * full + "-" * (width - full)
             self.stream.write(
-                f"\r{self.label:<28} [{bar}] {100 * fraction:5.1f}%  {elapsed:5.1f}s  eta {eta:4.1f}s"
+                f"\r{self.label:<28} [{bar}] {100 * fraction:5.1f}%  "
+                f"{elapsed:5.1f}s  eta {eta:4.1f}s"
             )
             if fraction >= 1.0:
                 self.stream.write("\n")

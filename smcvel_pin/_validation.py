@@ -11,6 +11,12 @@ import numpy as np
 from .exceptions import DimensionError, InvalidInputError, UnknownNameError
 
 
+def element_view(arr: np.ndarray) -> Any:
+    """A memoryview on a float64 array: writing one element through it is about twice as
+    fast as through numpy (the hot loops write per joint)."""
+    return memoryview(arr)  # type: ignore[arg-type]
+
+
 def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     """Return ``value`` as a finite float64 vector of ``size`` entries.
 

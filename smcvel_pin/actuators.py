@@ -39,7 +39,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, fields
-from typing import Any
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -78,7 +78,7 @@ class MotorParameters:
     rotor_inertia: Scalars = 2e-4  # Jm, rotor inertia on the joint [kg·m²], >= 0
     friction: Scalars = 1e-3  # B, viscous friction [N·m·s/rad], >= 0
 
-    _RULES = {
+    _RULES: ClassVar[dict[str, tuple[float, bool, str]]] = {
         "resistance": (0.0, True, "ohm"),
         "inductance": (0.0, True, "H"),
         "back_emf": (0.0, False, "V s/rad"),
@@ -97,7 +97,7 @@ class MotorParameters:
         """The parameters resolved to ``n`` joints (a scalar is repeated)."""
         out = {}
         for f in fields(self):
-            minimum, strict, unit = self._RULES[f.name]
+            minimum, strict, _unit = self._RULES[f.name]
             out[f.name] = np.array(
                 val.per_joint(getattr(self, f.name), n, f.name, minimum=minimum, strict=strict)
             )
@@ -152,7 +152,9 @@ class Drive:
     def __post_init__(self) -> None:
         val.choice(self.kind, "drive", DRIVE_KINDS)
         if self.voltage_limit is not None:
-            lim = val.scalar(self.voltage_limit, "voltage_limit", minimum=0.0, strict=True, unit="V")
+            lim = val.scalar(
+                self.voltage_limit, "voltage_limit", minimum=0.0, strict=True, unit="V"
+            )
             object.__setattr__(self, "voltage_limit", lim)
         if self.nominal_motor is not None and not isinstance(self.nominal_motor, MotorParameters):
             raise InvalidInputError(

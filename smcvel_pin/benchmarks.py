@@ -206,8 +206,16 @@ def load_robot(name: str, seed: int = 0) -> RobotSetup:
     q = q0 + sample.integral + rng.uniform(-0.05, 0.05, n)
     v = sample.velocity + rng.uniform(-0.05, 0.05, n)
     return RobotSetup(
-        name, nominal, true, reference, q0, q, v,
-        np.array(sample.velocity), np.array(sample.acceleration), np.array(sample.integral),
+        name,
+        nominal,
+        true,
+        reference,
+        q0,
+        q,
+        v,
+        np.array(sample.velocity),
+        np.array(sample.acceleration),
+        np.array(sample.integral),
         load_time,
     )
 
@@ -300,8 +308,9 @@ def check_naive(
         vd = setup.vd + rng.uniform(-0.01, 0.01, n)
         ad, psid = setup.ad.copy(), setup.psid + rng.uniform(-0.01, 0.01, n)
         tk = np.array(
-            kernel_ctrl._kernel(k * h, q.tolist(), v.tolist(), q, v,
-                                vd.tolist() + ad.tolist() + psid.tolist())
+            kernel_ctrl._kernel(
+                k * h, q.tolist(), v.tolist(), q, v, vd.tolist() + ad.tolist() + psid.tolist()
+            )
         )
         tn = naive.step(q, v, vd, ad, psid)
         worst = max(worst, float(np.max(np.abs(tn - tk)) / max(np.max(np.abs(tk)), 1e-300)))
@@ -545,8 +554,9 @@ def _closed_loop(rs: RobotSetup, cfg: BenchConfig) -> Trip:
         completed = True
         t0 = pc()
         try:
-            res = simulate(plant, ctrl, rs.reference, settings, q0=rs.q0, progress=progress,
-                           chunk=chunk)
+            res = simulate(
+                plant, ctrl, rs.reference, settings, q0=rs.q0, progress=progress, chunk=chunk
+            )
             steps = res.metrics.steps
         except SimulationDivergedError as exc:
             completed = False
@@ -563,8 +573,13 @@ def _closed_loop(rs: RobotSetup, cfg: BenchConfig) -> Trip:
 
     def warm() -> None:
         steps = max(1, min(K, 1000))
-        simulate(plant, ctrl, rs.reference,
-                 SimulationSettings(duration=steps * cfg.step, step=cfg.step), q0=rs.q0)
+        simulate(
+            plant,
+            ctrl,
+            rs.reference,
+            SimulationSettings(duration=steps * cfg.step, step=cfg.step),
+            q0=rs.q0,
+        )
 
     return Trip(run, warm, {"trip_duration": cfg.trip_duration, "trip_steps": K})
 
@@ -587,11 +602,17 @@ SCENARIOS: dict[str, ScenarioSpec] = {
         "plant step (drive+motor+ABA)", "call", "aba", _plant_scenario("euler", None)
     ),
     "plant_ideal": ScenarioSpec(
-        "plant step (ideal drive, ABA)", "call", "aba", _plant_scenario("euler", "ideal"),
+        "plant step (ideal drive, ABA)",
+        "call",
+        "aba",
+        _plant_scenario("euler", "ideal"),
         default=False,
     ),
     "plant_rk4": ScenarioSpec(
-        "plant step (motor, RK4: 4 ABA)", "call", "aba", _plant_scenario("rk4", None),
+        "plant step (motor, RK4: 4 ABA)",
+        "call",
+        "aba",
+        _plant_scenario("rk4", None),
         default=False,
     ),
     "inner_step": ScenarioSpec("closed-loop inner step (bare)", "call", "rnea+aba", _inner_step),
@@ -624,9 +645,11 @@ def machine_info() -> dict[str, Any]:
         load = [round(x, 2) for x in os.getloadavg()]
     except (AttributeError, OSError):
         load = None
-    env = {k: os.environ[k] for k in (
-        "OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS"
-    ) if k in os.environ}
+    env = {
+        k: os.environ[k]
+        for k in ("OPENBLAS_CORETYPE", "OPENBLAS_NUM_THREADS", "OMP_NUM_THREADS", "MKL_NUM_THREADS")
+        if k in os.environ
+    }
     return {
         "platform": platform.platform(),
         "machine": platform.machine(),
@@ -728,12 +751,16 @@ def _measure(entries: list[_Entry], cfg: BenchConfig, quiet: bool) -> None:
 
 def _stats(samples: Sequence[float]) -> dict[str, float | None]:
     if not len(samples):
-        return {"median_us": None, "p95_us": None, "p99_us": None, "mean_us": None,
-                "min_us": None}
+        return {"median_us": None, "p95_us": None, "p99_us": None, "mean_us": None, "min_us": None}
     a = np.asarray(samples) / 1000.0
     p50, p95, p99 = np.percentile(a, [50, 95, 99])
-    return {"median_us": float(p50), "p95_us": float(p95), "p99_us": float(p99),
-            "mean_us": float(a.mean()), "min_us": float(a.min())}
+    return {
+        "median_us": float(p50),
+        "p95_us": float(p95),
+        "p99_us": float(p99),
+        "mean_us": float(a.mean()),
+        "min_us": float(a.min()),
+    }
 
 
 def _round_ratio(num: dict[int, float], dens: Sequence[dict[int, float]]) -> float | None:
@@ -802,8 +829,11 @@ def _paper_trip(
     settings = SimulationSettings(duration=PAPER_TRIP_DURATION, step=cfg.step)
     trips: list[dict[str, Any]] = []
     for i in range(cfg.paper_trip_repeats):
-        _log(quiet, f"paper trip {i + 1}/{cfg.paper_trip_repeats}: {PAPER_TRIP_DURATION:g} s "
-                    f"at h = {cfg.step:g} s...")
+        _log(
+            quiet,
+            f"paper trip {i + 1}/{cfg.paper_trip_repeats}: {PAPER_TRIP_DURATION:g} s "
+            f"at h = {cfg.step:g} s...",
+        )
         fr, fa = _floor_now(rnea, cfg), _floor_now(aba, cfg)
         gc.collect()
         completed = True
@@ -818,17 +848,19 @@ def _paper_trip(
             wall = time.perf_counter() - t0
         fr, fa = 0.5 * (fr + _floor_now(rnea, cfg)), 0.5 * (fa + _floor_now(aba, cfg))
         per_step = wall / steps * 1e9 if steps else float("nan")
-        trips.append({
-            "wall_s": wall,
-            "steps": int(steps),
-            "per_step_us": per_step / 1000.0,
-            "rnea_us": fr / 1000.0,
-            "aba_us": fa / 1000.0,
-            "ratio_rnea_aba": per_step / (fr + fa),
-            "gc": watch.as_dict(),
-            "completed": completed,
-            "L2": l2,
-        })
+        trips.append(
+            {
+                "wall_s": wall,
+                "steps": int(steps),
+                "per_step_us": per_step / 1000.0,
+                "rnea_us": fr / 1000.0,
+                "aba_us": fa / 1000.0,
+                "ratio_rnea_aba": per_step / (fr + fa),
+                "gc": watch.as_dict(),
+                "completed": completed,
+                "L2": l2,
+            }
+        )
     walls = [t["wall_s"] for t in trips]
     wall = float(np.median(walls))
     done = all(t["completed"] for t in trips)
@@ -853,9 +885,7 @@ def run_benchmark(cfg: BenchConfig, *, quiet: bool = True) -> dict[str, Any]:
     names = list(cfg.scenarios) if cfg.scenarios else list(default_scenarios())
     unknown = [s for s in names if s not in SCENARIOS]
     if unknown:
-        raise UnknownNameError(
-            f"unknown scenarios {unknown}; known: {', '.join(SCENARIOS)}"
-        )
+        raise UnknownNameError(f"unknown scenarios {unknown}; known: {', '.join(SCENARIOS)}")
     names = [*FLOORS, *(s for s in names if s not in FLOORS)]
     if cfg.calls < 1 or cfg.batch < 1 or cfg.block < 1 or cfg.warmup < 0:
         raise SmcvelError("calls, batch and block must be >= 1 and warmup >= 0")
@@ -904,7 +934,8 @@ def run_benchmark(cfg: BenchConfig, *, quiet: bool = True) -> dict[str, Any]:
             "kind": e.spec.kind,
             "floor": e.spec.floor,
             "samples": len(e.samples),
-            "calls": len(e.samples) * cfg.batch if e.spec.kind != "trip"
+            "calls": len(e.samples) * cfg.batch
+            if e.spec.kind != "trip"
             else sum(t.steps for t in e.trips),
             **_stats(e.samples),
             "ratio": {
@@ -920,8 +951,7 @@ def run_benchmark(cfg: BenchConfig, *, quiet: bool = True) -> dict[str, Any]:
             chunks = _stats([x for t in e.trips for x in t.chunk_ns])
             row["trips"] = len(e.trips)
             row["trip_wall_per_step_us"] = [_sig(x) for x in per_trip]
-            row["chunk"] = {"size": 4096, "count": sum(len(t.chunk_ns) for t in e.trips),
-                            **chunks}
+            row["chunk"] = {"size": 4096, "count": sum(len(t.chunk_ns) for t in e.trips), **chunks}
             row["tail_ms"] = float(np.median([t.tail_ns for t in e.trips])) / 1e6
             row["all_trips_completed"] = all(t.completed for t in e.trips)
         results.append(row)
@@ -931,13 +961,15 @@ def run_benchmark(cfg: BenchConfig, *, quiet: bool = True) -> dict[str, Any]:
         for kind in ("id", "smc"):
             kk, nk = (rs.name, f"{kind}_kernel"), (rs.name, f"{kind}_naive")
             if kk in by_key and nk in by_key:
-                savings.append({
-                    "robot": rs.name,
-                    "law": kind.upper(),
-                    "naive_over_kernel": _round_ratio(
-                        by_key[nk].round_median, [by_key[kk].round_median]
-                    ),
-                })
+                savings.append(
+                    {
+                        "robot": rs.name,
+                        "law": kind.upper(),
+                        "naive_over_kernel": _round_ratio(
+                            by_key[nk].round_median, [by_key[kk].round_median]
+                        ),
+                    }
+                )
 
     report = {
         "format": REPORT_FORMAT,
@@ -945,13 +977,22 @@ def run_benchmark(cfg: BenchConfig, *, quiet: bool = True) -> dict[str, Any]:
         "elapsed_s": time.perf_counter() - t_run,
         "machine": machine,
         "load_average_end": machine_info()["load_average"],
-        "config": {**asdict(cfg), "rounds": cfg.rounds, "trip_repeats": cfg.repeats,
-                   "scenarios": names},
+        "config": {
+            **asdict(cfg),
+            "rounds": cfg.rounds,
+            "trip_repeats": cfg.repeats,
+            "scenarios": names,
+        },
         "timer_overhead_us": {"start": overhead / 1000.0, "end": overhead_end / 1000.0},
-        "robots": {rs.name: {"nv": rs.nv, "load_time_s": rs.load_time,
-                             "plant": {"inertia_scale": PLANT_INERTIA_SCALE,
-                                       "payload_kg": PLANT_PAYLOAD},
-                             "reference": rs.reference.describe()} for rs in setups},
+        "robots": {
+            rs.name: {
+                "nv": rs.nv,
+                "load_time_s": rs.load_time,
+                "plant": {"inertia_scale": PLANT_INERTIA_SCALE, "payload_kg": PLANT_PAYLOAD},
+                "reference": rs.reference.describe(),
+            }
+            for rs in setups
+        },
         "results": results,
         "savings": savings,
         "paper_trip": paper,
@@ -976,33 +1017,84 @@ def evaluate_targets(report: dict[str, Any]) -> list[dict[str, Any]]:
         loop = _find(report, robot, "closed_loop")
         inner = _find(report, robot, "inner_step")
 
-        def add(name: str, text: str, value: float | None, limit: float, unit: str,
-                strict: bool = False, robot: str = robot) -> None:
+        def add(
+            name: str,
+            text: str,
+            value: float | None,
+            limit: float,
+            unit: str,
+            strict: bool = False,
+            robot: str = robot,
+        ) -> None:
             met = None if value is None else bool(value < limit if strict else value <= limit)
-            out.append({"robot": robot, "target": name, "description": text, "value": value,
-                        "limit": limit, "unit": unit, "met": met})
+            out.append(
+                {
+                    "robot": robot,
+                    "target": name,
+                    "description": text,
+                    "value": value,
+                    "limit": limit,
+                    "unit": unit,
+                    "met": met,
+                }
+            )
 
-        add("smc_step_over_rnea", "SMC controller step / rnea",
-            smc["ratio"]["rnea"] if smc else None, SMC_TARGET, "x")
-        add("closed_loop_over_rnea_aba", "closed-loop step (simulate) / (rnea + aba)",
-            loop["ratio"]["rnea+aba"] if loop else None, LOOP_TARGET, "x")
-        add("inner_step_over_rnea_aba", "bare inner step / (rnea + aba) (for reference)",
-            inner["ratio"]["rnea+aba"] if inner else None, LOOP_TARGET, "x")
+        add(
+            "smc_step_over_rnea",
+            "SMC controller step / rnea",
+            smc["ratio"]["rnea"] if smc else None,
+            SMC_TARGET,
+            "x",
+        )
+        add(
+            "closed_loop_over_rnea_aba",
+            "closed-loop step (simulate) / (rnea + aba)",
+            loop["ratio"]["rnea+aba"] if loop else None,
+            LOOP_TARGET,
+            "x",
+        )
+        add(
+            "inner_step_over_rnea_aba",
+            "bare inner step / (rnea + aba) (for reference)",
+            inner["ratio"]["rnea+aba"] if inner else None,
+            LOOP_TARGET,
+            "x",
+        )
         trip_step = loop["median_us"] if loop else None
         dur = report["config"]["trip_duration"]
-        add("real_time", f"closed-loop step ({dur:g} s trips) < h = {h_us:g} us (real time)",
-            trip_step, h_us, "us", strict=True)
+        add(
+            "real_time",
+            f"closed-loop step ({dur:g} s trips) < h = {h_us:g} us (real time)",
+            trip_step,
+            h_us,
+            "us",
+            strict=True,
+        )
     paper = report.get("paper_trip")
     if paper:
-        out.append({"robot": "dd3dof", "target": "paper_trip_over_rnea_aba",
-                    "description": f"{PAPER_TRIP_DURATION:g} s paper trip step / (rnea + aba)",
-                    "value": paper["ratio_rnea_aba"], "limit": LOOP_TARGET, "unit": "x",
-                    "met": bool(paper["ratio_rnea_aba"] <= LOOP_TARGET)})
-        out.append({"robot": "dd3dof", "target": "paper_trip_real_time",
-                    "description": f"{PAPER_TRIP_DURATION:g} s paper trip faster than real "
-                                   f"time: median wall of {paper['repeats']} runs",
-                    "value": paper["wall_s"], "limit": PAPER_TRIP_DURATION, "unit": "s",
-                    "met": paper["faster_than_real_time"]})
+        out.append(
+            {
+                "robot": "dd3dof",
+                "target": "paper_trip_over_rnea_aba",
+                "description": f"{PAPER_TRIP_DURATION:g} s paper trip step / (rnea + aba)",
+                "value": paper["ratio_rnea_aba"],
+                "limit": LOOP_TARGET,
+                "unit": "x",
+                "met": bool(paper["ratio_rnea_aba"] <= LOOP_TARGET),
+            }
+        )
+        out.append(
+            {
+                "robot": "dd3dof",
+                "target": "paper_trip_real_time",
+                "description": f"{PAPER_TRIP_DURATION:g} s paper trip faster than real "
+                f"time: median wall of {paper['repeats']} runs",
+                "value": paper["wall_s"],
+                "limit": PAPER_TRIP_DURATION,
+                "unit": "s",
+                "met": paper["faster_than_real_time"],
+            }
+        )
     return out
 
 
@@ -1030,8 +1122,10 @@ def format_report(report: dict[str, Any]) -> str:
         f"{c['trip_duration']:g} s at h = {c['step']:g} s (figures: wall time / steps per trip)",
         "",
     ]
-    head = (f"{'robot':<7} {'nv':>2}  {'scenario':<31} {'median':>7} {'p95':>7} {'p99':>7}"
-            f"  {'x rnea':>6} {'x aba':>6} {'x(r+a)':>6}")
+    head = (
+        f"{'robot':<7} {'nv':>2}  {'scenario':<31} {'median':>7} {'p95':>7} {'p99':>7}"
+        f"  {'x rnea':>6} {'x aba':>6} {'x(r+a)':>6}"
+    )
     lines += [head, "-" * len(head)]
     last = None
     for r in sorted(report["results"], key=lambda r: list(report["robots"]).index(r["robot"])):
@@ -1046,12 +1140,18 @@ def format_report(report: dict[str, Any]) -> str:
         )
     if report.get("savings"):
         lines += ["", "naive baseline / kernel (same law; median of per-round ratios):"]
-        lines += [f"  {s['robot']:<7} {s['law']:<3} {_f(s['naive_over_kernel'])}x"
-                  for s in report["savings"]]
+        lines += [
+            f"  {s['robot']:<7} {s['law']:<3} {_f(s['naive_over_kernel'])}x"
+            for s in report["savings"]
+        ]
     loops = [r for r in report["results"] if r.get("trips")]
     if loops:
-        lines += ["", "closed-loop trips (simulate), wall time per step [us] of whole trips and "
-                      "of 4096-step chunks;", "tail = after the last chunk (final row, log):"]
+        lines += [
+            "",
+            "closed-loop trips (simulate), wall time per step [us] of whole trips and "
+            "of 4096-step chunks;",
+            "tail = after the last chunk (final row, log):",
+        ]
         for r in loops:
             ch = r["chunk"]
             lines.append(
@@ -1064,7 +1164,8 @@ def format_report(report: dict[str, Any]) -> str:
     if p:
         walls = ", ".join(f"{t['wall_s']:.2f}" for t in p["trips"])
         lines += [
-            "", f"paper trip (dd3dof, SMC, {p['duration_s']:g} s at h = {p['step_s']:g} s, "
+            "",
+            f"paper trip (dd3dof, SMC, {p['duration_s']:g} s at h = {p['step_s']:g} s, "
             f"{p['trips'][0]['steps']} steps), {p['repeats']} runs: wall median "
             f"{p['wall_s']:.2f} s ({walls}),",
             f"  {_f(p['per_step_us'])} us/step = {_f(p['ratio_rnea_aba'])} x (rnea + aba) "
@@ -1077,8 +1178,10 @@ def format_report(report: dict[str, Any]) -> str:
         mark = {True: "met    ", False: "NOT met", None: "n/a    "}[t["met"]]
         op = "<" if t["unit"] in ("us", "s") else "<="
         unit = "" if t["unit"] == "x" else " " + t["unit"]
-        lines.append(f"  [{mark}] {t['robot']:<7} {t['description']}: "
-                     f"{_f(t['value'])} {op} {t['limit']:g}{unit}")
+        lines.append(
+            f"  [{mark}] {t['robot']:<7} {t['description']}: "
+            f"{_f(t['value'])} {op} {t['limit']:g}{unit}"
+        )
     return "\n".join(lines)
 
 
@@ -1088,8 +1191,10 @@ def format_comparison(new: dict[str, Any], old: dict[str, Any], old_name: str = 
         f"comparison with {old_name} (created {old.get('created', '?')}, "
         f"cpu {old.get('machine', {}).get('cpu', '?')}): new/old",
     ]
-    head = (f"{'robot':<7} {'scenario':<31} {'old us':>8} {'new us':>8} {'new/old':>7}"
-            f"  {'floor':>8} {'x floor new/old':>15}")
+    head = (
+        f"{'robot':<7} {'scenario':<31} {'old us':>8} {'new us':>8} {'new/old':>7}"
+        f"  {'floor':>8} {'x floor new/old':>15}"
+    )
     lines += [head, "-" * len(head)]
     found = 0
     for r in new["results"]:
@@ -1099,8 +1204,7 @@ def format_comparison(new: dict[str, Any], old: dict[str, Any], old_name: str = 
         found += 1
         fl = r["floor"]
         rn, ro = r["ratio"].get(fl), o.get("ratio", {}).get(fl)
-        t_ratio = (r["median_us"] / o["median_us"]
-                   if r["median_us"] and o.get("median_us") else None)
+        t_ratio = r["median_us"] / o["median_us"] if r["median_us"] and o.get("median_us") else None
         f_ratio = rn / ro if rn and ro else None
         lines.append(
             f"{r['robot']:<7} {r['label']:<31} {_f(o.get('median_us')):>8} "
@@ -1116,53 +1220,128 @@ def add_bench_arguments(parser: argparse.ArgumentParser) -> argparse.ArgumentPar
     """Add the options of ``smcvel-pin bench`` (destinations are prefixed ``bench_``)."""
     d = BenchConfig()
     parser.add_argument(
-        "--robots", dest="bench_robots", nargs="+", metavar="NAME", default=None,
+        "--robots",
+        dest="bench_robots",
+        nargs="+",
+        metavar="NAME",
+        default=None,
         help=f"robots, space- or comma-separated (default: {','.join(DEFAULT_ROBOTS)}; "
-             f"known: {', '.join((*PAPER_ARM_NAMES, *example_robot_names()))})",
+        f"known: {', '.join((*PAPER_ARM_NAMES, *example_robot_names()))})",
     )
     parser.add_argument(
-        "--scenarios", dest="bench_scenarios", nargs="+", metavar="NAME", default=None,
+        "--scenarios",
+        dest="bench_scenarios",
+        nargs="+",
+        metavar="NAME",
+        default=None,
         help="scenarios (default: all default ones; the rnea and aba floors are always run); "
-             "see --list",
+        "see --list",
     )
-    parser.add_argument("--calls", dest="bench_calls", metavar="N", type=int, default=None,
-                        help=f"calls timed per scenario, at least (default {d.calls})")
-    parser.add_argument("--batch", dest="bench_batch", metavar="N", type=int, default=None,
-                        help=f"calls per timed batch (default {d.batch})")
-    parser.add_argument("--block", dest="bench_block", metavar="N", type=int, default=None,
-                        help=f"batches per scenario per round (default {d.block})")
-    parser.add_argument("--warmup", dest="bench_warmup", metavar="N", type=int, default=None,
-                        help=f"untimed warm-up calls per scenario (default {d.warmup})")
-    parser.add_argument("--step", dest="bench_step", metavar="H", type=float, default=None,
-                        help=f"integration step h [s] (default {d.step:g})")
-    parser.add_argument("--trip-duration", dest="bench_trip_duration", metavar="T", type=float,
-                        default=None,
-                        help=f"simulated time of one closed-loop trip [s] (default "
-                             f"{d.trip_duration:g})")
-    parser.add_argument("--trip-repeats", dest="bench_trip_repeats", metavar="N", type=int,
-                        default=None,
-                        help="closed-loop trips per robot (default: enough for --calls steps, "
-                             "at least 10)")
-    parser.add_argument("--paper-trip", dest="bench_paper_trip",
-                        action=argparse.BooleanOptionalAction, default=None,
-                        help="also time the full 4 s paper trip (default: on, off with "
-                             "--quick)")
-    parser.add_argument("--paper-trip-repeats", dest="bench_paper_trip_repeats", metavar="N",
-                        type=int, default=None,
-                        help=f"runs of the paper trip (default {d.paper_trip_repeats})")
-    parser.add_argument("--seed", dest="bench_seed", metavar="N", type=int, default=None,
-                        help="seed of the random states")
-    parser.add_argument("--json", dest="bench_json", metavar="FILE", default=None,
-                        help="write the report as JSON (atomically)")
-    parser.add_argument("--compare", dest="bench_compare", metavar="OLD.json", default=None,
-                        help="print new/old ratios against an earlier --json report")
-    parser.add_argument("--quick", dest="bench_quick", action="store_true",
-                        help="tiny configuration (paper arm, a few hundred calls): a smoke test, "
-                             "not a measurement")
-    parser.add_argument("--quiet", dest="bench_quiet", action="store_true",
-                        help="no progress messages on stderr")
-    parser.add_argument("--list", dest="bench_list", action="store_true",
-                        help="list the scenarios and exit")
+    parser.add_argument(
+        "--calls",
+        dest="bench_calls",
+        metavar="N",
+        type=int,
+        default=None,
+        help=f"calls timed per scenario, at least (default {d.calls})",
+    )
+    parser.add_argument(
+        "--batch",
+        dest="bench_batch",
+        metavar="N",
+        type=int,
+        default=None,
+        help=f"calls per timed batch (default {d.batch})",
+    )
+    parser.add_argument(
+        "--block",
+        dest="bench_block",
+        metavar="N",
+        type=int,
+        default=None,
+        help=f"batches per scenario per round (default {d.block})",
+    )
+    parser.add_argument(
+        "--warmup",
+        dest="bench_warmup",
+        metavar="N",
+        type=int,
+        default=None,
+        help=f"untimed warm-up calls per scenario (default {d.warmup})",
+    )
+    parser.add_argument(
+        "--step",
+        dest="bench_step",
+        metavar="H",
+        type=float,
+        default=None,
+        help=f"integration step h [s] (default {d.step:g})",
+    )
+    parser.add_argument(
+        "--trip-duration",
+        dest="bench_trip_duration",
+        metavar="T",
+        type=float,
+        default=None,
+        help=f"simulated time of one closed-loop trip [s] (default {d.trip_duration:g})",
+    )
+    parser.add_argument(
+        "--trip-repeats",
+        dest="bench_trip_repeats",
+        metavar="N",
+        type=int,
+        default=None,
+        help="closed-loop trips per robot (default: enough for --calls steps, at least 10)",
+    )
+    parser.add_argument(
+        "--paper-trip",
+        dest="bench_paper_trip",
+        action=argparse.BooleanOptionalAction,
+        default=None,
+        help="also time the full 4 s paper trip (default: on, off with --quick)",
+    )
+    parser.add_argument(
+        "--paper-trip-repeats",
+        dest="bench_paper_trip_repeats",
+        metavar="N",
+        type=int,
+        default=None,
+        help=f"runs of the paper trip (default {d.paper_trip_repeats})",
+    )
+    parser.add_argument(
+        "--seed",
+        dest="bench_seed",
+        metavar="N",
+        type=int,
+        default=None,
+        help="seed of the random states",
+    )
+    parser.add_argument(
+        "--json",
+        dest="bench_json",
+        metavar="FILE",
+        default=None,
+        help="write the report as JSON (atomically)",
+    )
+    parser.add_argument(
+        "--compare",
+        dest="bench_compare",
+        metavar="OLD.json",
+        default=None,
+        help="print new/old ratios against an earlier --json report",
+    )
+    parser.add_argument(
+        "--quick",
+        dest="bench_quick",
+        action="store_true",
+        help="tiny configuration (paper arm, a few hundred calls): a smoke test, not a measurement",
+    )
+    parser.add_argument(
+        "--quiet", dest="bench_quiet", action="store_true", help="no progress messages on stderr"
+    )
+    parser.add_argument(
+        "--list", dest="bench_list", action="store_true", help="list the scenarios and exit"
+    )
     return parser
 
 

@@ -14,7 +14,7 @@ from ._progress import ProgressBar
 from .actuators import DRIVE_KINDS
 from .controllers import LAWS, SWITCHING_FUNCTIONS
 from .exceptions import SmcvelError
-from .experiments import SWEEP_PARAMETERS
+from .experiments import SWEEP_PARAMETERS, PaperExperiment
 from .plant import INTEGRATORS
 
 
@@ -60,9 +60,7 @@ def _add_experiment_options(p: argparse.ArgumentParser) -> None:
     g.add_argument("--log-rate", type=_positive, default=1000.0, help="log rows per second (1000)")
 
 
-def _config(args: argparse.Namespace):  # type: ignore[no-untyped-def]
-    from .experiments import PaperExperiment
-
+def _config(args: argparse.Namespace) -> PaperExperiment:
     return PaperExperiment(
         payload=args.payload,
         inertia_scale=args.inertia_scale,
@@ -98,8 +96,10 @@ def cmd_paper(args: argparse.Namespace) -> int:
     written = write_outputs(
         config, runs, args.out, figures=not args.no_figures, html=not args.no_html, csv=args.csv
     )
-    print(f"simulated {len(runs)} x {config.duration:g} s in {elapsed:.1f} s; wrote {args.out}/: "
-          + ", ".join(sorted(written)))
+    print(
+        f"simulated {len(runs)} x {config.duration:g} s in {elapsed:.1f} s; wrote {args.out}/: "
+        + ", ".join(sorted(written))
+    )
     return 1 if any(r.diverged is not None for r in runs.values()) else 0
 
 
@@ -117,12 +117,24 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     if not args.values and args.parameter not in defaults:
         raise SmcvelError(f"give --values for {args.parameter}")
     values = args.values or defaults[args.parameter]
-    rows = sweep(args.parameter, values, laws=args.laws, controllers=args.controllers,
-                 config=config, progress=_progress(args.quiet))
+    rows = sweep(
+        args.parameter,
+        values,
+        laws=args.laws,
+        controllers=args.controllers,
+        config=config,
+        progress=_progress(args.quiet),
+    )
     print(format_sweep(rows))
     if args.json:
-        write_json(args.json, {"parameter": args.parameter, "settings": config.as_dict(),
-                               "rows": [r.as_dict() for r in rows]})
+        write_json(
+            args.json,
+            {
+                "parameter": args.parameter,
+                "settings": config.as_dict(),
+                "rows": [r.as_dict() for r in rows],
+            },
+        )
         print(f"wrote {args.json}")
     return 0
 
@@ -130,7 +142,9 @@ def cmd_sweep(args: argparse.Namespace) -> int:
 def cmd_info(args: argparse.Namespace) -> int:
     from .robot import RobotModel, example_robot_names
 
-    robot = RobotModel.paper_arm() if args.robot == "dd3dof" else RobotModel.example_robot(args.robot)
+    robot = (
+        RobotModel.paper_arm() if args.robot == "dd3dof" else RobotModel.example_robot(args.robot)
+    )
     print(robot.summary())
     print("example robots: " + ", ".join(example_robot_names()))
     return 0
@@ -170,9 +184,7 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("parameter", choices=SWEEP_PARAMETERS)
     s.add_argument("--values", type=_nonnegative, nargs="+", help="values to run")
     s.add_argument("--laws", choices=LAWS, nargs="+", default=list(LAWS), help="SMC laws")
-    s.add_argument(
-        "--controllers", choices=("id", "smc"), nargs="+", default=["smc"], help="(smc)"
-    )
+    s.add_argument("--controllers", choices=("id", "smc"), nargs="+", default=["smc"], help="(smc)")
     s.add_argument("--json", type=Path, help="write the rows as JSON")
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_experiment_options(s)

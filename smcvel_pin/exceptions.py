@@ -29,7 +29,7 @@ class ModelNotFoundError(SmcvelError, FileNotFoundError):
 
 
 class UnknownNameError(InvalidInputError, LookupError):
-    """A name (robot, law, switching function, drive, integrator...) is not one of the known ones."""
+    """A name (robot, law, switching function, drive, integrator...) is not a known one."""
 
 
 class LogFormatError(SmcvelError, ValueError):

@@ -266,7 +266,9 @@ def write_outputs(
         robot = config.nominal()
         for name, run in runs.items():
             log = run.result.log
-            written[f"{name}.html"] = export_html(robot, log.t, log.q, log.q_ref, out / f"{name}.html")
+            written[f"{name}.html"] = export_html(
+                robot, log.t, log.q, log.q_ref, out / f"{name}.html"
+            )
     written["summary.json"] = write_json(out / "summary.json", summarize(config, runs))
     return written
 
@@ -275,7 +277,14 @@ def write_outputs(
 
 
 #: Settings of :class:`PaperExperiment` that :func:`sweep` can vary.
-SWEEP_PARAMETERS = ("controller_period", "delta", "inertia_scale", "payload", "step", "voltage_limit")
+SWEEP_PARAMETERS = (
+    "controller_period",
+    "delta",
+    "inertia_scale",
+    "payload",
+    "step",
+    "voltage_limit",
+)
 
 
 @dataclass(frozen=True)
@@ -318,7 +327,9 @@ def sweep(
     plan += [("smc", law) for law in laws] if "smc" in controllers else []
     for name, law in plan:
         for value in values:
-            cfg = base.replace(**{parameter: float(value)}, **({"law": law} if name == "smc" else {}))
+            cfg = base.replace(
+                **{parameter: float(value)}, **({"law": law} if name == "smc" else {})
+            )
             label = f"{name} {law if name == 'smc' else ''} {parameter}={value:g}"
             run = run_controller(
                 cfg, name, nominal=nominal, progress=progress(label) if progress else None
@@ -354,8 +365,8 @@ def format_sweep(rows: Sequence[SweepRow]) -> str:
     for r in rows:
         div = "-" if r.diverged_at is None else f"{r.diverged_at:.4g}"
         lines.append(
-            f"{r.controller:<10} {r.law:<8} {r.value:>17.4g} {r.L2:>13.5g} {r.max_abs_error:>15.4g} "
-            f"{r.chattering:>11.4g} {r.peak_voltage:>11.4g} {div:>16}"
+            f"{r.controller:<10} {r.law:<8} {r.value:>17.4g} {r.L2:>13.5g} "
+            f"{r.max_abs_error:>15.4g} {r.chattering:>11.4g} {r.peak_voltage:>11.4g} {div:>16}"
         )
     return "\n".join(lines)
 

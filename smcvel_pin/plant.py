@@ -23,6 +23,7 @@ times faster than numpy calls on small vectors.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -77,6 +78,7 @@ class Plant:
         self._data = robot.model.createData()
         self.h: float | None = None
         self.integrator = "euler"
+        self.step = self._unconfigured
         self.reset(np.zeros(n), np.zeros(n))
 
     # ------------------------------------------------------------------ state
@@ -92,12 +94,12 @@ class Plant:
         self.qa = np.array(self.q)
         self.va = np.array(self.v)
         # element writes through a memoryview are about twice as fast as through numpy
-        self._mq = memoryview(self.qa)
-        self._mv = memoryview(self.va)
+        self._mq = val.element_view(self.qa)
+        self._mv = val.element_view(self.va)
         self.voltage = [0.0] * n
         self.mean_current = [0.0] * n
         self._tau_a = np.zeros(n)  # joint torque over the last step, also ABA's input
-        self._mt = memoryview(self._tau_a)
+        self._mt = val.element_view(self._tau_a)
 
     def configure(self, step: float, integrator: str = "euler") -> None:
         """Fix the integration step h [s] and the integrator before stepping."""
@@ -131,14 +133,18 @@ class Plant:
             self._limit = float("inf") if lim is None else float(lim)
             self._clip = lim is not None
             # the Euler step's per-joint constants: a_u, b_v, Kb, 1/R, Km, B, decay, mean
-            self._euler_joint = [(p[0], p[1], p[2], p[3], p[5], p[6], p[7], p[9]) for p in self._joint]
+            self._euler_joint = [
+                (p[0], p[1], p[2], p[3], p[5], p[6], p[7], p[9]) for p in self._joint
+            ]
         if self.integrator == "euler":
             self.step = self._euler_motor if self.motor is not None else self._euler_ideal
         else:
             self.step = self._rk4_motor if self.motor is not None else self._rk4_ideal
 
-    def step(self, u: list[float]) -> None:  # replaced by configure()
-        """Advance one step h with the command u held (call :meth:`configure` first)."""
+    #: Advance one step h with the command u (a list of floats) held; set by configure().
+    step: Callable[[list[float]], None]
+
+    def _unconfigured(self, u: list[float]) -> None:
         raise SmcvelError("Plant.configure(step, integrator) must be called before step()")
 
     @property
@@ -170,7 +176,7 @@ class Plant:
         j = 0
         for qj, vj, aj in zip(self.q, self.v, acc):
             w = vj + h * aj  # type: ignore[operator]
-            x = qj + h * w  # type: ignore[operator]
+            x = qj + h * w
             vn.append(w)
             qn.append(x)
             mv[j] = w
@@ -256,8 +262,12 @@ class Plant:
         _, g4, t4 = self._motor_stage(u, v4, c4)
         a4 = self._accel(q4, v4, t4)
         h6 = h / 6.0
-        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
-        vn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)]
+        qn = [
+            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)
+        ]
+        vn = [
+            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)
+        ]
         cn = [
             e * x + h6 * (e * k1 + 2.0 * e2 * (k2 + k3) + k4)
             for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
@@ -285,8 +295,12 @@ class Plant:
         v4 = [x + h * y for x, y in zip(v, a3)]
         a4 = self._accel(q4, v4, u)
         h6 = h / 6.0
-        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
-        vn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)]
+        qn = [
+            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)
+        ]
+        vn = [
+            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)
+        ]
         self._tau_a[:] = u
         self._set_state(qn, vn)
 
@@ -294,4 +308,3 @@ class Plant:
         self.q, self.v = q, v
         self.qa[:] = q
         self.va[:] = v
-

@@ -12,15 +12,16 @@ from __future__ import annotations
 
 from collections.abc import Mapping
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt  # noqa: E402
-from matplotlib.figure import Figure  # noqa: E402
+import matplotlib.pyplot as plt
+from matplotlib.figure import Figure
 
-from ._io import atomic_open  # noqa: E402
-from .simulation import SimulationLog  # noqa: E402
+from ._io import atomic_open
+from .simulation import SimulationLog
 
 LABELS = {"id": "inverse dynamics", "smc": "ID + sliding-mode compensation"}
 STYLES = {"id": {"color": "tab:red", "lw": 1.0}, "smc": {"color": "tab:blue", "lw": 1.0}}
@@ -34,7 +35,7 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     return Path(path)
 
 
-def _joint_axes(n: int, title: str) -> tuple[Figure, list]:  # type: ignore[type-arg]
+def _joint_axes(n: int, title: str) -> tuple[Figure, list[Any]]:
     fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n + 0.6), sharex=True, squeeze=False)
     fig.suptitle(title)
     return fig, [a[0] for a in axes]
@@ -56,11 +57,11 @@ def velocity_figure(logs: Mapping[str, SimulationLog]) -> Figure:
     return fig
 
 
-def error_figure(log: SimulationLog, title: str, **style: object) -> Figure:
+def error_figure(log: SimulationLog, title: str, **style: Any) -> Figure:
     """Figs. 4 and 5: the velocity error q̃̇ = q̇_d − q̇ of each joint."""
     fig, axes = _joint_axes(log.nv, title)
     for j, ax in enumerate(axes):
-        ax.plot(log.t, log.error[:, j], **style)  # type: ignore[arg-type]
+        ax.plot(log.t, log.error[:, j], **style)
         ax.axhline(0.0, color="k", lw=0.5)
         ax.set_ylabel(f"joint {j + 1} [rad/s]")
         ax.grid(alpha=0.3)
@@ -97,7 +98,9 @@ def paper_figures(logs: Mapping[str, SimulationLog], out: str | Path) -> dict[st
     written = {"fig3_velocity.png": save_figure(velocity_figure(logs), out / "fig3_velocity.png")}
     if "id" in logs:
         fig = error_figure(
-            logs["id"], "Velocity error without compensation (inverse dynamics only)", **STYLES["id"]
+            logs["id"],
+            "Velocity error without compensation (inverse dynamics only)",
+            **STYLES["id"],
         )
         written["fig4_error_id.png"] = save_figure(fig, out / "fig4_error_id.png")
     if "smc" in logs:

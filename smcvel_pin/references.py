@@ -104,9 +104,7 @@ class Reference(ABC):
     def sample(self, t: float) -> ReferenceSample:
         """The reference at one instant t in [s]."""
         ts = np.array([val.scalar(t, "t")])
-        return ReferenceSample(
-            self.velocity(ts)[0], self.acceleration(ts)[0], self.integral(ts)[0]
-        )
+        return ReferenceSample(self.velocity(ts)[0], self.acceleration(ts)[0], self.integral(ts)[0])
 
     def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
         """(q̇_d, q̈_d) at the times t; subclasses may share work between the two."""
@@ -230,7 +228,9 @@ class CallableReference(Reference):
             out = np.array([np.asarray(fn(float(x)), dtype=np.float64).ravel() for x in t])
             out = out.reshape(len(t), -1)
         if out.shape[1] != self.nv:
-            raise DimensionError(f"{what}(t) returned {out.shape[1]} values, the reference has nv = {self.nv}")
+            raise DimensionError(
+                f"{what}(t) returned {out.shape[1]} values, the reference has nv = {self.nv}"
+            )
         return out
 
     def velocity(self, t: Any) -> np.ndarray:

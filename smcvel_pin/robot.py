@@ -157,7 +157,8 @@ class RobotModel:
         if not model.existFrame(tool_frame):
             names = sorted({f.name for f in model.frames})
             raise UnknownNameError(
-                f"tool frame {tool_frame!r} is not in model {self.name!r}; frames: {', '.join(names)}"
+                f"tool frame {tool_frame!r} is not in model {self.name!r}; "
+                f"frames: {', '.join(names)}"
             )
         self.tool_frame = tool_frame
         self.tool_frame_id = _frame_id(model, tool_frame)
@@ -325,15 +326,11 @@ class RobotModel:
 
     def inverse_dynamics(self, q: Any, v: Any, a: Any) -> np.ndarray:
         """τ = M(q) a + C(q, q̇) q̇ + g(q) in [N·m], by RNEA."""
-        return np.array(
-            pin.rnea(self.model, self.data, self._q(q), self._v(v), self._v(a, "a"))
-        )
+        return np.array(pin.rnea(self.model, self.data, self._q(q), self._v(v), self._v(a, "a")))
 
     def forward_dynamics(self, q: Any, v: Any, tau: Any) -> np.ndarray:
         """q̈ = M(q)⁻¹ (τ − C(q, q̇) q̇ − g(q)) in [rad/s²], by ABA."""
-        return np.array(
-            pin.aba(self.model, self.data, self._q(q), self._v(v), self._v(tau, "tau"))
-        )
+        return np.array(pin.aba(self.model, self.data, self._q(q), self._v(v), self._v(tau, "tau")))
 
     def kinetic_energy(self, q: Any, v: Any) -> float:
         """½ q̇ᵀ M(q) q̇ in [J], rotor inertia included."""
@@ -429,7 +426,11 @@ def _frame_id(model: pin.Model, name: str) -> int:
     """Id of the frame called ``name``; a link (body) frame wins over a joint's of that name."""
     ids = [k for k, f in enumerate(model.frames) if f.name == name]
     preferred = [pin.FrameType.OP_FRAME, pin.FrameType.BODY, pin.FrameType.FIXED_JOINT]
-    ids.sort(key=lambda k: preferred.index(model.frames[k].type) if model.frames[k].type in preferred else 9)
+    ids.sort(
+        key=lambda k: (
+            preferred.index(model.frames[k].type) if model.frames[k].type in preferred else 9
+        )
+    )
     return ids[0]
 
 

@@ -423,7 +423,7 @@ class _Run:
 
     def chunk_steps(self, k0: int, k1: int) -> None:
         """Steps k0 .. k1-1: the hot loop, then checks and metrics for the chunk."""
-        plant, controller, kernel, n = self.plant, self.controller, self.kernel, self.n
+        plant, kernel, n = self.plant, self.kernel, self.n
         h = self.settings.step
         N, D = self.settings.control_every, self.settings.log_every
         B = k1 - k0

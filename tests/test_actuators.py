@@ -136,7 +136,11 @@ def test_rotor_inertia_is_added_to_the_plant_armature() -> None:
 @pytest.mark.parametrize(
     ("kwargs", "error", "text"),
     [
-        ({"resistance": 0.0}, InvalidInputError, "resistance = 0.0 ohm is not allowed: it must be > 0"),
+        (
+            {"resistance": 0.0},
+            InvalidInputError,
+            "resistance = 0.0 ohm is not allowed: it must be > 0",
+        ),
         ({"inductance": -1e-3}, InvalidInputError, "inductance = -0.001 H"),
         ({"torque_constant": [0.2, -0.1]}, InvalidInputError, r"torque_constant\[1\] = -0.1"),
         ({"friction": float("nan")}, InvalidInputError, "friction = nan is not finite"),
@@ -154,7 +158,9 @@ def test_per_joint_values_must_match_the_joint_count() -> None:
 
 
 def test_bad_drives() -> None:
-    with pytest.raises(UnknownNameError, match="unknown drive 'current'; known: ideal, torque, voltage"):
+    with pytest.raises(
+        UnknownNameError, match="unknown drive 'current'; known: ideal, torque, voltage"
+    ):
         Drive("current")
     with pytest.raises(InvalidInputError, match="voltage_limit = -1.0 V is not allowed"):
         Drive("torque", voltage_limit=-1.0)

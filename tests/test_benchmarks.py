@@ -108,9 +108,23 @@ def test_report_round_trips_through_the_formatters(quick: tuple[Path, str]) -> N
 def test_script_runs_and_compares(quick: tuple[Path, str], tmp_path: Path) -> None:
     out = tmp_path / "script.json"
     proc = subprocess.run(
-        [sys.executable, str(SCRIPT), "--quick", "--quiet", "--scenarios", "smc_kernel",
-         "plant", "--json", str(out), "--compare", str(quick[0])],
-        capture_output=True, text=True, timeout=300, check=False,
+        [
+            sys.executable,
+            str(SCRIPT),
+            "--quick",
+            "--quiet",
+            "--scenarios",
+            "smc_kernel",
+            "plant",
+            "--json",
+            str(out),
+            "--compare",
+            str(quick[0]),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
     )
     assert proc.returncode == 0, proc.stderr
     assert "SMC controller step" in proc.stdout
@@ -175,8 +189,19 @@ def test_naive_baseline_is_the_same_law(kind: str, options: dict[str, object]) -
 def test_paper_trip_is_reported(monkeypatch: pytest.MonkeyPatch, tmp_path: Path) -> None:
     monkeypatch.setattr(bench, "PAPER_TRIP_DURATION", 0.002)  # the 4 s trip, shortened
     path = tmp_path / "paper.json"
-    rc, text = run(["--quick", "--quiet", "--scenarios", "smc_kernel", "--paper-trip",
-                    "--paper-trip-repeats", "2", "--json", str(path)])
+    rc, text = run(
+        [
+            "--quick",
+            "--quiet",
+            "--scenarios",
+            "smc_kernel",
+            "--paper-trip",
+            "--paper-trip-repeats",
+            "2",
+            "--json",
+            str(path),
+        ]
+    )
     assert rc == 0
     assert "paper trip (dd3dof" in text
     paper = json.loads(path.read_text(encoding="utf-8"))["paper_trip"]

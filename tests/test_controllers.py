@@ -29,7 +29,9 @@ from smcvel_pin.references import PaperReference, ReferenceSample
 from smcvel_pin.simulation import SimulationSettings, simulate
 
 
-def random_inputs(rng: np.random.Generator, n: int) -> tuple[np.ndarray, np.ndarray, ReferenceSample]:
+def random_inputs(
+    rng: np.random.Generator, n: int
+) -> tuple[np.ndarray, np.ndarray, ReferenceSample]:
     q = rng.uniform(-2, 2, n)
     v = rng.uniform(-3, 3, n)
     ref = ReferenceSample(rng.uniform(-3, 3, n), rng.uniform(-20, 20, n), rng.uniform(-1, 1, n))
@@ -162,7 +164,9 @@ def test_smc_matches_the_formulas_on_random_inputs(
         )  # the kernel's single RNEA at a = v + u_sl
 
 
-def test_the_two_laws_differ_exactly_by_minus_ki_s1(ur5: RobotModel, rng: np.random.Generator) -> None:
+def test_the_two_laws_differ_exactly_by_minus_ki_s1(
+    ur5: RobotModel, rng: np.random.Generator
+) -> None:
     paper = SlidingModeCompensatedController.paper(ur5, law="paper")
     reduced = SlidingModeCompensatedController.paper(ur5, law="reduced")
     q0 = np.zeros(6)
@@ -173,7 +177,9 @@ def test_the_two_laws_differ_exactly_by_minus_ki_s1(ur5: RobotModel, rng: np.ran
         tp = paper.compute(k * 1e-3, q, v, ref)
         tr = reduced.compute(k * 1e-3, q, v, ref)
         sp, sr = paper.signals(), reduced.signals()
-        np.testing.assert_allclose(sp["u_sl"] - sr["u_sl"], -900.0 * sp["s1"], rtol=1e-12, atol=1e-9)
+        np.testing.assert_allclose(
+            sp["u_sl"] - sr["u_sl"], -900.0 * sp["s1"], rtol=1e-12, atol=1e-9
+        )
         M = ur5.mass_matrix(q)
         np.testing.assert_allclose(tp - tr, M @ (-900.0 * sp["s1"]), rtol=1e-9, atol=1e-8)
 
@@ -251,7 +257,11 @@ def test_gain_conditions_eq34_eq52() -> None:
             "kv has 2 entries, the controller has nv = 3",
         ),
         (lambda r: VelocityGains(kv=[[1, 2], [3, 4]]), InvalidInputError, "not diagonal"),
-        (lambda r: SlidingModeGains(delta=0.0), InvalidInputError, "delta = 0.0 is not allowed: it must be > 0"),
+        (
+            lambda r: SlidingModeGains(delta=0.0),
+            InvalidInputError,
+            "delta = 0.0 is not allowed: it must be > 0",
+        ),
         (lambda r: SlidingModeGains(delta=-1e-3), InvalidInputError, "delta = -0.001"),
         (lambda r: SlidingModeGains(c=0.0), InvalidInputError, "c = 0.0 is not allowed"),
         (lambda r: SlidingModeGains(alpha=-5), InvalidInputError, "alpha = -5.0"),
@@ -266,7 +276,11 @@ def test_gain_conditions_eq34_eq52() -> None:
             "unknown switching function 'sigmoid'; known: eq56, sat, sign, tanh",
         ),
         (lambda r: SlidingModeCompensatedController(r, beta_on="q"), UnknownNameError, "beta_on"),
-        (lambda r: SlidingModeCompensatedController(r, gains=1.0), InvalidInputError, "VelocityGains"),
+        (
+            lambda r: SlidingModeCompensatedController(r, gains=1.0),
+            InvalidInputError,
+            "VelocityGains",
+        ),
     ],
 )
 def test_bad_controller_input(arm: RobotModel, make, error, text) -> None:  # type: ignore[no-untyped-def]
@@ -291,7 +305,11 @@ def test_compute_checks_its_input(arm: RobotModel) -> None:
 def test_presets_are_the_papers() -> None:
     assert PAPER_VELOCITY_GAINS == VelocityGains(60.0, 900.0)
     assert dataclasses.asdict(PAPER_SLIDING_MODE_GAINS) == {
-        "c": 60.0, "alpha": 750.0, "beta": 1650.0, "gamma": 7.5, "delta": 1e-3,
+        "c": 60.0,
+        "alpha": 750.0,
+        "beta": 1650.0,
+        "gamma": 7.5,
+        "delta": 1e-3,
     }
     assert VelocityGains.critically_damped(30.0) == PAPER_VELOCITY_GAINS
 

@@ -9,6 +9,7 @@ import pytest
 
 from smcvel_pin import cli
 from smcvel_pin.controllers import SlidingModeCompensatedController
+from smcvel_pin.exceptions import InvalidInputError, UnknownNameError
 from smcvel_pin.experiments import (
     PaperExperiment,
     format_table,
@@ -17,7 +18,6 @@ from smcvel_pin.experiments import (
     sweep,
     write_outputs,
 )
-from smcvel_pin.exceptions import InvalidInputError, UnknownNameError
 from smcvel_pin.simulation import SimulationLog
 
 
@@ -26,8 +26,15 @@ def test_defaults_are_the_papers_set_up() -> None:
     assert (cfg.payload, cfg.inertia_scale, cfg.delta, cfg.law) == (3.0, 1.5, 1e-3, "paper")
     assert (cfg.step, cfg.duration, cfg.drive, cfg.switching) == (1e-5, 4.0, "torque", "eq56")
     d = cfg.as_dict()
-    assert d["gains"] == {"kv": 60.0, "ki": 900.0, "c": 60.0, "alpha": 750.0, "beta": 1650.0,
-                          "gamma": 7.5, "delta": 1e-3}
+    assert d["gains"] == {
+        "kv": 60.0,
+        "ki": 900.0,
+        "c": 60.0,
+        "alpha": 750.0,
+        "beta": 1650.0,
+        "gamma": 7.5,
+        "delta": 1e-3,
+    }
     nominal = cfg.nominal()
     plant = cfg.plant(nominal)
     np.testing.assert_allclose(plant.robot.link_masses, [150.0, 150.0, 153.0])
@@ -86,10 +93,18 @@ def test_a_diverging_run_is_recorded_not_raised() -> None:
 
 
 def test_sweep_rows(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    rows = sweep("delta", [1e-3, 1e-1], laws=["reduced"], controllers=["id", "smc"],
-                 config=PaperExperiment(duration=0.02))
+    rows = sweep(
+        "delta",
+        [1e-3, 1e-1],
+        laws=["reduced"],
+        controllers=["id", "smc"],
+        config=PaperExperiment(duration=0.02),
+    )
     assert [(r.controller, r.law, r.value) for r in rows] == [
-        ("id", "-", 1e-3), ("id", "-", 1e-1), ("smc", "reduced", 1e-3), ("smc", "reduced", 1e-1)
+        ("id", "-", 1e-3),
+        ("id", "-", 1e-1),
+        ("smc", "reduced", 1e-3),
+        ("smc", "reduced", 1e-1),
     ]
     assert rows[0].L2 == rows[1].L2  # delta does not enter inverse dynamics
     assert all(r.diverged_at is None and r.L2 > 0 for r in rows)
@@ -108,8 +123,22 @@ def test_cli_paper_writes_its_outputs(tmp_path, capsys) -> None:  # type: ignore
 
 def test_cli_sweep_and_info(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
     js = tmp_path / "s.json"
-    code = cli.main(["sweep", "controller_period", "--values", "1e-5", "1e-4", "--laws", "reduced",
-                     "--duration", "0.01", "--json", str(js), "--quiet"])
+    code = cli.main(
+        [
+            "sweep",
+            "controller_period",
+            "--values",
+            "1e-5",
+            "1e-4",
+            "--laws",
+            "reduced",
+            "--duration",
+            "0.01",
+            "--json",
+            str(js),
+            "--quiet",
+        ]
+    )
     assert code == 0
     rows = json.loads(js.read_text())["rows"]
     assert [r["value"] for r in rows] == [1e-5, 1e-4]

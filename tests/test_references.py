@@ -47,7 +47,9 @@ def test_paper_integral_matches_adaptive_quadrature() -> None:
     psi = ref.integral(ts)
     for k, t in enumerate(ts):
         for j in range(3):
-            exact, _ = quad(lambda s: printed_profile(s)[j], 0.0, t, epsabs=1e-13, epsrel=1e-13, limit=200)
+            exact, _ = quad(
+                lambda s, j=j: printed_profile(s)[j], 0.0, t, epsabs=1e-13, epsrel=1e-13, limit=200
+            )
             assert psi[k, j] == pytest.approx(exact, abs=1e-12)
     # the A-term alone integrates in closed form: A (1 - exp(-2 t^3)) / 6
     assert PaperReference.A[0] / 6 == pytest.approx(np.pi / 4, rel=1e-5)
@@ -111,7 +113,9 @@ def test_sampled_reference_reproduces_a_cubic_exactly() -> None:
     x = np.linspace(0.0, 2.0, 17)
     np.testing.assert_allclose(ref.velocity(x), f(x), atol=1e-12)
     np.testing.assert_allclose(ref.acceleration(x), np.stack([3 * x**2 - 1, 4 * x], -1), atol=1e-10)
-    np.testing.assert_allclose(ref.integral(x), np.stack([x**4 / 4 - x**2 / 2, 2 * x**3 / 3], -1), atol=1e-12)
+    np.testing.assert_allclose(
+        ref.integral(x), np.stack([x**4 / 4 - x**2 / 2, 2 * x**3 / 3], -1), atol=1e-12
+    )
 
 
 def test_sampled_reference_holds_its_first_value_before_t0() -> None:
@@ -130,7 +134,9 @@ def test_bad_references() -> None:
         SampledReference([0, 1, 2], [0.0, np.nan, 1.0])
     with pytest.raises(InvalidInputError, match="velocity must be callable"):
         CallableReference(3.0, 2)  # type: ignore[arg-type]
-    with pytest.raises(DimensionError, match=r"velocity\(t\) returned 2 values, the reference has nv = 3"):
+    with pytest.raises(
+        DimensionError, match=r"velocity\(t\) returned 2 values, the reference has nv = 3"
+    ):
         CallableReference(sinusoid, 3, vectorized=True).velocity([0.0])
     with pytest.raises(InvalidInputError, match="nv = 0 is not allowed"):
         CallableReference(sinusoid, 0)

@@ -200,16 +200,44 @@ def test_payload_on_an_example_robot(ur5: RobotModel) -> None:
 @pytest.mark.parametrize(
     ("call", "error", "text"),
     [
-        (lambda r: r.mass_matrix([0.0, 0.0]), DimensionError, "q has 2 entries, the model has nq = 3"),
+        (
+            lambda r: r.mass_matrix([0.0, 0.0]),
+            DimensionError,
+            "q has 2 entries, the model has nq = 3",
+        ),
         (lambda r: r.gravity([0.0, np.nan, 0.0]), InvalidInputError, "q[1] = nan is not finite"),
         (lambda r: r.coriolis_matrix([0, 0, 0], [1, 2]), DimensionError, "v has 2 entries"),
-        (lambda r: r.inverse_dynamics([0, 0, 0], [0, 0, 0], [1]), DimensionError, "a has 1 entries"),
-        (lambda r: r.forward_dynamics([0, 0, 0], [0, 0, 0], np.ones(4)), DimensionError, "tau has 4"),
-        (lambda r: r.forward_dynamics([0, 0, 0], [0, 0, 0], [np.inf, 0, 0]), InvalidInputError, "tau[0]"),
-        (lambda r: r.perturbed(payload=-1.0), InvalidInputError, "payload = -1.0 kg is not allowed"),
+        (
+            lambda r: r.inverse_dynamics([0, 0, 0], [0, 0, 0], [1]),
+            DimensionError,
+            "a has 1 entries",
+        ),
+        (
+            lambda r: r.forward_dynamics([0, 0, 0], [0, 0, 0], np.ones(4)),
+            DimensionError,
+            "tau has 4",
+        ),
+        (
+            lambda r: r.forward_dynamics([0, 0, 0], [0, 0, 0], [np.inf, 0, 0]),
+            InvalidInputError,
+            "tau[0]",
+        ),
+        (
+            lambda r: r.perturbed(payload=-1.0),
+            InvalidInputError,
+            "payload = -1.0 kg is not allowed",
+        ),
         (lambda r: r.perturbed(inertia_scale=-0.5), InvalidInputError, "inertia_scale = -0.5"),
-        (lambda r: r.perturbed(inertia_scale=[1, 1]), DimensionError, "inertia_scale has 2 entries"),
-        (lambda r: r.perturbed(inertia_scale=[1, 0, 1]), InvalidInputError, "inertia_scale[1] = 0.0"),
+        (
+            lambda r: r.perturbed(inertia_scale=[1, 1]),
+            DimensionError,
+            "inertia_scale has 2 entries",
+        ),
+        (
+            lambda r: r.perturbed(inertia_scale=[1, 0, 1]),
+            InvalidInputError,
+            "inertia_scale[1] = 0.0",
+        ),
         (lambda r: r.perturbed(armature=-1e-4), InvalidInputError, "armature = -0.0001"),
         (lambda r: r.randomly_perturbed(1.2), InvalidInputError, "spread = 1.2"),
     ],

@@ -36,8 +36,12 @@ def test_exact_model_holds_a_constant_velocity_to_round_off(arm: RobotModel) -> 
     """Moving at the reference velocity (Coriolis, gravity all active), the exact model and
     the ideal drive keep the error at round-off: ABA undoes the controller's RNEA."""
     vd = np.array([1.5, -2.0, 3.0])
-    ref = CallableReference(lambda t: np.tile(vd, (len(t), 1)), 3, vectorized=True,
-                            acceleration=lambda t: np.zeros((len(t), 3)))
+    ref = CallableReference(
+        lambda t: np.tile(vd, (len(t), 1)),
+        3,
+        vectorized=True,
+        acceleration=lambda t: np.zeros((len(t), 3)),
+    )
     s = SimulationSettings(step=1e-4, duration=0.2, log_rate=1e4)
     res = simulate(ideal(arm), InverseDynamicsVelocityController.paper(arm), ref, s, v0=vd)
     assert np.max(np.abs(res.log.error)) < 1e-12
@@ -52,8 +56,12 @@ def test_exact_model_follows_the_linear_closed_loop_to_round_off(
     coincide with the discrete linear loop v+ = v + h (qdd_d + Kv e + Ki xi), q+ = q + h v+."""
     robot = request.getfixturevalue(robot_name)
     n = robot.nv
-    ref = PaperReference() if n == 3 else SampledReference(
-        np.linspace(0, 1, 11), 0.5 * np.sin(np.linspace(0, 1, 11))[:, None] * np.ones(n)
+    ref = (
+        PaperReference()
+        if n == 3
+        else SampledReference(
+            np.linspace(0, 1, 11), 0.5 * np.sin(np.linspace(0, 1, 11))[:, None] * np.ones(n)
+        )
     )
     h, T = 1e-4, 0.3
     s = SimulationSettings(step=h, duration=T, log_rate=1.0 / h)
@@ -73,17 +81,21 @@ def test_exact_model_follows_the_linear_closed_loop_to_round_off(
     assert np.max(np.abs(log.error)) < 5e-3  # and it tracks, up to the O(h) discretisation
 
 
-def _final_state(robot: RobotModel, plant_kw: dict[str, Any], h: float, integrator: str) -> np.ndarray:
+def _final_state(
+    robot: RobotModel, plant_kw: dict[str, Any], h: float, integrator: str
+) -> np.ndarray:
     plant = Plant(robot, **plant_kw)
     ctrl = SlidingModeCompensatedController.paper(robot, law="reduced", delta=1.0)
-    s = SimulationSettings(step=h, duration=0.04, controller_period=1e-3, integrator=integrator,
-                           log_rate=1000.0)
+    s = SimulationSettings(
+        step=h, duration=0.04, controller_period=1e-3, integrator=integrator, log_rate=1000.0
+    )
     log = simulate(plant, ctrl, PaperReference(), s, v0=np.array([0.3, -0.2, 0.1])).log
     return np.concatenate([log.q[-1], log.v[-1]])  # the mechanical state at T
 
 
-@pytest.mark.parametrize("plant_kw", [{"drive": Drive("ideal")}, {"motor": MotorParameters()}],
-                         ids=["ideal", "motor"])
+@pytest.mark.parametrize(
+    "plant_kw", [{"drive": Drive("ideal")}, {"motor": MotorParameters()}], ids=["ideal", "motor"]
+)
 def test_rk4_and_euler_converge_with_their_orders(arm: RobotModel, plant_kw: dict) -> None:
     """Controller period fixed at 1 ms (zero-order hold), h = 1 ms / m: both integrators
     converge to the same sampled-data solution, Euler at order 1, RK4 at order 4 (with the
@@ -92,8 +104,10 @@ def test_rk4_and_euler_converge_with_their_orders(arm: RobotModel, plant_kw: dic
     exact = _final_state(plant_model, plant_kw, 1e-3 / 128, "rk4")
     scale = np.abs(exact).max()
     errs = {
-        integ: [np.abs(_final_state(plant_model, plant_kw, 1e-3 / m, integ) - exact).max() / scale
-                for m in ms]
+        integ: [
+            np.abs(_final_state(plant_model, plant_kw, 1e-3 / m, integ) - exact).max() / scale
+            for m in ms
+        ]
         for integ, ms in (("euler", (8, 16, 32)), ("rk4", (2, 4, 8)))
     }
     euler, rk4 = errs["euler"], errs["rk4"]  # both at h = 1 ms / 8 in euler[0], rk4[2]
@@ -169,7 +183,18 @@ def test_logs_round_trip(arm: RobotModel, tmp_path, suffix: str) -> None:  # typ
     log = _small_run(arm).log
     path = log.save(tmp_path / f"run{suffix}")
     back = SimulationLog.load(path)
-    for name in ("t", "q", "v", "q_ref", "v_ref", "error", "command", "voltage", "current", "torque"):
+    for name in (
+        "t",
+        "q",
+        "v",
+        "q_ref",
+        "v_ref",
+        "error",
+        "command",
+        "voltage",
+        "current",
+        "torque",
+    ):
         np.testing.assert_array_equal(getattr(back, name), getattr(log, name), err_msg=name)
     assert back.signals.keys() == log.signals.keys()
     for k in log.signals:
@@ -258,14 +283,21 @@ def test_sizes_must_agree(arm: RobotModel, ur5: RobotModel) -> None:
     with pytest.raises(DimensionError, match="the reference has nv = 3, the plant has nv = 6"):
         simulate(ideal(ur5), InverseDynamicsVelocityController.paper(ur5), PaperReference())
     with pytest.raises(DimensionError, match="q0 has 2 entries"):
-        simulate(ideal(arm), InverseDynamicsVelocityController.paper(arm), PaperReference(),
-                 SimulationSettings(duration=1e-3), q0=[0.0, 0.0])
+        simulate(
+            ideal(arm),
+            InverseDynamicsVelocityController.paper(arm),
+            PaperReference(),
+            SimulationSettings(duration=1e-3),
+            q0=[0.0, 0.0],
+        )
 
     class Wrong(Controller):
         def compute(self, t, q, v, ref):  # type: ignore[no-untyped-def]
             return np.zeros(2)
 
-    with pytest.raises(DimensionError, match=r"Wrong.compute returned shape \(2,\), expected \(3,\)"):
+    with pytest.raises(
+        DimensionError, match=r"Wrong.compute returned shape \(2,\), expected \(3,\)"
+    ):
         simulate(ideal(arm), Wrong(3), PaperReference(), SimulationSettings(duration=1e-3))
 
 

@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .. import _validation as val
 from ..exceptions import InvalidInputError
 from ..robot import RobotModel
 from .base import KernelController, check_gain, gain_vector
@@ -92,8 +93,8 @@ class InverseDynamicsVelocityController(KernelController):
         self._model = robot.model
         self._data = robot.model.createData()
         self._aa = np.zeros(self.nv)
-        self._ma = memoryview(self._aa)  # fast element writes
-        self._joint_params: list[tuple[float, ...]] = []
+        self._ma = val.element_view(self._aa)  # fast element writes
+        self._joint_params: list[tuple[Any, ...]] = []
 
     @classmethod
     def paper(cls, robot: RobotModel) -> InverseDynamicsVelocityController:

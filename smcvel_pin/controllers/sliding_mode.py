@@ -128,11 +128,11 @@ class SlidingModeCompensatedController(KernelController):
         # coefficient of s1 in u_sl: Ki for the printed law, 0 for the reduced one
         self._ks1 = list(self._ki) if self.law == "paper" else [0.0] * n
         self._on_error = self.beta_on == "error"
-        self._joint_params: list[tuple[float, ...]] = []  # set by reset()
+        self._joint_params: list[tuple[Any, ...]] = []  # set by reset()
         self._model = robot.model
         self._data = robot.model.createData()
         self._aa = np.zeros(n)
-        self._ma = memoryview(self._aa)  # fast element writes
+        self._ma = val.element_view(self._aa)  # fast element writes
         self._zeta = [0.0] * n
         self._xi_prev = [0.0] * n
         self._half_period = 0.0

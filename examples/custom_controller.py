@@ -1,0 +1,61 @@
+"""Plug your own controller into the simulator: a velocity PI on gravity compensation,
+compared with the paper's sliding-mode compensated controller on the same true plant.
+
+    python examples/custom_controller.py [--duration 4.0]
+"""
+
+from __future__ import annotations
+
+import argparse
+
+import numpy as np
+
+from smcvel_pin import (
+    Controller,
+    PaperReference,
+    Plant,
+    RobotModel,
+    SimulationSettings,
+    SlidingModeCompensatedController,
+    simulate,
+)
+
+
+class GravityPI(Controller):
+    """tau = g(q) + Kp e + Ki int(e), e = qd_dot - q_dot, on the nominal model."""
+
+    def __init__(self, robot: RobotModel, kp: float, ki: float) -> None:
+        super().__init__(robot.nv)
+        self.robot, self.kp, self.ki = robot, kp, ki
+
+    def reset(self, t0, q0, v0, period):  # type: ignore[no-untyped-def]
+        super().reset(t0, q0, v0, period)
+        self.z = np.zeros(self.nv)
+
+    def compute(self, t, q, v, ref):  # type: ignore[no-untyped-def]
+        e = ref.velocity - v
+        self.z += self.period * e
+        return self.robot.gravity(q) + self.kp * e + self.ki * self.z
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--duration", type=float, default=4.0)
+    args = parser.parse_args()
+    arm = RobotModel.paper_arm()
+    true = arm.perturbed(inertia_scale=1.5, payload=3.0)
+    settings = SimulationSettings(duration=args.duration)
+    for name, ctrl in [
+        ("gravity + PI", GravityPI(arm, kp=400.0, ki=4000.0)),
+        ("paper SMC", SlidingModeCompensatedController.paper(arm)),
+    ]:
+        result = simulate(Plant(true), ctrl, PaperReference(), settings)
+        m = result.metrics
+        print(
+            f"{name:<14} L2_T = {m.L2:.4g} rad/s   max|e| = {m.max_abs_error:.3g} rad/s   "
+            f"({result.wall_time:.1f} s wall)"
+        )
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,67 @@
+"""The same controllers on a UR5 from example-robot-data (6 joints), with a payload.
+
+python examples/ur5_tracking.py [--duration 2.0] [--out results/ur5]
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import numpy as np
+
+from smcvel_pin import (
+    CallableReference,
+    InverseDynamicsVelocityController,
+    MotorParameters,
+    Plant,
+    RobotModel,
+    SimulationSettings,
+    SlidingModeCompensatedController,
+    simulate,
+)
+from smcvel_pin.visualization import export_html
+
+AMPLITUDE = np.array([0.8, 0.6, 0.9, 1.2, 1.2, 1.5])  # [rad/s]
+OMEGA = np.array([2.0, 1.5, 2.5, 3.0, 3.5, 4.0])  # [rad/s]
+
+
+def velocity(t: np.ndarray) -> np.ndarray:
+    """q_dot_d = A sin(w t): starts at rest, one sinusoid per joint."""
+    return AMPLITUDE * np.sin(OMEGA * np.asarray(t)[:, None])
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--duration", type=float, default=2.0)
+    parser.add_argument("--out", type=Path, default=None, help="write logs and HTML here")
+    args = parser.parse_args()
+    ur5 = RobotModel.example_robot("ur5")
+    true = ur5.perturbed(inertia_scale=1.3, payload=2.0)
+    ref = CallableReference(
+        velocity,
+        ur5.nv,
+        vectorized=True,
+        acceleration=lambda t: AMPLITUDE * OMEGA * np.cos(OMEGA * np.asarray(t)[:, None]),
+        integral=lambda t: AMPLITUDE / OMEGA * (1 - np.cos(OMEGA * np.asarray(t)[:, None])),
+    )
+    settings = SimulationSettings(duration=args.duration)
+    q0 = np.array([0.0, -1.2, 1.4, -0.3, 1.2, 0.0])
+    for name, ctrl in [
+        ("id", InverseDynamicsVelocityController.paper(ur5)),
+        ("smc", SlidingModeCompensatedController.paper(ur5, law="reduced", delta=0.01)),
+    ]:
+        result = simulate(Plant(true, MotorParameters()), ctrl, ref, settings, q0=q0)
+        m = result.metrics
+        print(
+            f"{name:<4} L2_T = {m.L2:.4g} rad/s  max|e| = {m.max_abs_error:.3g} rad/s  "
+            f"({result.metrics.steps} steps in {result.wall_time:.1f} s)"
+        )
+        if args.out is not None:
+            log = result.log
+            log.save(args.out / f"{name}.npz")
+            export_html(ur5, log.t, log.q, log.q_ref, args.out / f"{name}.html")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,50 @@
+"""The README's quick start and the examples run as written (short trips)."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parent.parent
+
+
+def _python_blocks(text: str) -> list[str]:
+    return re.findall(r"```python\n(.*?)```", text, flags=re.S)
+
+
+def test_quick_start_runs(capsys) -> None:  # type: ignore[no-untyped-def]
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    marker = readme.index("<!-- quickstart")
+    block = _python_blocks(readme[marker:])[0]
+    assert len([line for line in block.splitlines() if line.strip()]) <= 6
+    exec(compile(block, "README quick start", "exec"), {})
+    out = capsys.readouterr().out
+    assert re.match(r"L2_T = [0-9.e-]+ rad/s", out)
+
+
+def test_custom_controller_block_runs() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    block = next(b for b in _python_blocks(readme) if "class GravityPI" in b)
+    block = block.replace("duration=1.0", "duration=0.05")
+    ns: dict[str, object] = {}
+    exec(compile(block, "README custom controller", "exec"), ns)
+    assert ns["result"].completed  # type: ignore[attr-defined]
+
+
+def test_examples_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    for script, args in [
+        ("custom_controller.py", ["--duration", "0.02"]),
+        ("ur5_tracking.py", ["--duration", "0.02", "--out", str(tmp_path)]),
+    ]:
+        proc = subprocess.run(
+            [sys.executable, str(ROOT / "examples" / script), *args],
+            capture_output=True,
+            text=True,
+            timeout=300,
+            check=False,
+        )
+        assert proc.returncode == 0, proc.stderr
+        assert "L2_T" in proc.stdout
+    assert (tmp_path / "smc.html").is_file() and (tmp_path / "id.npz").is_file()
