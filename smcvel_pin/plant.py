@@ -48,11 +48,11 @@ class Plant:
 
     Attributes:
         robot: the rigid-body model actually integrated (rotor inertia added to armature).
-        q, v: joint positions [rad] and velocities [rad/s] (lists; replaced, not mutated,
-            by each step, so earlier references stay valid snapshots).
+        q, v: joint positions [rad] and velocities [rad/s] (lists, updated in place by each
+            step: copy them to keep a snapshot); qa, va: the same as numpy arrays.
         i: armature currents [A] (list, updated in place; zeros for the ideal drive).
-        voltage: V applied over the last step [V]; mean_current: ī over it [A] (lists,
-            updated in place); torque: joint torque applied over it [N·m] (a copy).
+        voltage, mean_current, torque: V [V], ī [A] and the joint torque [N·m] applied over
+            the last step (copies); voltage_current: [V..., ī...] (updated in place).
     """
 
     def __init__(
@@ -96,8 +96,8 @@ class Plant:
         # element writes through a memoryview are about twice as fast as through numpy
         self._mq = val.element_view(self.qa)
         self._mv = val.element_view(self.va)
-        self.voltage = [0.0] * n
-        self.mean_current = [0.0] * n
+        # [V_1..V_n, ī_1..ī_n] of the last step, updated in place (one list: one copy a step)
+        self.voltage_current = [0.0] * (2 * n)
         self._tau_a = np.zeros(n)  # joint torque over the last step, also ABA's input
         self._mt = val.element_view(self._tau_a)
 
@@ -132,9 +132,11 @@ class Plant:
             ]
             self._limit = float("inf") if lim is None else float(lim)
             self._clip = lim is not None
-            # the Euler step's per-joint constants: a_u, b_v, Kb, 1/R, Km, B, decay, mean
+            # the Euler step's per-joint constants: a_u, b_v, Kb, 1/R, Km, B, decay, mean, and
+            # where ī_j goes in voltage_current
             self._euler_joint = [
-                (p[0], p[1], p[2], p[3], p[5], p[6], p[7], p[9]) for p in self._joint
+                (p[0], p[1], p[2], p[3], p[5], p[6], p[7], p[9], n + j)
+                for j, p in enumerate(self._joint)
             ]
         if self.integrator == "euler":
             self.step = self._euler_motor if self.motor is not None else self._euler_ideal
@@ -146,6 +148,16 @@ class Plant:
 
     def _unconfigured(self, u: list[float]) -> None:
         raise SmcvelError("Plant.configure(step, integrator) must be called before step()")
+
+    @property
+    def voltage(self) -> list[float]:
+        """Armature voltage applied over the last step [V] (a copy)."""
+        return self.voltage_current[: self.n]
+
+    @property
+    def mean_current(self) -> list[float]:
+        """Mean armature current over the last step [A] (a copy)."""
+        return self.voltage_current[self.n :]
 
     @property
     def torque(self) -> list[float]:
@@ -169,27 +181,23 @@ class Plant:
 
     # ------------------------------------------------------------------ integrators
     def _advance(self, acc: list[float]) -> None:
-        """Semi-implicit Euler update of (q, q̇) from q̈ (new lists; numpy mirrors refreshed)."""
-        h, mq, mv = self.h, self._mq, self._mv
-        qn: list[float] = []
-        vn: list[float] = []
+        """Semi-implicit Euler update of (q, q̇) from q̈, in place (numpy mirrors too)."""
+        h, q, v, mq, mv = self.h, self.q, self.v, self._mq, self._mv
         j = 0
-        for qj, vj, aj in zip(self.q, self.v, acc):
-            w = vj + h * aj  # type: ignore[operator]
-            x = qj + h * w
-            vn.append(w)
-            qn.append(x)
+        for aj in acc:
+            w = v[j] + h * aj  # type: ignore[operator]
+            x = q[j] + h * w
+            v[j] = w
+            q[j] = x
             mv[j] = w
             mq[j] = x
             j += 1
-        self.q, self.v = qn, vn
 
     def _euler_motor(self, u: list[float]) -> None:
         lim, clip = self._limit, self._clip
-        v, cur = self.v, self.i
-        V, im, mt = self.voltage, self.mean_current, self._mt
+        q, v, cur, vi, mt = self.q, self.v, self.i, self.voltage_current, self._mt
         j = 0
-        for a_u, b_v, kb, inv_r, km, b, decay, mean in self._euler_joint:
+        for a_u, b_v, kb, inv_r, km, b, decay, mean, jn in self._euler_joint:
             vj = v[j]
             Vj = a_u * u[j] + b_v * vj
             if clip:
@@ -198,11 +206,22 @@ class Plant:
             d = cur[j] - i_inf
             cur[j] = i_inf + d * decay
             ij = i_inf + d * mean
-            V[j] = Vj
-            im[j] = ij
+            vi[j] = Vj
+            vi[jn] = ij
             mt[j] = km * ij - b * vj
             j += 1
-        self._advance(pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist())
+        acc = pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist()
+        # semi-implicit Euler, as _advance (inlined: this is the hot path)
+        h, mq, mv = self.h, self._mq, self._mv
+        j = 0
+        for aj in acc:
+            w = v[j] + h * aj
+            x = q[j] + h * w
+            v[j] = w
+            q[j] = x
+            mv[j] = w
+            mq[j] = x
+            j += 1
 
     def _euler_ideal(self, u: list[float]) -> None:
         mt = self._mt
@@ -273,8 +292,7 @@ class Plant:
             for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
         ]
         mean = [(w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)]
-        self.voltage[:] = V1
-        self.mean_current[:] = mean
+        self.voltage_current[:] = V1 + mean
         self._tau_a[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
         self.i[:] = cn
         self._set_state(qn, vn)
@@ -305,6 +323,7 @@ class Plant:
         self._set_state(qn, vn)
 
     def _set_state(self, q: list[float], v: list[float]) -> None:
-        self.q, self.v = q, v
+        self.q[:] = q
+        self.v[:] = v
         self.qa[:] = q
         self.va[:] = v

@@ -436,20 +436,21 @@ class _Run:
         first_log = -(-k0 // D) * D
         self.row_ref.append(tab[np.arange(first_log - k0, B, D)])
         step, qa, va = plant.step, plant.qa, plant.va
-        V_now, i_now = plant.voltage, plant.mean_current
+        vi_now = plant.voltage_current  # [V..., ī...], updated in place by each step
         rows = self.rows
         q, v, u = plant.q, plant.v, self.u
         rec_v: list[float] = []
-        rec_V: list[float] = []
-        rec_i: list[float] = []
+        rec_vi: list[float] = []
         rec_u: list[float] = []
 
         snapshot = self.snapshot
 
         def logged_step(k: int, q: list[float], v: list[float], u: list[float]) -> None:
-            i_before = plant.i[:]
+            q_before, v_before, i_before = q[:], v[:], plant.i[:]  # q, v change in place
             step(u)
-            rows.append((k * h, q, v, i_before, u, V_now[:], plant.torque, snapshot()))
+            rows.append(
+                (k * h, q_before, v_before, i_before, u, plant.voltage, plant.torque, snapshot())
+            )
 
         next_log = first_log
         if N == 1:  # the common case, one controller call per step: no counter to test
@@ -461,10 +462,8 @@ class _Run:
                     next_log += D
                 else:
                     step(u)
-                q, v = plant.q, plant.v
                 rec_v.extend(v)
-                rec_V.extend(V_now)
-                rec_i.extend(i_now)
+                rec_vi.extend(vi_now)
         else:
             next_ctrl, ci = first_ctrl, 0
             for k in range(k0, k1):
@@ -478,15 +477,13 @@ class _Run:
                     next_log += D
                 else:
                     step(u)
-                q, v = plant.q, plant.v
                 rec_v.extend(v)
-                rec_V.extend(V_now)
-                rec_i.extend(i_now)
+                rec_vi.extend(vi_now)
         self.u = u
         # ---- check the chunk, then fold it into the metrics
         vs = np.fromiter(rec_v, np.float64, B * n).reshape(B, n)
-        Vs = np.fromiter(rec_V, np.float64, B * n).reshape(B, n)
-        cs = np.fromiter(rec_i, np.float64, B * n).reshape(B, n)
+        vi = np.fromiter(rec_vi, np.float64, 2 * B * n).reshape(B, 2, n)
+        Vs, cs = vi[:, 0], vi[:, 1]
         us = np.fromiter(rec_u, np.float64, len(rec_u)).reshape(-1, n)
         bad = _first_bad(vs, cs, Vs, us, ctrl_idx, self.settings.max_speed)
         if bad is not None:
@@ -542,7 +539,7 @@ class _Run:
             self.u = self.kernel(K * h, plant.q, plant.v, plant.qa, plant.va, row)
         V_end, tau_end = plant.outputs(self.u)
         self.rows.append(
-            (K * h, plant.q, plant.v, plant.i[:], self.u, V_end, tau_end, self.snapshot())
+            (K * h, plant.q[:], plant.v[:], plant.i[:], self.u, V_end, tau_end, self.snapshot())
         )
         self.row_ref.append(tab)
 

@@ -138,8 +138,12 @@ class KernelController(Controller):
 
     def _snapshot(self) -> tuple[Any, ...] | None:
         """The last step's inputs and output, frozen; cheap (the simulator keeps one per
-        log row and turns them into signals at the end, all rows at once)."""
-        return self._last
+        log row and turns them into signals at the end, all rows at once). q and v are
+        copied: the simulator's lists change in place."""
+        last = self._last
+        if last is None:
+            return None
+        return (last[0][:], last[1][:], *last[2:])
 
     def _signals_from(self, snapshots: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
         """Signals of several steps from their snapshots: name -> (m, nv) arrays."""

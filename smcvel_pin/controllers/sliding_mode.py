@@ -213,7 +213,7 @@ class SlidingModeCompensatedController(KernelController):
         last = self._last
         if last is None:
             return None
-        return (*last[:4], last[4][:])  # ζ is updated in place: copy it
+        return (last[0][:], last[1][:], last[2], last[3], last[4][:])  # q, v, ζ change in place
 
     def _signals_from(self, snapshots: list[tuple[Any, ...]]) -> dict[str, np.ndarray]:
         """Signals recomputed in numpy from the steps' inputs (eqs. 5, 35, 41, 46, 47)."""
