@@ -18,7 +18,7 @@ def test_quick_start_runs(capsys) -> None:  # type: ignore[no-untyped-def]
     readme = (ROOT / "README.md").read_text(encoding="utf-8")
     marker = readme.index("<!-- quickstart")
     block = _python_blocks(readme[marker:])[0]
-    assert len([line for line in block.splitlines() if line.strip()]) <= 6
+    assert len([line for line in block.splitlines() if line.strip()]) == 5  # five lines
     exec(compile(block, "README quick start", "exec"), {})
     out = capsys.readouterr().out
     assert re.match(r"L2_T = [0-9.e-]+ rad/s", out)
