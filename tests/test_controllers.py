@@ -15,7 +15,6 @@ from smcvel_pin.controllers import (
     PAPER_SLIDING_MODE_GAINS,
     PAPER_VELOCITY_GAINS,
     SWITCHING_FUNCTIONS,
-    Controller,
     InverseDynamicsVelocityController,
     SlidingModeCompensatedController,
     SlidingModeGains,
@@ -312,29 +311,3 @@ def test_presets_are_the_papers() -> None:
         "delta": 1e-3,
     }
     assert VelocityGains.critically_damped(30.0) == PAPER_VELOCITY_GAINS
-
-
-def test_a_user_controller_plugs_in(arm: RobotModel) -> None:
-    """The README's example: a velocity PI on gravity compensation, through the simulator."""
-
-    class GravityPI(Controller):
-        def __init__(self, robot: RobotModel, kp: float, ki: float) -> None:
-            super().__init__(robot.nv)
-            self.robot, self.kp, self.ki = robot, kp, ki
-
-        def reset(self, t0, q0, v0, period):  # type: ignore[no-untyped-def]
-            super().reset(t0, q0, v0, period)
-            self.z = np.zeros(self.nv)
-
-        def compute(self, t, q, v, ref):  # type: ignore[no-untyped-def]
-            e = ref.velocity - v
-            self.z += self.period * e
-            return self.robot.gravity(q) + self.kp * e + self.ki * self.z
-
-    result = simulate(
-        Plant(arm, drive=Drive("ideal")),
-        GravityPI(arm, kp=50.0, ki=500.0),
-        PaperReference(),
-        SimulationSettings(step=1e-4, duration=0.5),
-    )
-    assert result.completed and result.metrics.L2 < 1.0

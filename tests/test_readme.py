@@ -30,7 +30,11 @@ def test_custom_controller_block_runs() -> None:
     block = block.replace("duration=1.0", "duration=0.05")
     ns: dict[str, object] = {}
     exec(compile(block, "README custom controller", "exec"), ns)
-    assert ns["result"].completed  # type: ignore[attr-defined]
+    result = ns["result"]
+    assert result.completed  # type: ignore[attr-defined]
+    # a user controller through the numpy adapter: it runs, and it tracks (loosely)
+    assert result.metrics.L2 < 1.0  # type: ignore[attr-defined]
+    assert set(result.log.metadata["controller"]) == {"type"}  # type: ignore[attr-defined]
 
 
 def test_examples_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
