@@ -25,7 +25,7 @@ from smcvel_pin.exceptions import (
 from smcvel_pin.metrics import l2_norm
 from smcvel_pin.plant import Plant
 from smcvel_pin.references import CallableReference, PaperReference, SampledReference
-from smcvel_pin.simulation import SimulationLog, SimulationSettings, simulate
+from smcvel_pin.simulation import LOG_FIELDS, SimulationLog, SimulationSettings, simulate
 
 
 def ideal(robot: RobotModel) -> Plant:
@@ -183,18 +183,7 @@ def test_logs_round_trip(arm: RobotModel, tmp_path, suffix: str) -> None:  # typ
     log = _small_run(arm).log
     path = log.save(tmp_path / f"run{suffix}")
     back = SimulationLog.load(path)
-    for name in (
-        "t",
-        "q",
-        "v",
-        "q_ref",
-        "v_ref",
-        "error",
-        "command",
-        "voltage",
-        "current",
-        "torque",
-    ):
+    for name in ("t", *LOG_FIELDS):
         np.testing.assert_array_equal(getattr(back, name), getattr(log, name), err_msg=name)
     assert back.signals.keys() == log.signals.keys()
     for k in log.signals:
