@@ -371,18 +371,12 @@ def format_sweep(rows: Sequence[SweepRow]) -> str:
     return "\n".join(lines)
 
 
-def error_ratio(runs: dict[str, Run]) -> float:
-    """L2_T of inverse dynamics alone over L2_T with compensation."""
-    return float(runs["id"].result.metrics.L2 / runs["smc"].result.metrics.L2)
-
-
 __all__ = [
     "CONTROLLERS",
     "SWEEP_PARAMETERS",
     "PaperExperiment",
     "Run",
     "SweepRow",
-    "error_ratio",
     "format_sweep",
     "format_table",
     "run_controller",

@@ -68,6 +68,34 @@ def test_stall_current_is_V_over_R() -> None:
     assert motor_torque(i, np.zeros(1), m)[0] == pytest.approx(KM * 24.0 / R, rel=1e-12)
 
 
+@pytest.mark.parametrize("drive", [Drive("torque"), Drive("voltage", voltage_limit=40.0)])
+def test_plant_step_applies_the_documented_motor_update(drive: Drive, rng) -> None:  # type: ignore[no-untyped-def]
+    """One Euler step of the plant's float kernel against the numpy formulas of actuators."""
+    from smcvel_pin import RobotModel
+
+    arm = RobotModel.paper_arm()
+    motor = MotorParameters(resistance=[1.0, 1.3, 2.0], inductance=[1e-3, 2e-3, 5e-4])
+    plant = Plant(arm, motor, drive)
+    h = 2e-4
+    plant.configure(h)
+    m = motor.for_joints(3)
+    for _ in range(5):
+        q, v, i0 = rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3), rng.uniform(-20, 20, 3)
+        u = rng.uniform(-50, 50, 3)
+        plant.reset(q, v, i0)
+        plant.step(u.tolist())
+        V = drive.voltage(u, v, m)
+        i1, mean = current_step(i0, V, v, h, m)
+        np.testing.assert_allclose(plant.voltage, V, rtol=1e-14)
+        np.testing.assert_allclose(plant.i, i1, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(plant.mean_current, mean, rtol=1e-12, atol=1e-12)
+        tau = motor_torque(mean, v, m)
+        np.testing.assert_allclose(plant.torque, tau, rtol=1e-12, atol=1e-12)
+        acc = plant.robot.forward_dynamics(q, v, tau)
+        np.testing.assert_allclose(plant.v, v + h * acc, rtol=1e-12, atol=1e-12)
+        np.testing.assert_allclose(plant.q, q + h * (v + h * acc), rtol=1e-12, atol=1e-12)
+
+
 def test_no_load_speed_under_constant_voltage() -> None:
     """Free rotor: steady speed w = Km V / (R B + Km Kb); with B = 0, V / Kb."""
     J = 1e-3
