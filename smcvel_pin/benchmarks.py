@@ -4,7 +4,8 @@ What is timed, per robot (``--robots``; default the paper arm, UR5 and Panda):
 
 - the *floors*: one bare ``pinocchio.rnea`` and one bare ``pinocchio.aba`` call on the
   robot's model, from Python, with preallocated float64 arrays;
-- the ID and SMC controller steps as the simulator calls them (``ctrl._kernel``), and
+- the ID and SMC controller steps as the simulator calls them (``ctrl._step_function()``:
+  straight-line code for up to a dozen joints, see :mod:`smcvel_pin._unroll`), and
   their public numpy wrappers (``ctrl.compute``);
 - a *naive* baseline of the same control laws, written the textbook way: form M (CRBA,
   symmetrized), C (``computeCoriolisMatrix``) and g, and multiply in numpy. The setup
@@ -308,7 +309,7 @@ def check_naive(
         vd = setup.vd + rng.uniform(-0.01, 0.01, n)
         ad, psid = setup.ad.copy(), setup.psid + rng.uniform(-0.01, 0.01, n)
         tk = np.array(
-            kernel_ctrl._kernel(
+            kernel_ctrl._step_function()(
                 k * h, q.tolist(), v.tolist(), q, v, vd.tolist() + ad.tolist() + psid.tolist()
             )
         )
@@ -412,15 +413,17 @@ def _kernel_scenario(kind: str) -> Callable[[RobotSetup, BenchConfig], Timed]:
         qa, va = rs.q.copy(), rs.v.copy()
         q, v = qa.tolist(), va.tolist()
         ref = rs.vd.tolist() + rs.ad.tolist() + rs.psid.tolist()
-        kernel = ctrl._kernel
         t = 0.5
+        st: dict[str, Any] = {}
 
         def run(n: int) -> None:
+            kernel = st["kernel"]
             for _ in repeat(None, n):
                 kernel(t, q, v, qa, va, ref)
 
         def reset() -> None:
             ctrl.reset(0.0, rs.q0, va, h)
+            st["kernel"] = ctrl._step_function()  # what simulate() calls (made by reset)
 
         reset()
         return Timed(run, reset)
@@ -511,7 +514,6 @@ def _inner_step(rs: RobotSetup, cfg: BenchConfig) -> Timed:
     rows = max(cfg.warmup, cfg.batch * (cfg.block + 1)) + 1
     tab = rs.reference.table(np.arange(rows) * h)
     ref_rows = tab.reshape(len(tab), -1).tolist()  # flat [q̇_d, q̈_d, ψ_d] rows, as simulate()
-    kernel = ctrl._kernel
     step = plant.step
     st: dict[str, Any] = {}
 
@@ -519,17 +521,18 @@ def _inner_step(rs: RobotSetup, cfg: BenchConfig) -> Timed:
         plant.reset(rs.q0, np.zeros(rs.nv))
         ctrl.reset(0.0, rs.q0, np.zeros(rs.nv), h)
         st["k"] = 0
+        st["kernel"] = ctrl._step_function()
 
     def run(n: int) -> None:
         k0 = st["k"]
         if k0 + n > rows:  # out of tabulated rows: start the trip again
             reset()
             k0 = 0
-        q, v, qa, va = plant.q, plant.v, plant.qa, plant.va
+        kernel = st["kernel"]
+        q, v, qa, va = plant.q, plant.v, plant.qa, plant.va  # updated in place by step()
         for k in range(k0, k0 + n):
             u = kernel(k * h, q, v, qa, va, ref_rows[k])
             step(u)
-            q, v = plant.q, plant.v
         st["k"] = k0 + n
 
     reset()

@@ -18,7 +18,9 @@ Integrators (``integrator=``):
   the current; the drive is re-evaluated at every stage (an analogue amplifier).
 
 The hot loop works on Python floats per joint: for a handful of joints that is several
-times faster than numpy calls on small vectors.
+times faster than numpy calls on small vectors. The Euler step is compiled for the robot
+as straight-line code (:mod:`smcvel_pin._unroll`), bit-for-bit the loop of
+:meth:`Plant._euler_motor`, which robots with many joints use.
 """
 
 from __future__ import annotations
@@ -29,6 +31,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from . import _unroll
 from . import _validation as val
 from .actuators import Drive, MotorArrays, MotorParameters, decay_factors
 from .exceptions import SmcvelError
@@ -49,7 +52,8 @@ class Plant:
     Attributes:
         robot: the rigid-body model actually integrated (rotor inertia added to armature).
         q, v: joint positions [rad] and velocities [rad/s] (lists, updated in place by each
-            step: copy them to keep a snapshot); qa, va: the same as numpy arrays.
+            step and by reset: copy them to keep a snapshot; do not rebind them);
+            qa, va: the same as numpy arrays.
         i: armature currents [A] (list, updated in place; zeros for the ideal drive).
         voltage, mean_current, torque: V [V], ī [A] and the joint torque [N·m] applied over
             the last step (copies); voltage_current: [V..., ī...] (updated in place).
@@ -86,20 +90,26 @@ class Plant:
         """Set the state: positions [rad], velocities [rad/s], currents [A] (default 0)."""
         n = self.n
         owner = f"the plant has nv = {n}"
-        self.q = val.vector(q0, n, "q0", owner).tolist()
-        self.v = val.vector(v0, n, "v0", owner).tolist()
-        self.i = [0.0] * n if i0 is None else val.vector(i0, n, "i0", owner).tolist()
-        if not self.drive.uses_motor and any(self.i):
+        q = val.vector(q0, n, "q0", owner).tolist()
+        v = val.vector(v0, n, "v0", owner).tolist()
+        i = [0.0] * n if i0 is None else val.vector(i0, n, "i0", owner).tolist()
+        if not self.drive.uses_motor and any(i):
             raise val.InvalidInputError("the ideal drive has no motor: i0 must be zero")
-        self.qa = np.array(self.q)
-        self.va = np.array(self.v)
-        # element writes through a memoryview are about twice as fast as through numpy
-        self._mq = val.element_view(self.qa)
-        self._mv = val.element_view(self.va)
-        # [V_1..V_n, ī_1..ī_n] of the last step, updated in place (one list: one copy a step)
-        self.voltage_current = [0.0] * (2 * n)
-        self._tau_a = np.zeros(n)  # joint torque over the last step, also ABA's input
-        self._mt = val.element_view(self._tau_a)
+        if not hasattr(self, "q"):
+            # created once: the step function holds on to these, every reset writes into them
+            self.q, self.v, self.i = [0.0] * n, [0.0] * n, [0.0] * n
+            self.qa, self.va = np.zeros(n), np.zeros(n)
+            # element writes through a memoryview are about twice as fast as through numpy
+            self._mq = val.element_view(self.qa)
+            self._mv = val.element_view(self.va)
+            # [V_1..V_n, ī_1..ī_n] of the last step, updated in place (one list: one copy a step)
+            self.voltage_current = [0.0] * (2 * n)
+            self._tau_a = np.zeros(n)  # joint torque over the last step, also ABA's input
+            self._mt = val.element_view(self._tau_a)
+        self.q[:], self.v[:], self.i[:] = q, v, i
+        self.qa[:], self.va[:] = q, v
+        self.voltage_current[:] = [0.0] * (2 * n)
+        self._tau_a[:] = 0.0
 
     def configure(self, step: float, integrator: str = "euler") -> None:
         """Fix the integration step h [s] and the integrator before stepping."""
@@ -139,9 +149,71 @@ class Plant:
                 for j, p in enumerate(self._joint)
             ]
         if self.integrator == "euler":
-            self.step = self._euler_motor if self.motor is not None else self._euler_ideal
+            if _unroll.enabled(n):
+                self.step = self._straight_line_euler()
+            else:
+                self.step = self._euler_motor if self.motor is not None else self._euler_ideal
         else:
             self.step = self._rk4_motor if self.motor is not None else self._rk4_ideal
+
+    def _straight_line_euler(self) -> Callable[[list[float]], None]:
+        """:meth:`_euler_motor` (or :meth:`_euler_ideal`) with the joint loops unrolled: the
+        same operations in the same order, the step's constants as literals."""
+        if self.motor is not None:
+            drive = [
+                "vj = v[{j}]",
+                "Vj = {a_u} * u[{j}] + {b_v} * vj",
+                *(["Vj = {lim} if Vj > {lim} else (-{lim} if Vj < -{lim} else Vj)"] * self._clip),
+                "i_inf = (Vj - {kb} * vj) * {inv_r}",
+                "d = cur[{j}] - i_inf",
+                "cur[{j}] = i_inf + d * {decay}",
+                "ij = i_inf + d * {mean}",
+                "vi[{j}] = Vj",
+                "vi[{jn}] = ij",
+                "mt[{j}] = {km} * ij - {b} * vj",
+            ]
+            keys = ("a_u", "b_v", "kb", "inv_r", "km", "b", "decay", "mean", "jn")
+            joints: list[dict[str, Any]] = [
+                dict(zip(keys, p, strict=True)) for p in self._euler_joint
+            ]
+            if self._clip:
+                joints = [{**c, "lim": self._limit} for c in joints]
+        else:
+            drive = ["mt[{j}] = u[{j}]"]
+            joints = [{} for _ in range(self.n)]
+        joints = [{**c, "h": self.h} for c in joints]
+        return _unroll.straight_line(
+            "euler_step",
+            "u",
+            [
+                drive,
+                "acc = aba(model, data, qa, va, tau_a).tolist()",
+                [
+                    "w = v[{j}] + {h} * acc[{j}]",
+                    "x = q[{j}] + {h} * w",
+                    "v[{j}] = w",
+                    "q[{j}] = x",
+                    "mv[{j}] = w",
+                    "mq[{j}] = x",
+                ],
+            ],
+            joints,
+            {
+                "q": self.q,
+                "v": self.v,
+                "cur": self.i,
+                "vi": self.voltage_current,
+                "qa": self.qa,
+                "va": self.va,
+                "mq": self._mq,
+                "mv": self._mv,
+                "mt": self._mt,
+                "tau_a": self._tau_a,
+                "aba": pin.aba,
+                "model": self._model,
+                "data": self._data,
+            },
+        )
 
     #: Advance one step h with the command u (a list of floats) held; set by configure().
     step: Callable[[list[float]], None]
@@ -183,9 +255,10 @@ class Plant:
     def _advance(self, acc: list[float]) -> None:
         """Semi-implicit Euler update of (q, q̇) from q̈, in place (numpy mirrors too)."""
         h, q, v, mq, mv = self.h, self.q, self.v, self._mq, self._mv
+        assert h is not None
         j = 0
         for aj in acc:
-            w = v[j] + h * aj  # type: ignore[operator]
+            w = v[j] + h * aj
             x = q[j] + h * w
             v[j] = w
             q[j] = x

@@ -24,6 +24,7 @@ from __future__ import annotations
 import gc
 import json
 import math
+import struct
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass, field
@@ -309,7 +310,7 @@ ProgressCallback = Callable[[float], None]
 def _kernel_of(controller: Controller, n: int) -> Callable[..., list[float]]:
     """The per-step function the loop calls: the fast kernel, or a numpy adapter."""
     if isinstance(controller, KernelController):
-        return controller._kernel
+        return controller._step_function()
     name = type(controller).__name__
 
     def adapter(
@@ -481,10 +482,10 @@ class _Run:
                 rec_vi.extend(vi_now)
         self.u = u
         # ---- check the chunk, then fold it into the metrics
-        vs = np.fromiter(rec_v, np.float64, B * n).reshape(B, n)
-        vi = np.fromiter(rec_vi, np.float64, 2 * B * n).reshape(B, 2, n)
+        vs = _floats(rec_v).reshape(B, n)
+        vi = _floats(rec_vi).reshape(B, 2, n)
         Vs, cs = vi[:, 0], vi[:, 1]
-        us = np.fromiter(rec_u, np.float64, len(rec_u)).reshape(-1, n)
+        us = _floats(rec_u).reshape(-1, n)
         bad = _first_bad(vs, cs, Vs, us, ctrl_idx, self.settings.max_speed)
         if bad is not None:
             self.fail(k0, tab, vs, Vs, cs, us, ctrl_idx, bad)
@@ -542,6 +543,12 @@ class _Run:
             (K * h, plant.q[:], plant.v[:], plant.i[:], self.u, V_end, tau_end, self.snapshot())
         )
         self.row_ref.append(tab)
+
+
+def _floats(values: list[float]) -> np.ndarray:
+    """A list of floats as a (read-only) float64 array: packing them with struct is about
+    three times faster than np.fromiter or np.array on lists of thousands of floats."""
+    return np.frombuffer(struct.pack(f"{len(values)}d", *values), np.float64)
 
 
 def _first_bad(

@@ -37,6 +37,7 @@ simulator (numpy calls on 3-vectors cost more than the arithmetic); their public
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Callable
 from typing import Any
 
 import numpy as np
@@ -132,9 +133,18 @@ class KernelController(Controller):
     lists of floats, qa, va the same q, v as float64 arrays (read-only) and ref the flat
     list [q̇_d (nv values), q̈_d (nv), ψ_d (nv)]. :meth:`compute` wraps it for numpy
     callers; the simulator calls the kernel directly.
+
+    A subclass may also set ``_fast`` in :meth:`reset` to a function with the kernel's
+    signature and results (the built-in ones compile a straight-line copy of their joint
+    loop for the robot, see :mod:`smcvel_pin._unroll`); :meth:`_step_function` picks it.
     """
 
     _last: tuple[Any, ...] | None = None  # the last step's inputs and output (kernel)
+    _fast: Callable[..., list[float]] | None = None  # the kernel as straight-line code
+
+    def _step_function(self) -> Callable[..., list[float]]:
+        """What the simulator calls each control step (after :meth:`reset`)."""
+        return self._fast if self._fast is not None else self._kernel
 
     def _snapshot(self) -> tuple[Any, ...] | None:
         """The last step's inputs and output, frozen; cheap (the simulator keeps one per
@@ -171,7 +181,8 @@ class KernelController(Controller):
         ad = val.vector(ref.acceleration, n, "ref.acceleration", owner)
         psid = val.vector(ref.integral, n, "ref.integral", owner)
         ref_row = vd.tolist() + ad.tolist() + psid.tolist()
-        return np.array(self._kernel(float(t), qa.tolist(), va.tolist(), qa, va, ref_row))
+        step = self._step_function()
+        return np.array(step(float(t), qa.tolist(), va.tolist(), qa, va, ref_row))
 
     @abstractmethod
     def _kernel(

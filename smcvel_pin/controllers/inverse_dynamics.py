@@ -14,13 +14,14 @@ Eq. (4) is one RNEA call on the nominal model at (q, q̇, v): M and C are never 
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
+from .. import _unroll
 from .. import _validation as val
 from ..exceptions import InvalidInputError
 from ..robot import RobotModel
@@ -109,6 +110,36 @@ class InverseDynamicsVelocityController(KernelController):
             (self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j) for j in range(n)
         ]
         self._last = None
+        self._fast = self._straight_line_kernel() if _unroll.enabled(n) else None
+
+    def _straight_line_kernel(self) -> Callable[..., list[float]]:
+        """:meth:`_kernel` with its joint loop unrolled (same operations in the same order)."""
+        return _unroll.straight_line(
+            "id_kernel",
+            "t, q, v, qa, va, ref",
+            [
+                [
+                    "aa[{j}] = ref[{ja}] + {kv} * (ref[{jv}] - v[{j}])"
+                    " + {ki} * (ref[{jp}] - q[{j}] + q0_{j})"
+                ],
+                "tau = rnea(model, data, qa, va, aa_arr).tolist()",
+                "ctrl._last = (q, v, ref, tau)",
+                "return tau",
+            ],
+            [
+                {"kv": kv, "ki": ki, "jv": jv, "ja": ja, "jp": jp}
+                for kv, ki, _, jv, ja, jp in self._joint_params
+            ],
+            {
+                "aa": self._ma,
+                "aa_arr": self._aa,
+                "rnea": pin.rnea,
+                "model": self._model,
+                "data": self._data,
+                "ctrl": self,
+                **{f"q0_{j}": p[2] for j, p in enumerate(self._joint_params)},
+            },
+        )
 
     def _kernel(
         self,

@@ -28,13 +28,14 @@ The integral ∫ξ of s1 is advanced by the trapezoid rule at the control period
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
 
+from .. import _unroll
 from .. import _validation as val
 from ..exceptions import InvalidInputError
 from ..robot import RobotModel
@@ -178,6 +179,52 @@ class SlidingModeCompensatedController(KernelController):
         self._xi_prev = [0.0] * self.nv
         self._half_period = 0.5 * self.period
         self._last = None
+        self._fast = self._straight_line_kernel() if _unroll.enabled(n) else None
+
+    def _straight_line_kernel(self) -> Callable[..., list[float]]:
+        """:meth:`_kernel` with its joint loop unrolled (same operations in the same order)."""
+        eq56 = self.switching.scalar is _eq56_scalar
+        per_joint = [
+            "e = ref[{jv}] - v[{j}]",
+            "xi = ref[{jp}] - q[{j}] + q0_{j}",
+            "z = zeta[{j}] + hh * (xi + xi_prev[{j}])",
+            "zeta[{j}] = z",
+            "xi_prev[{j}] = xi",
+            "s = e + {c} * xi",
+            "sw = s / (abs(s) + {delta})" if eq56 else "sw = phi(s, {delta})",
+            "aa[{j}] = ref[{ja}] + {kv} * e + {kx} * xi - {kz} * z"
+            " + ({alpha} + {beta} * abs(" + ("e" if self._on_error else "v[{j}]") + ")"
+            " + {gamma} * abs(xi)) * sw",
+        ]
+        keys = ("kv", "kx", "kz", "c", "alpha", "beta", "gamma", "delta")
+        joints = [
+            {**dict(zip(keys, p[:8], strict=True)), "jv": p[9], "ja": p[10], "jp": p[11]}
+            for p in self._joint_params
+        ]
+        return _unroll.straight_line(
+            "smc_kernel",
+            "t, q, v, qa, va, ref",
+            [
+                per_joint,
+                "tau = rnea(model, data, qa, va, aa_arr).tolist()",
+                "ctrl._last = (q, v, ref, tau, zeta)",
+                "return tau",
+            ],
+            joints,
+            {
+                "zeta": self._zeta,
+                "xi_prev": self._xi_prev,
+                "hh": self._half_period,
+                "aa": self._ma,
+                "aa_arr": self._aa,
+                "phi": self.switching.scalar,
+                "rnea": pin.rnea,
+                "model": self._model,
+                "data": self._data,
+                "ctrl": self,
+                **{f"q0_{j}": p[8] for j, p in enumerate(self._joint_params)},
+            },
+        )
 
     def _kernel(
         self,
