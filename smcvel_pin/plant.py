@@ -149,7 +149,9 @@ class Plant:
                 for j, p in enumerate(self._joint)
             ]
         if self.integrator == "euler":
-            if _unroll.enabled(n):
+            cls = type(self)
+            same = cls._euler_motor is Plant._euler_motor and cls._euler_ideal is Plant._euler_ideal
+            if same and _unroll.enabled(n):  # unless a subclass changed the step
                 self.step = self._straight_line_euler()
             else:
                 self.step = self._euler_motor if self.motor is not None else self._euler_ideal

@@ -189,3 +189,31 @@ def test_large_robots_keep_the_loops(monkeypatch: pytest.MonkeyPatch, arm: Robot
     plant = Plant(arm)
     plant.configure(1e-5)
     assert plant.step == plant._euler_motor
+
+
+def test_subclasses_that_change_the_kernel_or_step_keep_their_code(arm: RobotModel) -> None:
+    class Doubled(SlidingModeCompensatedController):
+        def _kernel(self, t, q, v, qa, va, ref):  # type: ignore[no-untyped-def]
+            return [2.0 * x for x in super()._kernel(t, q, v, qa, va, ref)]
+
+    class Tuned(SlidingModeCompensatedController):  # same kernel: still straight-line
+        pass
+
+    ctrl, plain = Doubled.paper(arm), Tuned.paper(arm)
+    for c in (ctrl, plain):
+        c.reset(0.0, np.zeros(3), np.zeros(3), 1e-5)
+    assert ctrl._fast is None and plain._fast is not None
+    qa = np.array([0.1, 0.2, 0.3])
+    ref = [0.5] * 9
+    tau = ctrl._step_function()(0.0, qa.tolist(), qa.tolist(), qa, qa, ref)
+    assert tau == [
+        2.0 * x for x in plain._step_function()(0.0, qa.tolist(), qa.tolist(), qa, qa, ref)
+    ]
+
+    class Damped(Plant):
+        def _euler_motor(self, u: list[float]) -> None:
+            super()._euler_motor([0.5 * x for x in u])
+
+    plant = Damped(arm)
+    plant.configure(1e-5)
+    assert plant.step == plant._euler_motor

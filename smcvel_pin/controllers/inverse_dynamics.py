@@ -110,7 +110,9 @@ class InverseDynamicsVelocityController(KernelController):
             (self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j) for j in range(n)
         ]
         self._last = None
-        self._fast = self._straight_line_kernel() if _unroll.enabled(n) else None
+        # straight-line code for the robot, unless a subclass changed the kernel
+        same_kernel = type(self)._kernel is InverseDynamicsVelocityController._kernel
+        self._fast = self._straight_line_kernel() if same_kernel and _unroll.enabled(n) else None
 
     def _straight_line_kernel(self) -> Callable[..., list[float]]:
         """:meth:`_kernel` with its joint loop unrolled (same operations in the same order)."""

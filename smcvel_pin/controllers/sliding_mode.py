@@ -179,7 +179,9 @@ class SlidingModeCompensatedController(KernelController):
         self._xi_prev = [0.0] * self.nv
         self._half_period = 0.5 * self.period
         self._last = None
-        self._fast = self._straight_line_kernel() if _unroll.enabled(n) else None
+        # straight-line code for the robot, unless a subclass changed the kernel
+        same_kernel = type(self)._kernel is SlidingModeCompensatedController._kernel
+        self._fast = self._straight_line_kernel() if same_kernel and _unroll.enabled(n) else None
 
     def _straight_line_kernel(self) -> Callable[..., list[float]]:
         """:meth:`_kernel` with its joint loop unrolled (same operations in the same order)."""
