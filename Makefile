@@ -7,7 +7,7 @@ STAMP := $(VENV)/.installed-stamp
 OUT ?= results/paper
 PYTEST_ARGS ?=
 
-.PHONY: paper test bench lint typecheck venv clean
+.PHONY: paper test bench profile lint typecheck venv clean
 
 venv: $(STAMP)
 
@@ -25,6 +25,9 @@ test: $(STAMP)
 
 bench: $(STAMP)
 	$(VENV)/bin/smcvel-pin bench --json results/bench.json
+
+profile: $(STAMP)
+	$(PY) benchmarks/profile_trip.py --html results/profile.html
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check smcvel_pin tests benchmarks examples

@@ -10,6 +10,7 @@ import contextlib
 import io
 import json
 import math
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -209,3 +210,29 @@ def test_paper_trip_is_reported(monkeypatch: pytest.MonkeyPatch, tmp_path: Path)
     assert all(t["steps"] == 200 for t in paper["trips"])
     assert finite_positive(paper["ratio_rnea_aba"])
     assert {"collections", "ms", "total_ms"} <= set(paper["trips"][0]["gc"])
+
+
+def test_profile_script_runs_a_short_trip(tmp_path: Path) -> None:
+    pytest.importorskip("pyinstrument")  # the dev extra, which `make test` installs
+    html = tmp_path / "profile.html"
+    proc = subprocess.run(
+        [
+            sys.executable,
+            str(ROOT / "benchmarks" / "profile_trip.py"),
+            "--duration",
+            "0.01",
+            "--html",
+            str(html),
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        check=False,
+    )
+    assert proc.returncode == 0, proc.stderr
+    assert "1000 steps" in proc.stdout and "chunk_steps" in proc.stdout
+    page = html.read_text(encoding="utf-8")
+    assert page.lstrip().lower().startswith("<!doctype html")
+    # nothing fetched from the web when the page is opened (SVG namespaces are not fetches)
+    urls = set(re.findall(r"https?://[\w./-]+", page)) - {"http://www.w3.org/2000/svg"}
+    assert not urls, urls
