@@ -39,6 +39,7 @@ import json
 import math
 import os
 import platform
+import subprocess
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -60,7 +61,7 @@ from .exceptions import SimulationDivergedError, SmcvelError, UnknownNameError
 from .plant import Plant
 from .references import CallableReference, PaperReference, Reference, ReferenceSample
 from .robot import RobotModel, example_robot_names
-from .simulation import SimulationSettings, simulate
+from .simulation import LOG_FIELDS, SimulationSettings, simulate
 
 #: Format tag of the JSON report.
 REPORT_FORMAT = "smcvel-pin bench 1"
@@ -867,7 +868,9 @@ def _paper_trip(
     walls = [t["wall_s"] for t in trips]
     wall = float(np.median(walls))
     done = all(t["completed"] for t in trips)
+    _log(quiet, "paper trip memory: one more run in a fresh process...")
     return {
+        "memory": _memory_in_subprocess(cfg.step, PAPER_TRIP_DURATION),
         "duration_s": PAPER_TRIP_DURATION,
         "step_s": cfg.step,
         "repeats": len(trips),
@@ -1101,6 +1104,62 @@ def evaluate_targets(report: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
+def memory_probe(step: float = 1e-5, duration: float = PAPER_TRIP_DURATION) -> dict[str, Any]:
+    """Peak resident memory of one paper trip (SMC), in this process: the high-water mark
+    of the RSS before the trip (after set-up and a short warm-up trip) and after it.
+
+    Meant to run in a fresh process (:func:`_memory_in_subprocess`), where nothing before
+    has set a higher mark. Also returns the size of the log's arrays and its rows.
+    """
+    import resource
+
+    from .experiments import PaperExperiment
+
+    scale = 1.0 if sys.platform == "darwin" else 1024.0  # ru_maxrss: bytes on macOS, else KiB
+    exp = PaperExperiment(step=step, duration=duration)
+    nominal = exp.nominal()
+    plant, ctrl = exp.plant(nominal), exp.controller("smc", nominal)
+    simulate(plant, ctrl, PaperReference(), exp.replace(duration=100 * step).settings())
+    gc.collect()
+    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+    res = simulate(plant, ctrl, PaperReference(), exp.settings())
+    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+    log = res.log
+    arrays = [log.t, *(getattr(log, f) for f in LOG_FIELDS), *log.signals.values()]
+    mb = 1.0 / 2**20
+    return {
+        "rss_before_mb": before * mb,
+        "peak_rss_mb": after * mb,
+        "peak_growth_mb": (after - before) * mb,
+        "log_mb": sum(a.nbytes for a in arrays) * mb,
+        "log_rows": len(log),
+        "steps": res.metrics.steps,
+    }
+
+
+def _memory_in_subprocess(step: float, duration: float) -> dict[str, Any]:
+    """:func:`memory_probe` in a fresh interpreter; an ``error`` entry if that fails."""
+    code = (
+        "import json, sys; from smcvel_pin.benchmarks import memory_probe; "
+        "print(json.dumps(memory_probe(float(sys.argv[1]), float(sys.argv[2]))))"
+    )
+    try:
+        proc = subprocess.run(
+            [sys.executable, "-c", code, repr(step), repr(duration)],
+            capture_output=True,
+            text=True,
+            timeout=600,
+            check=False,
+        )
+    except (OSError, subprocess.TimeoutExpired) as exc:
+        return {"error": f"the memory probe did not run: {exc}"}
+    if proc.returncode != 0:
+        tail = proc.stderr.strip().splitlines()[-1:] or ["no message"]
+        return {"error": f"the memory probe failed (exit {proc.returncode}): {tail[0]}"}
+    out: dict[str, Any] = json.loads(proc.stdout.strip().splitlines()[-1])
+    return out
+
+
 # ====================================================================== output
 def _f(x: float | None, fmt: str = ".2f") -> str:
     return "-" if x is None or (isinstance(x, float) and not math.isfinite(x)) else format(x, fmt)
@@ -1176,6 +1235,16 @@ def format_report(report: dict[str, Any]) -> str:
             f"garbage collection {_f(p['gc_ms'], '.0f')} ms per run"
             + ("" if p["completed"] else "; a run DIVERGED"),
         ]
+        mem = p.get("memory") or {}
+        if "error" in mem:
+            lines.append(f"  memory: {mem['error']}")
+        elif mem:
+            lines.append(
+                f"  memory (one more run, fresh process): peak RSS "
+                f"{_f(mem['rss_before_mb'], '.1f')} -> {_f(mem['peak_rss_mb'], '.1f')} MB, "
+                f"+{_f(mem['peak_growth_mb'], '.1f')} MB "
+                f"over the trip; its log {_f(mem['log_mb'], '.1f')} MB ({mem['log_rows']} rows)"
+            )
     lines += ["", "targets (this run):"]
     for t in report["targets"]:
         mark = {True: "met    ", False: "NOT met", None: "n/a    "}[t["met"]]

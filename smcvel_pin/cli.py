@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import argparse
+import os
 import sys
 import time
 from collections.abc import Callable, Sequence
@@ -26,6 +27,16 @@ def _positive(text: str) -> float:
     if not x > 0:
         raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be > 0")
     return x
+
+
+def _positive_int(text: str) -> int:
+    try:
+        k = int(text)
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from exc
+    if k < 1:
+        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be >= 1")
+    return k
 
 
 def _nonnegative(text: str) -> float:
@@ -124,6 +135,7 @@ def cmd_sweep(args: argparse.Namespace) -> int:
         controllers=args.controllers,
         config=config,
         progress=_progress(args.quiet),
+        jobs=args.jobs,
     )
     print(format_sweep(rows))
     if args.json:
@@ -186,6 +198,13 @@ def build_parser() -> argparse.ArgumentParser:
     s.add_argument("--laws", choices=LAWS, nargs="+", default=list(LAWS), help="SMC laws")
     s.add_argument("--controllers", choices=("id", "smc"), nargs="+", default=["smc"], help="(smc)")
     s.add_argument("--json", type=Path, help="write the rows as JSON")
+    s.add_argument(
+        "--jobs",
+        type=_positive_int,
+        default=1,
+        help="points run at once, one process each (1; this machine has "
+        f"{os.cpu_count() or 1} cores)",
+    )
     s.add_argument("--quiet", action="store_true", help="no progress bar")
     _add_experiment_options(s)
     s.set_defaults(func=cmd_sweep)

@@ -15,8 +15,10 @@ the manner of Figs. 3-5, and one HTML animation per controller.
 from __future__ import annotations
 
 import dataclasses
+import multiprocessing
 import platform
 from collections.abc import Callable, Sequence
+from concurrent.futures import ProcessPoolExecutor, as_completed
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -314,42 +316,79 @@ def sweep(
     controllers: Sequence[str] = ("smc",),
     config: PaperExperiment | None = None,
     progress: Callable[[str], Callable[[float], None] | None] | None = None,
+    jobs: int = 1,
 ) -> list[SweepRow]:
     """Run the experiment's controllers for each value of ``parameter`` (one of
-    :data:`SWEEP_PARAMETERS`); the SMC controller once per law, "id" once per value."""
+    :data:`SWEEP_PARAMETERS`); the SMC controller once per law, "id" once per value.
+
+    ``jobs`` > 1 runs that many points at once, each in its own process (the rows are the
+    same as with ``jobs = 1``, in the same order; each row's ``wall_time`` is its own run's).
+    With ``jobs`` > 1, ``progress(label)`` is told 1.0 when the point is done.
+    """
     val.choice(parameter, "sweep parameter", SWEEP_PARAMETERS)
     for name in controllers:
         val.choice(name, "controller", CONTROLLERS)
+    if isinstance(jobs, bool) or not isinstance(jobs, int) or jobs < 1:
+        raise val.InvalidInputError(f"jobs = {jobs!r} is not allowed: it must be an integer >= 1")
     base = config if config is not None else PaperExperiment()
-    nominal = base.nominal()
-    rows = []
     plan = [("id", "-")] if "id" in controllers else []
     plan += [("smc", law) for law in laws] if "smc" in controllers else []
+    points = []
     for name, law in plan:
         for value in values:
             cfg = base.replace(
                 **{parameter: float(value)}, **({"law": law} if name == "smc" else {})
             )
             label = f"{name} {law if name == 'smc' else ''} {parameter}={value:g}"
-            run = run_controller(
-                cfg, name, nominal=nominal, progress=progress(label) if progress else None
+            points.append((name, law, float(value), cfg, label))
+    if jobs == 1 or len(points) < 2:
+        nominal = base.nominal()
+        return [
+            _sweep_point(
+                parameter, value, name, law, cfg, nominal, progress(label) if progress else None
             )
-            m = run.result.metrics
-            rows.append(
-                SweepRow(
-                    parameter,
-                    float(value),
-                    name,
-                    law,
-                    m.L2,
-                    m.max_abs_error,
-                    m.chattering,
-                    m.peak_voltage,
-                    None if run.diverged is None else run.diverged.time,
-                    run.result.wall_time,
-                )
-            )
-    return rows
+            for name, law, value, cfg, label in points
+        ]
+    # "spawn": fresh interpreters, safe whatever threads this process runs (a viewer, say)
+    context = multiprocessing.get_context("spawn")
+    rows: list[SweepRow | None] = [None] * len(points)
+    with ProcessPoolExecutor(max_workers=min(jobs, len(points)), mp_context=context) as pool:
+        futures = {}
+        for k, (name, law, value, cfg, label) in enumerate(points):
+            future = pool.submit(_sweep_point, parameter, value, name, law, cfg)
+            futures[future] = (k, progress(label) if progress else None)
+        for future in as_completed(futures):
+            k, done = futures[future]
+            rows[k] = future.result()
+            if done is not None:
+                done(1.0)
+    return [r for r in rows if r is not None]
+
+
+def _sweep_point(
+    parameter: str,
+    value: float,
+    name: str,
+    law: str,
+    config: PaperExperiment,
+    nominal: RobotModel | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> SweepRow:
+    """One point of a sweep (module level: worker processes run it too)."""
+    run = run_controller(config, name, nominal=nominal, progress=progress)
+    m = run.result.metrics
+    return SweepRow(
+        parameter,
+        value,
+        name,
+        law,
+        m.L2,
+        m.max_abs_error,
+        m.chattering,
+        m.peak_voltage,
+        None if run.diverged is None else run.diverged.time,
+        run.result.wall_time,
+    )
 
 
 def format_sweep(rows: Sequence[SweepRow]) -> str:

@@ -136,8 +136,10 @@ class Reference(ABC):
         long = dt[:, 0] > self.max_quadrature_step
         if np.any(long):
             pieces[long] = self._quad(t[:-1][long], t[1:][long])
+        # summed left to right from the start, ((ψ0 + p0) + p1) + ...: a table made piece by
+        # piece (the simulator's chunks) is then the same to the last bit as one made whole
         out[0, 2] = start
-        out[1:, 2] = start + np.cumsum(pieces, axis=0)
+        np.cumsum(np.concatenate([start[None, :], pieces]), axis=0, out=out[:, 2])
         return out
 
     def describe(self) -> dict[str, Any]:

@@ -403,21 +403,29 @@ class _Run:
         self.chunk = max(1, int(chunk))
         self.kernel = _kernel_of(controller, n)
         self.acc = MetricAccumulator(n, settings.step)
-        self.rows: list[tuple[Any, ...]] = []  # log rows
+        self.rows: list[tuple[Any, ...]] = []  # log rows of the current chunk (Python objects)
+        self.parts: list[_LogPart] = []  # earlier chunks' rows, as arrays (8 bytes a value)
         self.row_ref: list[np.ndarray] = []  # (m, 3, n) reference rows of the logged instants
         self.u: list[float] = [0.0] * n
         self.psi_last: np.ndarray | None = None
         self.wall0 = time.perf_counter()
         self.acc.add_errors(reference.table(np.zeros(1))[:, 0] - np.array([plant.v]))
         # what a log row keeps of the controller: a cheap snapshot of the built-in ones
-        # (their signals are computed for all rows at once at the end), else signals()
+        # (their signals are computed for a chunk's rows at once), else signals()
         self.snapshot: Callable[[], Any] = (
             controller._snapshot if isinstance(controller, KernelController) else controller.signals
         )
 
+    def compact(self) -> None:
+        """Turn the current chunk's log rows into arrays (memory: a few times less)."""
+        if self.rows:
+            self.parts.append(_LogPart.of(self.rows, self.controller, self.n))
+            self.rows = []
+
     def result(self, completed: bool) -> SimulationResult:
+        self.compact()
         log = _build_log(
-            self.rows, self.row_ref, self.plant, self.controller, self.settings, self.q_init
+            self.parts, self.row_ref, self.plant, self.controller, self.settings, self.q_init
         )
         wall = time.perf_counter() - self.wall0
         return SimulationResult(log, self.acc.result(), self.settings, wall, completed)
@@ -492,6 +500,7 @@ class _Run:
         self.acc.add_errors(tab[1:, 0] - vs)
         self.acc.add_commands(us)
         self.acc.add_steps(Vs, cs)
+        self.compact()
 
     def fail(
         self,
@@ -585,8 +594,30 @@ def _first_bad(
     return m, instant, j, name, value
 
 
+@dataclass
+class _LogPart:
+    """Log rows of one chunk as arrays: t (m,), the per-joint fields and signals (m, n)."""
+
+    t: np.ndarray
+    fields: dict[str, np.ndarray]
+    signals: dict[str, np.ndarray]
+
+    @classmethod
+    def of(cls, rows: list[tuple[Any, ...]], controller: Controller, n: int) -> _LogPart:
+        m = len(rows)
+
+        def col(k: int) -> np.ndarray:
+            return np.array([r[k] for r in rows], dtype=np.float64).reshape(m, n)
+
+        # row: (t, q, q̇, i, command, V, τ, controller snapshot)
+        fields = {"q": col(1), "v": col(2), "current": col(3), "command": col(4)}
+        fields.update(voltage=col(5), torque=col(6))
+        t = np.array([r[0] for r in rows], dtype=np.float64)
+        return cls(t, fields, _log_signals(controller, [r[7] for r in rows], n))
+
+
 def _build_log(
-    rows: list[tuple[Any, ...]],
+    parts: list[_LogPart],
     row_ref: list[np.ndarray],
     plant: Plant,
     controller: Controller,
@@ -594,26 +625,33 @@ def _build_log(
     q0: np.ndarray,
 ) -> SimulationLog:
     n = plant.n
-    m = len(rows)
+    m = sum(len(p.t) for p in parts)
     refs = np.concatenate(row_ref, axis=0)[:m] if row_ref else np.zeros((0, 3, n))
-
-    def col(k: int) -> np.ndarray:
-        return np.array([r[k] for r in rows], dtype=np.float64).reshape(m, n)
-
-    t = np.array([r[0] for r in rows], dtype=np.float64)
-    v = col(2)
-    signals = _log_signals(controller, [r[7] for r in rows], n)
+    names = ("q", "v", "current", "command", "voltage", "torque")
+    if parts:
+        t = np.concatenate([p.t for p in parts])
+        f = {k: np.concatenate([p.fields[k] for p in parts]) for k in names}
+    else:
+        t, f = np.zeros(0), {k: np.zeros((0, n)) for k in names}
+    # a signal missing from some chunks (a user controller's signals() may vary) is NaN there
+    signal_names: list[str] = []
+    for p in parts:
+        signal_names.extend(k for k in p.signals if k not in signal_names)
+    signals = {
+        k: np.concatenate([p.signals.get(k, np.full((len(p.t), n), np.nan)) for p in parts])
+        for k in signal_names
+    }
     return SimulationLog(
         t=t,
-        q=col(1),
-        v=v,
+        q=f["q"],
+        v=f["v"],
         q_ref=q0[None, :] + refs[:, 2],
         v_ref=refs[:, 0],
-        error=refs[:, 0] - v,
-        command=col(4),
-        voltage=col(5),
-        current=col(3),
-        torque=col(6),
+        error=refs[:, 0] - f["v"],
+        command=f["command"],
+        voltage=f["voltage"],
+        current=f["current"],
+        torque=f["torque"],
         signals=signals,
         joint_names=plant.robot.joint_names,
         robot_name=plant.robot.name,

@@ -210,6 +210,11 @@ def test_paper_trip_is_reported(monkeypatch: pytest.MonkeyPatch, tmp_path: Path)
     assert all(t["steps"] == 200 for t in paper["trips"])
     assert finite_positive(paper["ratio_rnea_aba"])
     assert {"collections", "ms", "total_ms"} <= set(paper["trips"][0]["gc"])
+    mem = paper["memory"]  # measured in a fresh process, on the same (shortened) trip
+    assert "error" not in mem, mem
+    assert mem["steps"] == 200 and mem["log_rows"] == 3  # t = 0, 1, 2 ms
+    assert mem["peak_rss_mb"] >= mem["rss_before_mb"] > 10 and mem["log_mb"] > 0
+    assert "memory (one more run, fresh process)" in text
 
 
 def test_profile_script_runs_a_short_trip(tmp_path: Path) -> None:

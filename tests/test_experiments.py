@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -110,6 +111,32 @@ def test_sweep_rows(tmp_path) -> None:  # type: ignore[no-untyped-def]
     assert all(r.diverged_at is None and r.L2 > 0 for r in rows)
     with pytest.raises(UnknownNameError, match="sweep parameter"):
         sweep("gravity", [1.0])
+
+
+def test_parallel_sweep_gives_the_same_rows() -> None:
+    kw: dict = {
+        "laws": ["paper"],
+        "controllers": ["id", "smc"],
+        "config": PaperExperiment(duration=0.01),
+    }
+    done: list[str] = []
+    serial = sweep("delta", [1e-3, 1.0], **kw)
+    parallel = sweep(
+        "delta", [1e-3, 1.0], jobs=2, progress=lambda label: lambda f: done.append(label), **kw
+    )
+
+    def strip(rows):  # type: ignore[no-untyped-def]
+        return [dataclasses.replace(r, wall_time=0.0) for r in rows]
+
+    assert strip(parallel) == strip(serial) and len(serial) == 4
+    assert all(r.wall_time > 0 for r in parallel)
+    assert sorted(done) == sorted(
+        f"{c} {'paper' if c == 'smc' else ''} delta={v:g}"
+        for c in ("id", "smc")
+        for v in (1e-3, 1.0)
+    )
+    with pytest.raises(InvalidInputError, match="jobs = 0"):
+        sweep("delta", [1e-3], jobs=0)
 
 
 def test_cli_paper_writes_its_outputs(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]

@@ -295,3 +295,64 @@ def test_progress_is_reported(arm: RobotModel) -> None:
     s = SimulationSettings(step=1e-5, duration=0.05)
     simulate(ideal(arm), ConstantCommand(3), PaperReference(), s, progress=seen.append, chunk=1000)
     assert seen[-1] == 1.0 and len(seen) == 5 and seen == sorted(seen)
+
+
+@pytest.mark.parametrize("chunk", [1, 7, 333])
+def test_the_chunk_size_changes_nothing(arm: RobotModel, chunk: int) -> None:
+    """Records, checks, metrics and the log are handled per chunk: any size gives the same."""
+    s = SimulationSettings(step=1e-5, duration=0.01, log_rate=10_000.0)
+
+    def run(c: int):  # type: ignore[no-untyped-def]
+        plant = Plant(arm.perturbed(1.5, payload=3.0))
+        ctrl = SlidingModeCompensatedController.paper(arm)
+        return simulate(plant, ctrl, PaperReference(), s, chunk=c)
+
+    a, b = run(4096), run(chunk)
+    ma, mb = a.metrics.as_dict(), b.metrics.as_dict()  # sums in another order: round-off
+    assert ma.keys() == mb.keys()
+    for key, value in ma.items():
+        assert mb[key] == pytest.approx(value, rel=1e-12, abs=0.0), key
+    for name in ("t", *LOG_FIELDS):
+        np.testing.assert_array_equal(getattr(a.log, name), getattr(b.log, name), err_msg=name)
+    assert a.log.signals.keys() == b.log.signals.keys() and len(a.log.signals) == 10
+    for name, value in a.log.signals.items():
+        np.testing.assert_array_equal(value, b.log.signals[name], err_msg=name)
+
+
+@pytest.mark.parametrize("chunk", [7, 4096])
+def test_divergence_keeps_the_same_log_whatever_the_chunk(arm: RobotModel, chunk: int) -> None:
+    s = SimulationSettings(step=1e-4, duration=2.0, max_speed=100.0, log_rate=1000.0)
+    with pytest.raises(SimulationDivergedError) as info:
+        simulate(ideal(arm), Runaway(3, 5000.0), PaperReference(), s, chunk=chunk)
+    log = info.value.result.log
+    assert len(log) == int(info.value.time * 1000 - 1e-9) + 1  # every row before the instant
+    np.testing.assert_allclose(np.diff(log.t), 1e-3)
+
+
+class LateSignal(Controller):
+    """Zero command; a signal that exists only from t = 2 ms on, and one that is not per joint."""
+
+    def __init__(self, nv: int) -> None:
+        super().__init__(nv)
+        self.t = 0.0
+
+    def compute(self, t, q, v, ref):  # type: ignore[no-untyped-def]
+        self.t = t
+        return np.zeros(self.nv)
+
+    def signals(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"time_left": np.full(self.nv, 0.005 - self.t), "scalar": 1.0}
+        if self.t >= 0.002:
+            out["late"] = np.arange(self.nv) + self.t
+        return out
+
+
+def test_user_signals_may_appear_late(arm: RobotModel) -> None:
+    s = SimulationSettings(step=1e-4, duration=0.005, log_rate=10_000.0)
+    res = simulate(ideal(arm), LateSignal(3), PaperReference(), s, chunk=7)
+    sig = res.log.signals
+    assert set(sig) == {"time_left", "late"}  # "scalar" is not one value per joint: dropped
+    before = res.log.t < 0.002 - 1e-9
+    assert np.all(np.isnan(sig["late"][before])) and not np.any(np.isnan(sig["late"][~before]))
+    np.testing.assert_allclose(sig["late"][~before, 2], 2.0 + res.log.t[~before])
+    np.testing.assert_allclose(sig["time_left"][:, 0], 0.005 - res.log.t)
