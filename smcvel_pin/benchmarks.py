@@ -1104,26 +1104,39 @@ def evaluate_targets(report: dict[str, Any]) -> list[dict[str, Any]]:
     return out
 
 
-def memory_probe(step: float = 1e-5, duration: float = PAPER_TRIP_DURATION) -> dict[str, Any]:
-    """Peak resident memory of one paper trip (SMC), in this process: the high-water mark
-    of the RSS before the trip (after set-up and a short warm-up trip) and after it.
-
-    Meant to run in a fresh process (:func:`_memory_in_subprocess`), where nothing before
-    has set a higher mark. Also returns the size of the log's arrays and its rows.
-    """
+def _peak_rss_bytes() -> float:
+    """This process's peak resident set size: VmHWM of /proc/self/status (Linux), else
+    ru_maxrss (which on Linux would include the parent's peak: it survives fork and exec)."""
+    try:
+        with open("/proc/self/status", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("VmHWM:"):
+                    return float(line.split()[1]) * 1024.0  # kB
+    except OSError:
+        pass
     import resource
 
+    scale = 1.0 if sys.platform == "darwin" else 1024.0  # ru_maxrss: bytes on macOS, else KiB
+    return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+
+
+def memory_probe(step: float = 1e-5, duration: float = PAPER_TRIP_DURATION) -> dict[str, Any]:
+    """Peak resident memory of one paper trip (SMC), in this process: the peak RSS before
+    the trip (after set-up and a short warm-up trip) and after it.
+
+    Meant to run in a fresh process (:func:`_memory_in_subprocess`), where nothing before
+    has set a higher peak. Also returns the size of the log's arrays and its rows.
+    """
     from .experiments import PaperExperiment
 
-    scale = 1.0 if sys.platform == "darwin" else 1024.0  # ru_maxrss: bytes on macOS, else KiB
     exp = PaperExperiment(step=step, duration=duration)
     nominal = exp.nominal()
     plant, ctrl = exp.plant(nominal), exp.controller("smc", nominal)
     simulate(plant, ctrl, PaperReference(), exp.replace(duration=100 * step).settings())
     gc.collect()
-    before = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+    before = _peak_rss_bytes()
     res = simulate(plant, ctrl, PaperReference(), exp.settings())
-    after = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
+    after = _peak_rss_bytes()
     log = res.log
     arrays = [log.t, *(getattr(log, f) for f in LOG_FIELDS), *log.signals.values()]
     mb = 1.0 / 2**20

@@ -241,3 +241,14 @@ def test_profile_script_runs_a_short_trip(tmp_path: Path) -> None:
     # nothing fetched from the web when the page is opened (SVG namespaces are not fetches)
     urls = set(re.findall(r"https?://[\w./-]+", page)) - {"http://www.w3.org/2000/svg"}
     assert not urls, urls
+
+
+def test_peak_rss_sees_a_large_allocation() -> None:
+    code = (
+        "import numpy as np; from smcvel_pin.benchmarks import _peak_rss_bytes as p; "
+        "b = p(); x = np.ones(16 * 2**20); a = p(); print(b, a)"  # 128 MiB, pages touched
+    )
+    proc = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    before, after = map(float, proc.stdout.split())
+    assert 100 * 2**20 <= after - before <= 200 * 2**20
+    assert before > 10 * 2**20
