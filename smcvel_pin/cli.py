@@ -8,6 +8,7 @@ import sys
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
+from typing import Any
 
 from . import __version__
 from ._io import write_json
@@ -19,34 +20,25 @@ from .experiments import SWEEP_PARAMETERS, PaperExperiment
 from .plant import INTEGRATORS
 
 
-def _positive(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from exc
-    if not x > 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be > 0")
-    return x
+def _number(convert: Callable[[str], Any], ok: Callable[[Any], bool], rule: str) -> Any:
+    """An argparse type: ``convert(text)``, refused with a clear message unless ``ok``."""
+    what = "an integer" if convert is int else "a number"
+
+    def parse(text: str) -> Any:
+        try:
+            x = convert(text)
+        except ValueError as exc:
+            raise argparse.ArgumentTypeError(f"{text!r} is not {what}") from exc
+        if not ok(x):
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be {rule}")
+        return x
+
+    return parse
 
 
-def _positive_int(text: str) -> int:
-    try:
-        k = int(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"{text!r} is not an integer") from exc
-    if k < 1:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be >= 1")
-    return k
-
-
-def _nonnegative(text: str) -> float:
-    try:
-        x = float(text)
-    except ValueError as exc:
-        raise argparse.ArgumentTypeError(f"{text!r} is not a number") from exc
-    if not x >= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be >= 0")
-    return x
+_positive = _number(float, lambda x: x > 0, "> 0")
+_nonnegative = _number(float, lambda x: x >= 0, ">= 0")
+_positive_int = _number(int, lambda k: k >= 1, ">= 1")
 
 
 def _add_experiment_options(p: argparse.ArgumentParser) -> None:

@@ -270,7 +270,7 @@ class Plant:
 
     def _euler_motor(self, u: list[float]) -> None:
         lim, clip = self._limit, self._clip
-        q, v, cur, vi, mt = self.q, self.v, self.i, self.voltage_current, self._mt
+        v, cur, vi, mt = self.v, self.i, self.voltage_current, self._mt
         j = 0
         for a_u, b_v, kb, inv_r, km, b, decay, mean, jn in self._euler_joint:
             vj = v[j]
@@ -285,18 +285,7 @@ class Plant:
             vi[jn] = ij
             mt[j] = km * ij - b * vj
             j += 1
-        acc = pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist()
-        # semi-implicit Euler, as _advance (inlined: this is the hot path)
-        h, mq, mv = self.h, self._mq, self._mv
-        j = 0
-        for aj in acc:
-            w = v[j] + h * aj
-            x = q[j] + h * w
-            v[j] = w
-            q[j] = x
-            mv[j] = w
-            mq[j] = x
-            j += 1
+        self._advance(pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist())
 
     def _euler_ideal(self, u: list[float]) -> None:
         mt = self._mt
