@@ -24,7 +24,11 @@ from ._io import atomic_open
 from .simulation import SimulationLog
 
 LABELS = {"id": "inverse dynamics", "smc": "ID + sliding-mode compensation"}
-STYLES = {"id": {"color": "tab:red", "lw": 1.0}, "smc": {"color": "tab:blue", "lw": 1.0}}
+# inverse dynamics drawn over the compensated run: the latter's chattering is a dense band
+STYLES = {
+    "id": {"color": "tab:red", "lw": 1.0, "zorder": 3},
+    "smc": {"color": "tab:blue", "lw": 1.0, "zorder": 2},
+}
 
 
 def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
