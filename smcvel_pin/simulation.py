@@ -16,7 +16,8 @@ joint and carries the result recorded up to there.
 
 Speed: the loop works on Python floats (see :mod:`smcvel_pin.plant`); per-step records
 go into flat lists that are turned into arrays, checked and folded into the metrics once
-per chunk of steps.
+per chunk of steps (4096 by default), and the chunk's log rows become arrays too, so
+memory grows with the log's arrays only. The chunk size changes nothing in the results.
 """
 
 from __future__ import annotations
