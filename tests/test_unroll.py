@@ -178,7 +178,10 @@ def test_generated_code_shows_in_tracebacks(arm: RobotModel) -> None:
     with pytest.raises(IndexError) as info:
         kernel(0.0, [0.0] * 3, [0.0] * 3, qa, qa, [0.0] * 4)  # a reference row too short
     text = "".join(traceback.format_exception(info.value))
-    assert "smcvel_pin generated id_kernel" in text and "aa[0] = ref[3]" in text
+    assert (
+        "smcvel_pin generated InverseDynamicsVelocityController_kernel" in text
+        and "aa[0] = ref[3]" in text
+    )
 
 
 def test_large_robots_keep_the_loops(monkeypatch: pytest.MonkeyPatch, arm: RobotModel) -> None:

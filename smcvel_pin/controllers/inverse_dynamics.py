@@ -36,6 +36,46 @@ def _unpack(snapshots: list[tuple[Any, ...]], n: int) -> list[np.ndarray]:
     return list(np.array(rows, dtype=np.float64).transpose(1, 0, 2))
 
 
+def _rnea_kernel(
+    ctrl: Any,
+    cls: type[KernelController],
+    per_joint: list[str],
+    joints: list[dict[str, Any]],
+    last: str,
+    bound: dict[str, Any] | None = None,
+) -> Callable[..., list[float]] | None:
+    """The straight-line kernel of a built-in controller (see :mod:`smcvel_pin._unroll`):
+    ``per_joint`` fills the acceleration ``aa`` joint by joint, one RNEA call on the nominal
+    model turns it into τ, and ``ctrl._last = <last>`` keeps the step for its signals.
+
+    None (the controller's own loop) when a subclass of ``cls`` changed ``_kernel``, or
+    the robot has more joints than :data:`smcvel_pin._unroll.UNROLL_MAX_DOF`.
+    """
+    if type(ctrl)._kernel is not cls._kernel or not _unroll.enabled(ctrl.nv):
+        return None
+    return _unroll.straight_line(
+        f"{cls.__name__}_kernel",
+        "t, q, v, qa, va, ref",
+        [
+            per_joint,
+            "tau = rnea(model, data, qa, va, aa_arr).tolist()",
+            f"ctrl._last = {last}",
+            "return tau",
+        ],
+        joints,
+        {
+            "aa": ctrl._ma,
+            "aa_arr": ctrl._aa,
+            "rnea": pin.rnea,
+            "model": ctrl._model,
+            "data": ctrl._data,
+            "ctrl": ctrl,
+            **{f"q0_{j}": float(ctrl.q0[j]) for j in range(ctrl.nv)},
+            **(bound or {}),
+        },
+    )
+
+
 def _plain(g: Any) -> Any:
     """A gain for JSON: a float or a list."""
     return list(g) if isinstance(g, tuple) else g
@@ -110,37 +150,19 @@ class InverseDynamicsVelocityController(KernelController):
             (self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j) for j in range(n)
         ]
         self._last = None
-        # straight-line code for the robot, unless a subclass changed the kernel
-        same_kernel = type(self)._kernel is InverseDynamicsVelocityController._kernel
-        self._fast = self._straight_line_kernel() if same_kernel and _unroll.enabled(n) else None
-
-    def _straight_line_kernel(self) -> Callable[..., list[float]]:
-        """:meth:`_kernel` with its joint loop unrolled (same operations in the same order)."""
-        return _unroll.straight_line(
-            "id_kernel",
-            "t, q, v, qa, va, ref",
+        # :meth:`_kernel` with its joint loop written out (same operations, same order)
+        self._fast = _rnea_kernel(
+            self,
+            InverseDynamicsVelocityController,
             [
-                [
-                    "aa[{j}] = ref[{ja}] + {kv} * (ref[{jv}] - v[{j}])"
-                    " + {ki} * (ref[{jp}] - q[{j}] + q0_{j})"
-                ],
-                "tau = rnea(model, data, qa, va, aa_arr).tolist()",
-                "ctrl._last = (q, v, ref, tau)",
-                "return tau",
+                "aa[{j}] = ref[{ja}] + {kv} * (ref[{jv}] - v[{j}])"
+                " + {ki} * (ref[{jp}] - q[{j}] + q0_{j})"
             ],
             [
                 {"kv": kv, "ki": ki, "jv": jv, "ja": ja, "jp": jp}
                 for kv, ki, _, jv, ja, jp in self._joint_params
             ],
-            {
-                "aa": self._ma,
-                "aa_arr": self._aa,
-                "rnea": pin.rnea,
-                "model": self._model,
-                "data": self._data,
-                "ctrl": self,
-                **{f"q0_{j}": p[2] for j, p in enumerate(self._joint_params)},
-            },
+            "(q, v, ref, tau)",
         )
 
     def _kernel(

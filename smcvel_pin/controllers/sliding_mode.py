@@ -35,12 +35,17 @@ from typing import Any, NamedTuple
 import numpy as np
 import pinocchio as pin
 
-from .. import _unroll
 from .. import _validation as val
 from ..exceptions import InvalidInputError
 from ..robot import RobotModel
 from .base import KernelController, check_gain, gain_vector
-from .inverse_dynamics import PAPER_VELOCITY_GAINS, VelocityGains, _plain, _unpack
+from .inverse_dynamics import (
+    PAPER_VELOCITY_GAINS,
+    VelocityGains,
+    _plain,
+    _rnea_kernel,
+    _unpack,
+)
 from .switching import SWITCHING_FUNCTIONS, _eq56_scalar, switching_function
 
 Gain = float | Sequence[float]
@@ -179,12 +184,10 @@ class SlidingModeCompensatedController(KernelController):
         self._xi_prev = [0.0] * self.nv
         self._half_period = 0.5 * self.period
         self._last = None
-        # straight-line code for the robot, unless a subclass changed the kernel
-        same_kernel = type(self)._kernel is SlidingModeCompensatedController._kernel
-        self._fast = self._straight_line_kernel() if same_kernel and _unroll.enabled(n) else None
+        self._fast = self._straight_line_kernel()
 
-    def _straight_line_kernel(self) -> Callable[..., list[float]]:
-        """:meth:`_kernel` with its joint loop unrolled (same operations in the same order)."""
+    def _straight_line_kernel(self) -> Callable[..., list[float]] | None:
+        """:meth:`_kernel` with its joint loop written out (same operations, same order)."""
         eq56 = self.switching.scalar is _eq56_scalar
         per_joint = [
             "e = ref[{jv}] - v[{j}]",
@@ -203,29 +206,19 @@ class SlidingModeCompensatedController(KernelController):
             {**dict(zip(keys, p[:8], strict=True)), "jv": p[9], "ja": p[10], "jp": p[11]}
             for p in self._joint_params
         ]
-        return _unroll.straight_line(
-            "smc_kernel",
-            "t, q, v, qa, va, ref",
-            [
-                per_joint,
-                "tau = rnea(model, data, qa, va, aa_arr).tolist()",
-                "ctrl._last = (q, v, ref, tau, zeta)",
-                "return tau",
-            ],
+        bound = {
+            "zeta": self._zeta,
+            "xi_prev": self._xi_prev,
+            "hh": self._half_period,
+            "phi": self.switching.scalar,
+        }
+        return _rnea_kernel(
+            self,
+            SlidingModeCompensatedController,
+            per_joint,
             joints,
-            {
-                "zeta": self._zeta,
-                "xi_prev": self._xi_prev,
-                "hh": self._half_period,
-                "aa": self._ma,
-                "aa_arr": self._aa,
-                "phi": self.switching.scalar,
-                "rnea": pin.rnea,
-                "model": self._model,
-                "data": self._data,
-                "ctrl": self,
-                **{f"q0_{j}": p[8] for j, p in enumerate(self._joint_params)},
-            },
+            "(q, v, ref, tau, zeta)",
+            bound,
         )
 
     def _kernel(
