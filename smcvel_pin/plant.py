@@ -162,10 +162,11 @@ class Plant:
         """:meth:`_euler_motor` (or :meth:`_euler_ideal`) with the joint loops unrolled: the
         same operations in the same order, the step's constants as literals."""
         if self.motor is not None:
+            clip = ["Vj = {lim} if Vj > {lim} else (-{lim} if Vj < -{lim} else Vj)"]
             drive = [
                 "vj = v[{j}]",
                 "Vj = {a_u} * u[{j}] + {b_v} * vj",
-                *(["Vj = {lim} if Vj > {lim} else (-{lim} if Vj < -{lim} else Vj)"] * self._clip),
+                *(clip if self._clip else []),
                 "i_inf = (Vj - {kb} * vj) * {inv_r}",
                 "d = cur[{j}] - i_inf",
                 "cur[{j}] = i_inf + d * {decay}",
