@@ -74,6 +74,8 @@ PAPER_TRIP_DURATION = 4.0
 #: The targets of the issue (ratios measured in one run).
 SMC_TARGET = 4.0  # SMC controller step / rnea
 LOOP_TARGET = 4.0  # closed-loop step / (rnea + aba)
+#: Calls per scenario below which a report says it is no measurement (the issue's 1e5).
+MEASUREMENT_CALLS = 100_000
 #: Relative tolerance of the naive baseline against the kernel (fairness check).
 NAIVE_TOLERANCE = 1e-9
 #: Perturbation of the true plant (the paper's: 50 % inertia variation, 3 kg payload).
@@ -1197,6 +1199,12 @@ def format_report(report: dict[str, Any]) -> str:
         f"{c['trip_duration']:g} s at h = {c['step']:g} s (figures: wall time / steps per trip)",
         "",
     ]
+    if c["calls"] < MEASUREMENT_CALLS:
+        lines[-1:-1] = [
+            f"NOTE: {c['calls']} calls per scenario (fewer than {MEASUREMENT_CALLS}, e.g. "
+            "--quick): a smoke test of the instrument, not a measurement; short trips are "
+            "dominated by their set-up."
+        ]
     head = (
         f"{'robot':<7} {'nv':>2}  {'scenario':<31} {'median':>7} {'p95':>7} {'p99':>7}"
         f"  {'x rnea':>6} {'x aba':>6} {'x(r+a)':>6}"

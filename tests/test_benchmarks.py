@@ -97,11 +97,14 @@ def test_quick_run_prints_the_table(quick: tuple[Path, str]) -> None:
         assert label in text
     assert "targets (this run):" in text
     assert "JSON report:" in text
+    assert "a smoke test of the instrument, not a measurement" in text  # --quick says so
 
 
 def test_report_round_trips_through_the_formatters(quick: tuple[Path, str]) -> None:
     data = json.loads(quick[0].read_text(encoding="utf-8"))
     assert "SMC naive" in bench.format_report(data)
+    full = {**data, "config": {**data["config"], "calls": bench.MEASUREMENT_CALLS}}
+    assert "not a measurement" not in bench.format_report(full)
     cmp = bench.format_comparison(data, data)
     assert "new/old" in cmp and "1.00" in cmp
 
