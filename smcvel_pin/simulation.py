@@ -355,6 +355,8 @@ def simulate(
             ``settings.max_speed``; ``error.result`` holds what was recorded until then.
     """
     settings = settings if settings is not None else SimulationSettings()
+    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
+        raise val.InvalidInputError(f"chunk = {chunk!r} is not allowed: it must be an integer >= 1")
     n = plant.n
     for what, size in (("controller", controller.nv), ("reference", reference.nv)):
         if size != n:
@@ -401,7 +403,7 @@ class _Run:
         n = plant.n
         self.plant, self.controller, self.reference = plant, controller, reference
         self.settings, self.q_init, self.n = settings, q_init, n
-        self.chunk = max(1, int(chunk))
+        self.chunk = int(chunk)
         self.kernel = _kernel_of(controller, n)
         self.acc = MetricAccumulator(n, settings.step)
         self.rows: list[tuple[Any, ...]] = []  # log rows of the current chunk (Python objects)

@@ -319,6 +319,12 @@ def test_the_chunk_size_changes_nothing(arm: RobotModel, chunk: int) -> None:
         np.testing.assert_array_equal(value, b.log.signals[name], err_msg=name)
 
 
+@pytest.mark.parametrize("chunk", [0, -5, 2.5, True, "64"])
+def test_a_bad_chunk_size_is_refused(arm: RobotModel, chunk: object) -> None:
+    with pytest.raises(InvalidInputError, match="chunk = .* integer >= 1"):
+        simulate(ideal(arm), ConstantCommand(3), PaperReference(), chunk=chunk)  # type: ignore[arg-type]
+
+
 @pytest.mark.parametrize("chunk", [7, 4096])
 def test_divergence_keeps_the_same_log_whatever_the_chunk(arm: RobotModel, chunk: int) -> None:
     s = SimulationSettings(step=1e-4, duration=2.0, max_speed=100.0, log_rate=1000.0)
