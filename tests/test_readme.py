@@ -6,6 +6,10 @@ import re
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
 
 ROOT = Path(__file__).resolve().parent.parent
 
@@ -35,6 +39,28 @@ def test_custom_controller_block_runs() -> None:
     # a user controller through the numpy adapter: it runs, and it tracks (loosely)
     assert result.metrics.L2 < 1.0  # type: ignore[attr-defined]
     assert set(result.log.metadata["controller"]) == {"type"}  # type: ignore[attr-defined]
+
+
+def test_float_kernel_block_matches_the_numpy_controller() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    gravity_pi = next(b for b in _python_blocks(readme) if "class GravityPI" in b)
+    fast = next(b for b in _python_blocks(readme) if "class FastGravityPI" in b)
+    ns: dict[str, Any] = {}
+    exec(compile(gravity_pi.replace("duration=1.0", "duration=0.02"), "README", "exec"), ns)
+    exec(compile(fast, "README fast controller", "exec"), ns)
+    arm, settings = ns["arm"], ns["SimulationSettings"](duration=0.02)
+
+    def run(cls):  # type: ignore[no-untyped-def]
+        plant = ns["Plant"](arm.perturbed(1.5, payload=3.0))
+        return ns["simulate"](plant, cls(arm, 400.0, 4000.0), ns["PaperReference"](), settings)
+
+    slow, quick = run(ns["GravityPI"]), run(ns["FastGravityPI"])
+    np.testing.assert_allclose(quick.log.command, slow.log.command, rtol=1e-12, atol=1e-9)
+    assert quick.metrics.L2 == pytest.approx(slow.metrics.L2, rel=1e-12)
+    ctrl = ns["FastGravityPI"](arm, 400.0, 4000.0)  # compute() comes from KernelController
+    ctrl.reset(0.0, np.zeros(3), np.zeros(3), 1e-5)
+    sample = ns["PaperReference"]().sample(0.1)
+    assert np.all(np.isfinite(ctrl.compute(0.1, np.zeros(3), np.zeros(3), sample)))
 
 
 def test_examples_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
