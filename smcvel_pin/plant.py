@@ -18,9 +18,10 @@ Integrators (``integrator=``):
   the current; the drive is re-evaluated at every stage (an analogue amplifier).
 
 The hot loop works on Python floats per joint: for a handful of joints that is several
-times faster than numpy calls on small vectors. The Euler step is compiled for the robot
-as straight-line code (:mod:`smcvel_pin._unroll`), bit-for-bit the loop of
-:meth:`Plant._euler_motor`, which robots with many joints use.
+times faster than numpy calls on small vectors. Both steps are compiled for the robot as
+straight-line code (:mod:`smcvel_pin._unroll`), bit-for-bit the loops of
+:meth:`Plant._euler_motor`, :meth:`Plant._rk4_motor` and their ideal-drive twins, which
+robots with many joints (and subclasses that change a step) use.
 """
 
 from __future__ import annotations
@@ -148,15 +149,20 @@ class Plant:
                 (p[0], p[1], p[2], p[3], p[5], p[6], p[7], p[9], n + j)
                 for j, p in enumerate(self._joint)
             ]
+        self._mqs, self._mvs = val.element_view(self._qs), val.element_view(self._vs)
+        drive = "motor" if self.motor is not None else "ideal"
         if self.integrator == "euler":
-            cls = type(self)
-            same = cls._euler_motor is Plant._euler_motor and cls._euler_ideal is Plant._euler_ideal
-            if same and _unroll.enabled(n):  # unless a subclass changed the step
-                self.step = self._straight_line_euler()
-            else:
-                self.step = self._euler_motor if self.motor is not None else self._euler_ideal
+            loops: tuple[str, ...] = ("_euler_motor", "_euler_ideal", "_advance")
+            compiled = self._straight_line_euler
         else:
-            self.step = self._rk4_motor if self.motor is not None else self._rk4_ideal
+            loops = ("_rk4_motor", "_rk4_ideal", "_motor_stage", "_accel", "_set_state")
+            compiled = self._straight_line_rk4
+        # straight-line code for the robot, unless a subclass changed the step's methods
+        own = all(getattr(type(self), name) is getattr(Plant, name) for name in loops)
+        if own and _unroll.enabled(n):
+            self.step = compiled()
+        else:
+            self.step = getattr(self, f"_{self.integrator}_{drive}")
 
     def _straight_line_euler(self) -> Callable[[list[float]], None]:
         """:meth:`_euler_motor` (or :meth:`_euler_ideal`) with the joint loops unrolled: the
@@ -201,22 +207,128 @@ class Plant:
                 ],
             ],
             joints,
-            {
-                "q": self.q,
-                "v": self.v,
-                "cur": self.i,
-                "vi": self.voltage_current,
-                "qa": self.qa,
-                "va": self.va,
-                "mq": self._mq,
-                "mv": self._mv,
-                "mt": self._mt,
-                "tau_a": self._tau_a,
-                "aba": pin.aba,
-                "model": self._model,
-                "data": self._data,
-            },
+            self._step_objects(),
         )
+
+    def _straight_line_rk4(self) -> Callable[[list[float]], None]:
+        """:meth:`_rk4_motor` (or :meth:`_rk4_ideal`) with the joint loops unrolled: the
+        same operations in the same order, the step's constants as literals."""
+        h = self.h
+        assert h is not None
+        n = self.n
+        consts: list[dict[str, Any]] = [{"h": h, "hh": 0.5 * h, "h6": h / 6.0} for _ in range(n)]
+        body: list[str | list[str]] = []
+        if self.motor is not None:
+            keys = ("a_u", "b_v", "kb", "inv_r", "inv_l", "km", "b", "e", "e2")
+            consts = [
+                {**c, **dict(zip(keys, p[:9], strict=True)), "jn": n + j}
+                for j, (c, p) in enumerate(zip(consts, self._joint, strict=True))
+            ]
+            if self._clip:
+                consts = [{**c, "lim": self._limit} for c in consts]
+
+            def volts(x: str) -> str:  # _motor_stage's V
+                raw = f"{{a_u}} * u[{{j}}] + {{b_v}} * {x}"
+                return f"min(max({raw}, -{{lim}}), {{lim}})" if self._clip else raw
+
+            def stage(k: int, vk: str, ck: str, qk: str) -> list[str | list[str]]:
+                """Stage k at (qk, vk, ck): its g_k, τ_k and ABA's a_k (cf. _accel)."""
+                return [
+                    [
+                        f"V = {volts(vk)}",
+                        f"g{k}_{{j}} = (V - {{kb}} * {vk}) * {{inv_l}}",
+                        f"t{k}_{{j}} = {{km}} * {ck} - {{b}} * {vk}",
+                        f"mt[{{j}}] = t{k}_{{j}}",
+                        f"mqs[{{j}}] = {qk}",
+                        f"mvs[{{j}}] = {vk}",
+                    ],
+                    f"a{k} = aba(model, data, qs, vs, tau_a).tolist()",
+                ]
+
+            body += [["V1_{j} = " + volts("v[{j}]")]]
+            body += stage(1, "v[{j}]", "cur[{j}]", "q[{j}]")
+            body += [
+                [
+                    "q2_{j} = q[{j}] + {hh} * v[{j}]",
+                    "v2_{j} = v[{j}] + {hh} * a1[{j}]",
+                    "c2_{j} = {e2} * (cur[{j}] + {hh} * g1_{j})",
+                ]
+            ]
+            body += stage(2, "v2_{j}", "c2_{j}", "q2_{j}")
+            body += [
+                [
+                    "q3_{j} = q[{j}] + {hh} * v2_{j}",
+                    "v3_{j} = v[{j}] + {hh} * a2[{j}]",
+                    "c3_{j} = {e2} * cur[{j}] + {hh} * g2_{j}",
+                ]
+            ]
+            body += stage(3, "v3_{j}", "c3_{j}", "q3_{j}")
+            body += [
+                [
+                    "q4_{j} = q[{j}] + {h} * v3_{j}",
+                    "v4_{j} = v[{j}] + {h} * a3[{j}]",
+                    "c4_{j} = {e} * cur[{j}] + {h} * {e2} * g3_{j}",
+                ]
+            ]
+            body += stage(4, "v4_{j}", "c4_{j}", "q4_{j}")
+            final = [
+                "cn = {e} * cur[{j}] + {h6} * ({e} * g1_{j} + 2.0 * {e2} * (g2_{j} + g3_{j})"
+                " + g4_{j})",
+                "vi[{j}] = V1_{j}",
+                "vi[{jn}] = (cur[{j}] + 2.0 * c2_{j} + 2.0 * c3_{j} + c4_{j}) / 6.0",
+                "mt[{j}] = (t1_{j} + 2.0 * t2_{j} + 2.0 * t3_{j} + t4_{j}) / 6.0",
+                "cur[{j}] = cn",
+            ]
+        else:
+
+            def stage(k: int, vk: str, ck: str, qk: str) -> list[str | list[str]]:
+                return [
+                    ["mt[{j}] = u[{j}]", f"mqs[{{j}}] = {qk}", f"mvs[{{j}}] = {vk}"],
+                    f"a{k} = aba(model, data, qs, vs, tau_a).tolist()",
+                ]
+
+            body += stage(1, "v[{j}]", "", "q[{j}]")
+            body += [["q2_{j} = q[{j}] + {hh} * v[{j}]", "v2_{j} = v[{j}] + {hh} * a1[{j}]"]]
+            body += stage(2, "v2_{j}", "", "q2_{j}")
+            body += [["q3_{j} = q[{j}] + {hh} * v2_{j}", "v3_{j} = v[{j}] + {hh} * a2[{j}]"]]
+            body += stage(3, "v3_{j}", "", "q3_{j}")
+            body += [["q4_{j} = q[{j}] + {h} * v3_{j}", "v4_{j} = v[{j}] + {h} * a3[{j}]"]]
+            body += stage(4, "v4_{j}", "", "q4_{j}")
+            final = ["mt[{j}] = u[{j}]"]
+        body.append(
+            [
+                "qn = q[{j}] + {h6} * (v[{j}] + 2.0 * v2_{j} + 2.0 * v3_{j} + v4_{j})",
+                "vn = v[{j}] + {h6} * (a1[{j}] + 2.0 * a2[{j}] + 2.0 * a3[{j}] + a4[{j}])",
+                *final,
+                "q[{j}] = qn",
+                "v[{j}] = vn",
+                "mq[{j}] = qn",
+                "mv[{j}] = vn",
+            ]
+        )
+        return _unroll.straight_line("rk4_step", "u", body, consts, self._step_objects())
+
+    def _step_objects(self) -> dict[str, Any]:
+        """What the straight-line steps work on (all updated in place, never rebound)."""
+        return {
+            "q": self.q,
+            "v": self.v,
+            "cur": self.i,
+            "vi": self.voltage_current,
+            "qa": self.qa,
+            "va": self.va,
+            "mq": self._mq,
+            "mv": self._mv,
+            "qs": self._qs,
+            "vs": self._vs,
+            "mqs": self._mqs,
+            "mvs": self._mvs,
+            "mt": self._mt,
+            "tau_a": self._tau_a,
+            "aba": pin.aba,
+            "model": self._model,
+            "data": self._data,
+        }
 
     #: Advance one step h with the command u (a list of floats) held; set by configure().
     step: Callable[[list[float]], None]

@@ -95,8 +95,14 @@ def test_controller_kernels_match_the_loops_bit_for_bit(
     ids=["torque", "torque-clipped", "voltage-clipped", "ideal"],
 )
 @pytest.mark.parametrize("robot_name", ["arm", "panda"])
-def test_plant_euler_step_matches_the_loop_bit_for_bit(
-    drive: Drive, robot_name: str, request: pytest.FixtureRequest, loops, rng: np.random.Generator
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_plant_step_matches_the_loop_bit_for_bit(
+    drive: Drive,
+    robot_name: str,
+    integrator: str,
+    request: pytest.FixtureRequest,
+    loops,
+    rng: np.random.Generator,
 ) -> None:  # type: ignore[no-untyped-def]
     robot: RobotModel = request.getfixturevalue(robot_name).perturbed(1.2, payload=1.0)
     n = robot.nv
@@ -105,10 +111,13 @@ def test_plant_euler_step_matches_the_loop_bit_for_bit(
     q0, v0 = rng.uniform(-1, 1, n), rng.uniform(-1, 1, n)
     for p in (fast, slow):
         p.reset(q0, v0)
-    fast.configure(2e-4)
+    fast.configure(2e-4, integrator)
     with loops:
-        slow.configure(2e-4)
-    assert fast.step.__name__ == "euler_step" and slow.step.__name__ != "euler_step"
+        slow.configure(2e-4, integrator)
+    assert fast.step.__name__ == f"{integrator}_step"
+    assert slow.step == getattr(
+        slow, f"_{integrator}_{'ideal' if drive.kind == 'ideal' else 'motor'}"
+    )
     for k in range(100):
         u = rng.uniform(-30, 30, n).tolist()
         fast.step(u)
