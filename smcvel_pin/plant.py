@@ -215,91 +215,75 @@ class Plant:
         same operations in the same order, the step's constants as literals."""
         h = self.h
         assert h is not None
-        n = self.n
+        n, motor = self.n, self.motor is not None
+        clip = motor and self._clip
         consts: list[dict[str, Any]] = [{"h": h, "hh": 0.5 * h, "h6": h / 6.0} for _ in range(n)]
-        body: list[str | list[str]] = []
-        if self.motor is not None:
+        if motor:
             keys = ("a_u", "b_v", "kb", "inv_r", "inv_l", "km", "b", "e", "e2")
             consts = [
                 {**c, **dict(zip(keys, p[:9], strict=True)), "jn": n + j}
                 for j, (c, p) in enumerate(zip(consts, self._joint, strict=True))
             ]
-            if self._clip:
+            if clip:
                 consts = [{**c, "lim": self._limit} for c in consts]
 
-            def volts(x: str) -> str:  # _motor_stage's V
-                raw = f"{{a_u}} * u[{{j}}] + {{b_v}} * {x}"
-                return f"min(max({raw}, -{{lim}}), {{lim}})" if self._clip else raw
+        def volts(x: str) -> str:  # V of _motor_stage at joint speed x
+            raw = f"{{a_u}} * u[{{j}}] + {{b_v}} * {x}"
+            return f"min(max({raw}, -{{lim}}), {{lim}})" if clip else raw
 
-            def stage(k: int, vk: str, ck: str, qk: str) -> list[str | list[str]]:
-                """Stage k at (qk, vk, ck): its g_k, τ_k and ABA's a_k (cf. _accel)."""
-                return [
-                    [
-                        f"V = {volts(vk)}",
-                        f"g{k}_{{j}} = (V - {{kb}} * {vk}) * {{inv_l}}",
-                        f"t{k}_{{j}} = {{km}} * {ck} - {{b}} * {vk}",
-                        f"mt[{{j}}] = t{k}_{{j}}",
-                        f"mqs[{{j}}] = {qk}",
-                        f"mvs[{{j}}] = {vk}",
-                    ],
-                    f"a{k} = aba(model, data, qs, vs, tau_a).tolist()",
-                ]
-
-            body += [["V1_{j} = " + volts("v[{j}]")]]
-            body += stage(1, "v[{j}]", "cur[{j}]", "q[{j}]")
-            body += [
+        def stage(k: int, qk: str, vk: str, ck: str) -> list[str | list[str]]:
+            """Stage k at (qk, vk, ck): g_k, τ_k (_motor_stage), then a_k from ABA (_accel)."""
+            drive = [
+                f"V = {volts(vk)}",
+                f"g{k}_{{j}} = (V - {{kb}} * {vk}) * {{inv_l}}",
+                f"t{k}_{{j}} = {{km}} * {ck} - {{b}} * {vk}",
+                f"mt[{{j}}] = t{k}_{{j}}",
+            ]
+            return [
                 [
-                    "q2_{j} = q[{j}] + {hh} * v[{j}]",
-                    "v2_{j} = v[{j}] + {hh} * a1[{j}]",
-                    "c2_{j} = {e2} * (cur[{j}] + {hh} * g1_{j})",
-                ]
+                    *(drive if motor else ["mt[{j}] = u[{j}]"]),
+                    f"mqs[{{j}}] = {qk}",
+                    f"mvs[{{j}}] = {vk}",
+                ],
+                f"a{k} = aba(model, data, qs, vs, tau_a).tolist()",
             ]
-            body += stage(2, "v2_{j}", "c2_{j}", "q2_{j}")
-            body += [
-                [
-                    "q3_{j} = q[{j}] + {hh} * v2_{j}",
-                    "v3_{j} = v[{j}] + {hh} * a2[{j}]",
-                    "c3_{j} = {e2} * cur[{j}] + {hh} * g2_{j}",
-                ]
-            ]
-            body += stage(3, "v3_{j}", "c3_{j}", "q3_{j}")
-            body += [
-                [
-                    "q4_{j} = q[{j}] + {h} * v3_{j}",
-                    "v4_{j} = v[{j}] + {h} * a3[{j}]",
-                    "c4_{j} = {e} * cur[{j}] + {h} * {e2} * g3_{j}",
-                ]
-            ]
-            body += stage(4, "v4_{j}", "c4_{j}", "q4_{j}")
-            final = [
-                "cn = {e} * cur[{j}] + {h6} * ({e} * g1_{j} + 2.0 * {e2} * (g2_{j} + g3_{j})"
-                " + g4_{j})",
-                "vi[{j}] = V1_{j}",
-                "vi[{jn}] = (cur[{j}] + 2.0 * c2_{j} + 2.0 * c3_{j} + c4_{j}) / 6.0",
-                "mt[{j}] = (t1_{j} + 2.0 * t2_{j} + 2.0 * t3_{j} + t4_{j}) / 6.0",
-                "cur[{j}] = cn",
-            ]
-        else:
 
-            def stage(k: int, vk: str, ck: str, qk: str) -> list[str | list[str]]:
-                return [
-                    ["mt[{j}] = u[{j}]", f"mqs[{{j}}] = {qk}", f"mvs[{{j}}] = {vk}"],
-                    f"a{k} = aba(model, data, qs, vs, tau_a).tolist()",
-                ]
-
-            body += stage(1, "v[{j}]", "", "q[{j}]")
-            body += [["q2_{j} = q[{j}] + {hh} * v[{j}]", "v2_{j} = v[{j}] + {hh} * a1[{j}]"]]
-            body += stage(2, "v2_{j}", "", "q2_{j}")
-            body += [["q3_{j} = q[{j}] + {hh} * v2_{j}", "v3_{j} = v[{j}] + {hh} * a2[{j}]"]]
-            body += stage(3, "v3_{j}", "", "q3_{j}")
-            body += [["q4_{j} = q[{j}] + {h} * v3_{j}", "v4_{j} = v[{j}] + {h} * a3[{j}]"]]
-            body += stage(4, "v4_{j}", "", "q4_{j}")
-            final = ["mt[{j}] = u[{j}]"]
+        # the state of stages 2-4 from the derivatives of the stage before
+        updates = [
+            (
+                "q[{j}] + {hh} * v[{j}]",
+                "v[{j}] + {hh} * a1[{j}]",
+                "{e2} * (cur[{j}] + {hh} * g1_{j})",
+            ),
+            (
+                "q[{j}] + {hh} * v2_{j}",
+                "v[{j}] + {hh} * a2[{j}]",
+                "{e2} * cur[{j}] + {hh} * g2_{j}",
+            ),
+            (
+                "q[{j}] + {h} * v3_{j}",
+                "v[{j}] + {h} * a3[{j}]",
+                "{e} * cur[{j}] + {h} * {e2} * g3_{j}",
+            ),
+        ]
+        body: list[str | list[str]] = [["V1_{j} = " + volts("v[{j}]")]] if motor else []
+        body += stage(1, "q[{j}]", "v[{j}]", "cur[{j}]")
+        for k, (qk, vk, ck) in enumerate(updates, start=2):
+            lines = [f"q{k}_{{j}} = {qk}", f"v{k}_{{j}} = {vk}"]
+            body += [lines + ([f"c{k}_{{j}} = {ck}"] if motor else [])]
+            body += stage(k, f"q{k}_{{j}}", f"v{k}_{{j}}", f"c{k}_{{j}}")
+        final = [
+            "cn = {e} * cur[{j}] + {h6} * ({e} * g1_{j} + 2.0 * {e2} * (g2_{j} + g3_{j}) + g4_{j})",
+            "vi[{j}] = V1_{j}",
+            "vi[{jn}] = (cur[{j}] + 2.0 * c2_{j} + 2.0 * c3_{j} + c4_{j}) / 6.0",
+            "mt[{j}] = (t1_{j} + 2.0 * t2_{j} + 2.0 * t3_{j} + t4_{j}) / 6.0",
+            "cur[{j}] = cn",
+        ]
         body.append(
             [
                 "qn = q[{j}] + {h6} * (v[{j}] + 2.0 * v2_{j} + 2.0 * v3_{j} + v4_{j})",
                 "vn = v[{j}] + {h6} * (a1[{j}] + 2.0 * a2[{j}] + 2.0 * a3[{j}] + a4[{j}])",
-                *final,
+                *(final if motor else ["mt[{j}] = u[{j}]"]),
                 "q[{j}] = qn",
                 "v[{j}] = vn",
                 "mq[{j}] = qn",
