@@ -17,10 +17,10 @@ with n; past a dozen joints the loop overhead is small next to rnea/aba).
 
 from __future__ import annotations
 
-import functools
 import hashlib
 import linecache
 import math
+from collections import OrderedDict
 from collections.abc import Callable, Mapping, Sequence
 from types import CodeType
 from typing import Any
@@ -79,13 +79,27 @@ def straight_line(
     return fn
 
 
-@functools.lru_cache(maxsize=256)
+#: Compiled sources kept (and shown in tracebacks); the oldest go first.
+CACHE_SIZE = 256
+_compiled: OrderedDict[str, CodeType] = OrderedDict()
+
+
 def _compile(source: str, name: str) -> CodeType:
-    """Compile once per distinct source (one per robot and set of gains, not per run)."""
+    """Compile once per distinct source (one per robot, gains and step, not per run); the
+    :data:`CACHE_SIZE` most recent are kept, with their lines in :mod:`linecache`."""
+    code = _compiled.get(source)
+    if code is not None:
+        _compiled.move_to_end(source)
+        return code
     digest = hashlib.sha1(source.encode(), usedforsecurity=False).hexdigest()[:12]
     filename = f"<smcvel_pin generated {name} {digest}>"
+    code = compile(source, filename, "exec")
     linecache.cache[filename] = (len(source), None, source.splitlines(True), filename)
-    return compile(source, filename, "exec")
+    _compiled[source] = code
+    while len(_compiled) > CACHE_SIZE:
+        _, old = _compiled.popitem(last=False)
+        linecache.cache.pop(old.co_filename, None)
+    return code
 
 
 __all__ = ["UNROLL_MAX_DOF", "enabled", "literal", "straight_line"]

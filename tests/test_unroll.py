@@ -229,3 +229,20 @@ def test_subclasses_that_change_the_kernel_or_step_keep_their_code(arm: RobotMod
     plant = Damped(arm)
     plant.configure(1e-5)
     assert plant.step == plant._euler_motor
+
+
+def test_the_compiled_sources_are_bounded(monkeypatch: pytest.MonkeyPatch) -> None:
+    import linecache
+
+    monkeypatch.setattr(_unroll, "CACHE_SIZE", 3)
+    monkeypatch.setattr(_unroll, "_compiled", type(_unroll._compiled)())
+    fns = [
+        _unroll.straight_line("f", "x", [["y{j} = x * {c}"], "return y0"], [{"c": c}], {})
+        for c in (1.0, 2.0, 3.0, 4.0, 5.0)
+    ]
+    assert [f(2.0) for f in fns] == [2.0, 4.0, 6.0, 8.0, 10.0]
+    files = [f.__code__.co_filename for f in fns]
+    assert len(_unroll._compiled) == 3
+    assert [name in linecache.cache for name in files] == [False, False, True, True, True]
+    again = _unroll.straight_line("f", "x", [["y{j} = x * {c}"], "return y0"], [{"c": 5.0}], {})
+    assert again.__code__ is fns[-1].__code__  # the same source is compiled once
