@@ -323,7 +323,9 @@ def sweep(
 
     ``jobs`` > 1 runs that many points at once, each in its own process (the rows are the
     same as with ``jobs = 1``, in the same order; each row's ``wall_time`` is its own run's).
-    With ``jobs`` > 1, ``progress(label)`` is told 1.0 when the point is done.
+    With ``jobs`` > 1, ``progress(label)`` is told 1.0 when the point is done. The workers
+    are started with "spawn" and import the main module: in a script, call this under
+    ``if __name__ == "__main__":``.
     """
     val.choice(parameter, "sweep parameter", SWEEP_PARAMETERS)
     for name in controllers:
