@@ -20,7 +20,7 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
-from smcvel_pin.visualization import export_html
+from smcvel_pin.viz.html import export_html
 
 AMPLITUDE = np.array([0.8, 0.6, 0.9, 1.2, 1.2, 1.5])  # [rad/s]
 OMEGA = np.array([2.0, 1.5, 2.5, 3.0, 3.5, 4.0])  # [rad/s]

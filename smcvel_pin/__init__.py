@@ -10,18 +10,24 @@ drive robot manipulator". Quick start::
     ctrl = SlidingModeCompensatedController.paper(arm)              # on the nominal model
     result = simulate(plant, ctrl, PaperReference(), SimulationSettings(duration=0.5))
     print(result.metrics.L2)                                        # eq. 58 [rad/s]
+
+Layout: :mod:`smcvel_pin.model` (robots, motors, drives), :mod:`smcvel_pin.control`
+(controllers), :mod:`smcvel_pin.sim` (references, plant, loop, log, metrics),
+:mod:`smcvel_pin.experiments` (the paper's, sweeps), :mod:`smcvel_pin.viz` (figures,
+meshcat, HTML replays).
 """
 
-from .actuators import DRIVE_KINDS, Drive, MotorParameters
-from .controllers import (
+from .control import (
     LAWS,
     PAPER_SLIDING_MODE_GAINS,
     PAPER_VELOCITY_GAINS,
     SWITCHING_FUNCTIONS,
     ConstantCommand,
     Controller,
+    FloatController,
     GainCondition,
     InverseDynamicsVelocityController,
+    ModelBasedController,
     SlidingModeCompensatedController,
     SlidingModeGains,
     VelocityGains,
@@ -38,19 +44,35 @@ from .exceptions import (
     UnknownNameError,
 )
 from .experiments import PaperExperiment, run_paper_experiment, sweep
-from .metrics import Metrics, l2_norm
-from .plant import INTEGRATORS, Plant
-from .references import (
+from .model import (
+    DRIVE_KINDS,
+    EXAMPLE_ROBOTS,
+    Drive,
+    MotorParameters,
+    Perturbation,
+    RobotModel,
+    example_robot_names,
+    load_robot,
+    robot_names,
+)
+from .sim import (
+    INTEGRATORS,
     CallableReference,
+    Metrics,
     PaperReference,
+    Plant,
     Reference,
     ReferenceSample,
     SampledReference,
+    Sensing,
+    SimulationLog,
+    SimulationResult,
+    SimulationSettings,
+    l2_norm,
+    simulate,
 )
-from .robot import EXAMPLE_ROBOTS, Perturbation, RobotModel, example_robot_names
-from .simulation import SimulationLog, SimulationResult, SimulationSettings, simulate
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
 
 __all__ = [
     "CallableReference",
@@ -60,6 +82,7 @@ __all__ = [
     "DimensionError",
     "Drive",
     "EXAMPLE_ROBOTS",
+    "FloatController",
     "GainCondition",
     "INTEGRATORS",
     "InvalidInputError",
@@ -67,6 +90,7 @@ __all__ = [
     "LAWS",
     "LogFormatError",
     "Metrics",
+    "ModelBasedController",
     "ModelNotFoundError",
     "MotorParameters",
     "PAPER_SLIDING_MODE_GAINS",
@@ -80,6 +104,7 @@ __all__ = [
     "RobotModel",
     "SWITCHING_FUNCTIONS",
     "SampledReference",
+    "Sensing",
     "SimulationDivergedError",
     "SimulationLog",
     "SimulationResult",
@@ -92,7 +117,9 @@ __all__ = [
     "check_gain_conditions",
     "example_robot_names",
     "l2_norm",
+    "load_robot",
     "phi",
+    "robot_names",
     "run_paper_experiment",
     "simulate",
     "sweep",

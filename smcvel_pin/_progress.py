@@ -1,54 +1,27 @@
-"""A small progress bar on stderr, shown only for runs that last longer than a second."""
+"""Progress bars for long runs (tqdm: rate and ETA, on a terminal and in notebooks)."""
 
 from __future__ import annotations
 
-import sys
-import time
-from typing import TextIO
+from collections.abc import Callable
+
+from tqdm.auto import tqdm
 
 
-class ProgressBar:
-    """Call with the fraction done (0..1); draws after ``delay`` seconds, at most 10 Hz.
+def progress_bar(label: str, total: float = 1.0, unit: str = "") -> Callable[[float], None]:
+    """A callback taking the fraction done (0..1), drawn by tqdm and closed at 1.0.
 
-    On a terminal it redraws one line; elsewhere (CI logs) it prints a line per quarter.
+    ``total`` and ``unit`` set what the bar counts: with a trip's duration and "sim s" the
+    rate it shows is the real-time factor.
     """
+    bar = tqdm(total=total, desc=label, unit=unit or "it", mininterval=0.5, delay=1.0,
+               bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} {unit} [{elapsed}<{remaining}, {rate_fmt}]")
 
-    def __init__(self, label: str, *, stream: TextIO | None = None, delay: float = 1.0) -> None:
-        self.label = label
-        self.stream = stream if stream is not None else sys.stderr
-        self.delay = delay
-        self.start = time.perf_counter()
-        self._last_draw = 0.0
-        self._shown = False
-        self._quarter = 0
-        self._tty = bool(getattr(self.stream, "isatty", lambda: False)())
+    def update(fraction: float) -> None:
+        bar.update(min(total, fraction * total) - bar.n)
+        if fraction >= 1.0:
+            bar.close()
 
-    def __call__(self, fraction: float) -> None:
-        now = time.perf_counter()
-        elapsed = now - self.start
-        if elapsed < self.delay and fraction < 1.0:
-            return
-        if fraction < 1.0 and now - self._last_draw < 0.1:
-            return
-        if not self._shown and fraction >= 1.0 and elapsed < self.delay:
-            return
-        self._last_draw = now
-        self._shown = True
-        eta = elapsed * (1 - fraction) / fraction if fraction > 0 else float("nan")
-        if self._tty:
-            width = 30
-            full = round(width * fraction)
-            bar = "#" * full + "-" * (width - full)
-            self.stream.write(
-                f"\r{self.label:<28} [{bar}] {100 * fraction:5.1f}%  "
-                f"{elapsed:5.1f}s  eta {eta:4.1f}s"
-            )
-            if fraction >= 1.0:
-                self.stream.write("\n")
-            self.stream.flush()
-        else:
-            quarter = int(fraction * 4)
-            if quarter > self._quarter or fraction >= 1.0:
-                self._quarter = quarter
-                self.stream.write(f"{self.label}: {100 * fraction:.0f}% ({elapsed:.1f}s)\n")
-                self.stream.flush()
+    return update
+
+
+__all__ = ["progress_bar"]

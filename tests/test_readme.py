@@ -57,7 +57,7 @@ def test_float_kernel_block_matches_the_numpy_controller() -> None:
     slow, quick = run(ns["GravityPI"]), run(ns["FastGravityPI"])
     np.testing.assert_allclose(quick.log.command, slow.log.command, rtol=1e-12, atol=1e-9)
     assert quick.metrics.L2 == pytest.approx(slow.metrics.L2, rel=1e-12)
-    ctrl = ns["FastGravityPI"](arm, 400.0, 4000.0)  # compute() comes from KernelController
+    ctrl = ns["FastGravityPI"](arm, 400.0, 4000.0)  # compute() comes from FloatController
     ctrl.reset(0.0, np.zeros(3), np.zeros(3), 1e-5)
     sample = ns["PaperReference"]().sample(0.1)
     assert np.all(np.isfinite(ctrl.compute(0.1, np.zeros(3), np.zeros(3), sample)))

@@ -1,4 +1,7 @@
-"""Figures in the manner of the paper's Figs. 3-5, from simulation logs (matplotlib, Agg).
+"""Figures in the manner of the paper's Figs. 3-5, from simulation logs (matplotlib).
+
+Figures are made as ``matplotlib.figure.Figure`` objects, without pyplot, so importing this
+module picks no backend (notebooks keep theirs).
 
 - ``fig3_velocity.png``: reference q̇_d and response q̇ per joint, for each controller;
 - ``fig4_error_id.png``: velocity errors without compensation (inverse dynamics only);
@@ -14,14 +17,10 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
-import matplotlib
-
-matplotlib.use("Agg")
-import matplotlib.pyplot as plt
 from matplotlib.figure import Figure
 
-from ._io import atomic_open
-from .simulation import SimulationLog
+from .._io import atomic_open
+from ..sim.log import SimulationLog
 
 LABELS = {"id": "inverse dynamics", "smc": "ID + sliding-mode compensation"}
 # inverse dynamics drawn over the compensated run: the latter's chattering is a dense band
@@ -35,12 +34,12 @@ def save_figure(fig: Figure, path: str | Path, dpi: int = 120) -> Path:
     """Save a figure atomically as PNG and close it."""
     with atomic_open(path, "wb") as f:
         fig.savefig(f, format="png", dpi=dpi)
-    plt.close(fig)
     return Path(path)
 
 
 def _joint_axes(n: int, title: str) -> tuple[Figure, list[Any]]:
-    fig, axes = plt.subplots(n, 1, figsize=(8, 2.2 * n + 0.6), sharex=True, squeeze=False)
+    fig = Figure(figsize=(8, 2.2 * n + 0.6))
+    axes = fig.subplots(n, 1, sharex=True, squeeze=False)
     fig.suptitle(title)
     return fig, [a[0] for a in axes]
 
@@ -78,7 +77,8 @@ def command_figure(logs: Mapping[str, SimulationLog]) -> Figure:
     """Torque command and armature voltage of each joint, per controller."""
     first = next(iter(logs.values()))
     n = first.nv
-    fig, axes = plt.subplots(n, 2, figsize=(11, 2.2 * n + 0.6), sharex=True, squeeze=False)
+    fig = Figure(figsize=(11, 2.2 * n + 0.6))
+    axes = fig.subplots(n, 2, sharex=True, squeeze=False)
     fig.suptitle("Command and armature voltage")
     for j in range(n):
         for name, log in logs.items():

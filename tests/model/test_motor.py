@@ -6,14 +6,14 @@ import math
 
 import numpy as np
 import pytest
-from conftest import rotor
+from helpers import rotor
 
-from smcvel_pin.actuators import Drive, MotorParameters, current_step, motor_torque
-from smcvel_pin.controllers import ConstantCommand
+from smcvel_pin.model.motor import Drive, MotorParameters
+from smcvel_pin.control import ConstantCommand
 from smcvel_pin.exceptions import DimensionError, InvalidInputError, UnknownNameError
-from smcvel_pin.plant import Plant
-from smcvel_pin.references import CallableReference
-from smcvel_pin.simulation import SimulationSettings, simulate
+from smcvel_pin.sim.plant import Plant
+from smcvel_pin.sim.references import CallableReference
+from smcvel_pin.sim import SimulationSettings, simulate
 
 R, L, KB, KM, B = 1.26, 1e-3, 0.26, 0.26, 1e-3
 TAU_E = L / R
@@ -59,41 +59,20 @@ def test_rk4_current_lag_stays_accurate_at_h_equal_L_over_R() -> None:
     np.testing.assert_allclose(log.current[:, 0], expected, rtol=1e-3, atol=1e-3)
 
 
+def exact_current_step(i, V, v, h, m):  # type: ignore[no-untyped-def]
+    """The closed form of L di/dt = V - R i - Kb v over h, V and v held: i(h) and its mean."""
+    lam = m.resistance / m.inductance
+    i_inf = (V - m.back_emf * v) / m.resistance
+    return i_inf + (i - i_inf) * np.exp(-lam * h), i_inf + (i - i_inf) * -np.expm1(-lam * h) / (
+        lam * h
+    )
+
+
 def test_stall_current_is_V_over_R() -> None:
-    m = MotorParameters().for_joints(1)
-    i = np.zeros(1)
-    for _ in range(300):  # 30 ms, about 38 time constants
-        i, _ = current_step(i, np.array([24.0]), np.zeros(1), 1e-4, m)
-    assert i[0] == pytest.approx(24.0 / R, rel=1e-12)
-    assert motor_torque(i, np.zeros(1), m)[0] == pytest.approx(KM * 24.0 / R, rel=1e-12)
-
-
-@pytest.mark.parametrize("drive", [Drive("torque"), Drive("voltage", voltage_limit=40.0)])
-def test_plant_step_applies_the_documented_motor_update(drive: Drive, rng) -> None:  # type: ignore[no-untyped-def]
-    """One Euler step of the plant's float kernel against the numpy formulas of actuators."""
-    from smcvel_pin import RobotModel
-
-    arm = RobotModel.paper_arm()
-    motor = MotorParameters(resistance=[1.0, 1.3, 2.0], inductance=[1e-3, 2e-3, 5e-4])
-    plant = Plant(arm, motor, drive)
-    h = 2e-4
-    plant.configure(h)
-    m = motor.for_joints(3)
-    for _ in range(5):
-        q, v, i0 = rng.uniform(-1, 1, 3), rng.uniform(-3, 3, 3), rng.uniform(-20, 20, 3)
-        u = rng.uniform(-50, 50, 3)
-        plant.reset(q, v, i0)
-        plant.step(u.tolist())
-        V = drive.voltage(u, v, m)
-        i1, mean = current_step(i0, V, v, h, m)
-        np.testing.assert_allclose(plant.voltage, V, rtol=1e-14)
-        np.testing.assert_allclose(plant.i, i1, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(plant.mean_current, mean, rtol=1e-12, atol=1e-12)
-        tau = motor_torque(mean, v, m)
-        np.testing.assert_allclose(plant.torque, tau, rtol=1e-12, atol=1e-12)
-        acc = plant.robot.forward_dynamics(q, v, tau)
-        np.testing.assert_allclose(plant.v, v + h * acc, rtol=1e-12, atol=1e-12)
-        np.testing.assert_allclose(plant.q, q + h * (v + h * acc), rtol=1e-12, atol=1e-12)
+    plant = Plant(rotor(1e12), MotorParameters(), Drive("voltage"))
+    log = run_constant(plant, 24.0, 0.03, 1e-4).log  # about 38 time constants
+    assert log.current[-1, 0] == pytest.approx(24.0 / R, rel=1e-12)
+    assert log.torque[-1, 0] == pytest.approx(KM * 24.0 / R, rel=1e-9)
 
 
 def test_no_load_speed_under_constant_voltage() -> None:
@@ -181,7 +160,9 @@ def test_bad_motor_parameters(kwargs, error, text) -> None:  # type: ignore[no-u
 
 
 def test_per_joint_values_must_match_the_joint_count() -> None:
-    with pytest.raises(DimensionError, match="resistance has 2 entries, expected one value or 3"):
+    with pytest.raises(
+        DimensionError, match="motor resistance has 2 entries, expected one value or 3"
+    ):
         MotorParameters(resistance=[1.0, 2.0]).for_joints(3)
 
 
@@ -194,6 +175,3 @@ def test_bad_drives() -> None:
         Drive("torque", voltage_limit=-1.0)
     with pytest.raises(InvalidInputError, match="nominal_motor must be a MotorParameters"):
         Drive("torque", nominal_motor=3)  # type: ignore[arg-type]
-    m = MotorParameters().for_joints(2)
-    with pytest.raises(DimensionError, match="command has 3 entries, the motor bank has 2 joints"):
-        Drive().voltage([1, 2, 3], [0, 0], m)

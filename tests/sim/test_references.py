@@ -7,7 +7,7 @@ import pytest
 from scipy.integrate import quad
 
 from smcvel_pin.exceptions import DimensionError, InvalidInputError
-from smcvel_pin.references import CallableReference, PaperReference, SampledReference
+from smcvel_pin.sim.references import CallableReference, PaperReference, SampledReference
 
 
 def printed_profile(t: float) -> np.ndarray:

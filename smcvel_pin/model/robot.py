@@ -16,51 +16,16 @@ frame, and rotor inertias on the joints. The nominal model is never touched.
 
 from __future__ import annotations
 
-import importlib.metadata
-import sys
 from collections.abc import Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 import numpy as np
 import pinocchio as pin
 
-from . import _validation as val
-from .exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
-
-#: The paper arm's URDF file name, looked up in the source tree and the installed data.
-PAPER_ARM_URDF = "dd3dof.urdf"
-
-
-@dataclass(frozen=True)
-class ExampleRobot:
-    """An arm shipped by example-robot-data.
-
-    Attributes:
-        urdf: path of the URDF below example-robot-data's ``robots`` folder.
-        tool_frame: the frame a payload is attached to.
-        locked_joints: joints held at zero (grippers), so the model is the arm alone.
-    """
-
-    urdf: str
-    tool_frame: str
-    locked_joints: tuple[str, ...] = ()
-
-
-#: Arms from example-robot-data that :meth:`RobotModel.example_robot` knows.
-EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
-    "panda": ExampleRobot(
-        "panda_description/urdf/panda.urdf",
-        "panda_hand_tcp",
-        ("panda_finger_joint1", "panda_finger_joint2"),
-    ),
-    "ur3": ExampleRobot("ur_description/urdf/ur3_robot.urdf", "tool0"),
-    "ur5": ExampleRobot("ur_description/urdf/ur5_robot.urdf", "tool0"),
-    "ur10": ExampleRobot("ur_description/urdf/ur10_robot.urdf", "tool0"),
-    "xarm7": ExampleRobot("xarm_description/urdf/xarm7.urdf", "link_eef"),
-    "z1": ExampleRobot("z1_description/urdf/z1.urdf", "gripperStator", ("jointGripper",)),
-}
+from .. import _validation as val
+from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
 
 
 @dataclass(frozen=True)
@@ -71,54 +36,44 @@ class Perturbation:
         inertia_scale: factor on mass and rotational inertia, one per link (moving body).
         payload: point mass at the tool frame in [kg].
         armature: rotor inertia per joint in [kg·m²], or None when left as it was.
+        payload_offset: where the payload sits in the tool frame [m].
+        viscous, coulomb: the joint friction set on the copy [N·m·s/rad], [N·m], or None
+            when left as it was (the URDF's ``<dynamics damping friction>``).
     """
 
     inertia_scale: tuple[float, ...]
     payload: float = 0.0
     armature: tuple[float, ...] | None = None
+    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
+    viscous: tuple[float, ...] | None = None
+    coulomb: tuple[float, ...] | None = None
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
 
-def example_robot_data_dir() -> Path:
-    """The ``robots`` folder of the installed example-robot-data (nothing is downloaded)."""
-    try:
-        dist = importlib.metadata.distribution("example-robot-data")
-    except importlib.metadata.PackageNotFoundError as exc:
-        raise ModelNotFoundError(
-            "example-robot-data is not installed; install it with "
-            "'pip install example-robot-data' (it ships the URDFs and meshes)"
-        ) from exc
-    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
-    if not root.is_dir():
-        raise ModelNotFoundError(f"example-robot-data is installed but {root} does not exist")
-    return root
+@dataclass(frozen=True)
+class _UrdfSource:
+    """Where a model was loaded from, so that its visual geometry can be loaded later."""
 
-
-def paper_arm_urdf() -> Path:
-    """Path of ``dd3dof.urdf``: the source tree's ``urdf/`` or the installed data files."""
-    candidates = [
-        Path(__file__).resolve().parent.parent / "urdf" / PAPER_ARM_URDF,
-        Path(sys.prefix) / "share" / "smcvel-pin" / "urdf" / PAPER_ARM_URDF,
-    ]
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise ModelNotFoundError(
-        f"{PAPER_ARM_URDF} not found; looked in: " + ", ".join(str(p) for p in candidates)
-    )
+    path: str
+    package_dirs: tuple[str, ...]
+    locked_joints: tuple[str, ...]
 
 
 class RobotModel:
     """A Pinocchio model and its data, with the dynamics quantities of eq. (1).
 
-    Only arms whose joints all have one degree of freedom (revolute or prismatic, so
-    nq = nv) are accepted. Arrays given to the methods are checked: a wrong length or a
-    non-finite value raises an error that names the argument.
+    Only fixed-base arms whose joints all have one degree of freedom (revolute or
+    prismatic, so nq = nv) are accepted. Arrays given to the methods are checked: a wrong
+    length or a non-finite value raises an error that names the argument. A RobotModel
+    pickles (its visual geometry is reloaded from the URDF on the other side).
 
     Attributes:
         model: the ``pinocchio.Model``.
         data: its ``pinocchio.Data`` (each RobotModel owns one; not thread-safe).
-        visual_model: the visual ``GeometryModel`` for viewers, or None.
         name: a short name ("dd3dof", "ur5"...).
+        tool_frame: the frame a payload is attached to.
         perturbation: how this model was derived from its nominal one, or None.
     """
 
@@ -129,28 +84,15 @@ class RobotModel:
         visual_model: pin.GeometryModel | None = None,
         name: str | None = None,
         tool_frame: str | None = None,
-        package_dirs: Sequence[str | Path] = (),
         perturbation: Perturbation | None = None,
+        source: _UrdfSource | None = None,
     ) -> None:
-        if model.nq != model.nv:
-            raise InvalidInputError(
-                f"model {model.name!r} has nq = {model.nq} but nv = {model.nv}; only arms "
-                "with one-degree-of-freedom joints (revolute, prismatic) are supported "
-                "(a 'continuous' URDF joint has nq = 2: declare it 'revolute')"
-            )
-        if model.nv == 0:
-            raise InvalidInputError(f"model {model.name!r} has no moving joint")
-        for joint in list(model.joints)[1:]:
-            if joint.nq != 1 or joint.nv != 1:
-                raise InvalidInputError(
-                    f"joint {joint.shortname()} of model {model.name!r} has nq = {joint.nq}, "
-                    f"nv = {joint.nv}; only one-degree-of-freedom joints are supported"
-                )
+        _check_arm(model)
         self.model = model
         self.data = model.createData()
-        self.visual_model = visual_model
+        self._visual = visual_model
+        self._source = source
         self.name = name or model.name or "robot"
-        self.package_dirs = tuple(str(p) for p in package_dirs)
         self.perturbation = perturbation
         if tool_frame is None:
             tool_frame = model.frames[len(model.frames) - 1].name
@@ -189,66 +131,59 @@ class RobotModel:
             raise ModelNotFoundError(f"URDF file {str(path)!r} does not exist")
         if package_dirs is None:
             package_dirs = [path.resolve().parent, *path.resolve().parents]
-        dirs = [str(p) for p in package_dirs]
-        try:
-            model = pin.buildModelFromUrdf(str(path))
-        except (RuntimeError, ValueError) as exc:
-            raise InvalidInputError(f"URDF file {str(path)!r} could not be parsed: {exc}") from exc
-        visual: pin.GeometryModel | None
-        try:
-            visual = pin.buildGeomFromUrdf(
-                model, str(path), pin.GeometryType.VISUAL, package_dirs=dirs
-            )
-        except (RuntimeError, ValueError):
-            visual = None  # meshes missing: the dynamics still work, viewers draw nothing
-        if locked_joints:
-            missing = [j for j in locked_joints if not model.existJointName(j)]
-            if missing:
-                known = ", ".join(model.names[1:])
-                raise UnknownNameError(f"locked joints {missing} not in the model; joints: {known}")
-            ids = [model.getJointId(j) for j in locked_joints]
-            q_lock = pin.neutral(model)
-            if visual is not None:
-                model, visual = pin.buildReducedModel(model, visual, ids, q_lock)
-            else:
-                model = pin.buildReducedModel(model, ids, q_lock)
-        return cls(
-            model,
-            visual_model=visual,
-            name=name or model.name,
-            tool_frame=tool_frame,
-            package_dirs=dirs,
+        source = _UrdfSource(
+            str(path.resolve()), tuple(str(p) for p in package_dirs), tuple(locked_joints)
         )
-
-    @staticmethod
-    def paper_arm_path() -> Path:
-        """Path of the paper arm's URDF file."""
-        return paper_arm_urdf()
+        model = _reduced(_parse_urdf(source.path), source)[0]
+        return cls(model, name=name or model.name, tool_frame=tool_frame, source=source)
 
     @classmethod
     def paper_arm(cls) -> RobotModel:
         """The paper's 3-DOF direct-drive arm (``urdf/dd3dof.urdf``), nominal parameters."""
-        path = paper_arm_urdf()
-        return cls.from_urdf(path, tool_frame="tool", package_dirs=[path.parent], name="dd3dof")
+        from .robots import load_robot
+
+        return load_robot("dd3dof")
+
+    @staticmethod
+    def paper_arm_path() -> Path:
+        """Path of the paper arm's URDF file."""
+        from .robots import paper_arm_urdf
+
+        return paper_arm_urdf()
 
     @classmethod
     def example_robot(cls, name: str) -> RobotModel:
-        """An arm shipped by example-robot-data: one of :data:`EXAMPLE_ROBOTS`."""
-        entry = EXAMPLE_ROBOTS.get(name) if isinstance(name, str) else None
-        if entry is None:
+        """An arm shipped by example-robot-data ("ur5", "panda", ...)."""
+        from .robots import EXAMPLE_ROBOTS, load_robot
+
+        if name not in EXAMPLE_ROBOTS:
             raise UnknownNameError(
                 f"unknown example robot {name!r}; known: {', '.join(sorted(EXAMPLE_ROBOTS))}"
             )
-        root = example_robot_data_dir()
-        urdf = root / entry.urdf
-        # URDFs say package://example-robot-data/robots/...: resolve against share/.
-        return cls.from_urdf(
-            urdf,
-            tool_frame=entry.tool_frame,
-            package_dirs=[root.parent.parent],
-            locked_joints=entry.locked_joints,
-            name=name,
-        )
+        return load_robot(name)
+
+    @property
+    def visual_model(self) -> pin.GeometryModel | None:
+        """The visual ``GeometryModel`` for viewers (loaded from the URDF on first use), or
+        None when there is none (meshes missing: the dynamics still work)."""
+        if self._visual is None and self._source is not None:
+            self._visual = _load_visual(self._source)
+        return self._visual
+
+    @property
+    def package_dirs(self) -> tuple[str, ...]:
+        return () if self._source is None else self._source.package_dirs
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        del state["data"]
+        if self._source is not None:
+            state["_visual"] = None  # meshes are large: reloaded from the URDF when needed
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self.data = self.model.createData()
 
     # ------------------------------------------------------------------ description
     @property
@@ -298,7 +233,10 @@ class RobotModel:
         return "\n".join(lines)
 
     def __repr__(self) -> str:
-        return f"RobotModel(name={self.name!r}, nq={self.nq}, tool_frame={self.tool_frame!r})"
+        extra = "" if self.perturbation is None else ", perturbed"
+        return (
+            f"RobotModel(name={self.name!r}, nq={self.nq}, tool_frame={self.tool_frame!r}{extra})"
+        )
 
     # ------------------------------------------------------------------ dynamics
     def _q(self, q: Any) -> np.ndarray:
@@ -353,6 +291,10 @@ class RobotModel:
         inertia_scale: float | Sequence[float] = 1.0,
         payload: float = 0.0,
         armature: float | Sequence[float] | None = None,
+        *,
+        payload_offset: Sequence[float] = (0.0, 0.0, 0.0),
+        viscous: float | Sequence[float] | None = None,
+        coulomb: float | Sequence[float] | None = None,
     ) -> RobotModel:
         """A perturbed copy, for use as the true plant; this model is left untouched.
 
@@ -362,14 +304,25 @@ class RobotModel:
             payload: point mass in [kg] at the tool frame (3 kg in the paper); >= 0.
             armature: rotor inertia per joint in [kg·m²] (one value or one per joint),
                 replacing the model's; None keeps it.
+            payload_offset: the payload's position in the tool frame [m].
+            viscous: joint viscous friction [N·m·s/rad] (one value or one per joint),
+                replacing the model's ``damping``; None keeps it.
+            coulomb: joint Coulomb friction [N·m], replacing the model's ``friction``.
+
+        The plant (:class:`~smcvel_pin.sim.plant.Plant`) applies the friction; the
+        rigid-body quantities (RNEA, ABA, M, C, g) do not include it.
         """
-        nb = self.model.njoints - 1
+        n, nb = self.nv, self.model.njoints - 1
         scales = val.per_joint(inertia_scale, nb, "inertia_scale", minimum=0.0, strict=True)
         mass = val.scalar(payload, "payload", minimum=0.0, unit="kg")
-        arm = (
-            None
-            if armature is None
-            else val.per_joint(armature, self.nv, "armature", minimum=0.0, unit="kg m^2")
+        offset = tuple(val.vector(payload_offset, 3, "payload_offset", "it is a 3-D position").tolist())
+        arm, visc, coul = (
+            None if x is None else val.per_joint(x, n, name, minimum=0.0, unit=unit)
+            for x, name, unit in (
+                (armature, "armature", "kg m^2"),
+                (viscous, "viscous", "N m s/rad"),
+                (coulomb, "coulomb", "N m"),
+            )
         )
         model = pin.Model(self.model)
         for j, k in enumerate(scales, start=1):
@@ -379,22 +332,30 @@ class RobotModel:
             )
         if mass > 0.0:
             frame = model.frames[self.tool_frame_id]
-            point = pin.Inertia(mass, np.array(frame.placement.translation), np.zeros((3, 3)))
+            where = frame.placement.act(np.array(offset))
+            point = pin.Inertia(mass, where, np.zeros((3, 3)))
             model.inertias[frame.parentJoint] = model.inertias[frame.parentJoint] + point
-        if arm is not None:
-            model.armature = np.array(arm, dtype=float)
+        for values, field in ((arm, "armature"), (visc, "damping"), (coul, "friction")):
+            if values is not None:
+                setattr(model, field, np.array(values, dtype=float))
+        p = Perturbation(scales, mass, arm, offset, visc, coul)  # type: ignore[arg-type]
         base = self.perturbation
         if base is not None:  # compose with an earlier perturbation
-            scales = tuple(a * b for a, b in zip(base.inertia_scale, scales, strict=True))
-            mass += base.payload
-            arm = arm if arm is not None else base.armature
+            p = Perturbation(
+                tuple(a * b for a, b in zip(base.inertia_scale, scales, strict=True)),
+                base.payload + mass,
+                arm if arm is not None else base.armature,
+                offset if mass > 0.0 else base.payload_offset,
+                visc if visc is not None else base.viscous,
+                coul if coul is not None else base.coulomb,
+            )
         return RobotModel(
             model,
-            visual_model=self.visual_model,
+            visual_model=self._visual,
             name=self.name,
             tool_frame=self.tool_frame,
-            package_dirs=self.package_dirs,
-            perturbation=Perturbation(scales, mass, arm),
+            perturbation=p,
+            source=self._source,
         )
 
     def randomly_perturbed(
@@ -422,6 +383,59 @@ class RobotModel:
         return self.perturbed(factors.tolist(), payload=payload, armature=armature)
 
 
+def _check_arm(model: pin.Model) -> None:
+    """Refuse what the library cannot simulate: a floating base, multi-DOF joints."""
+    if model.nq != model.nv:
+        raise InvalidInputError(
+            f"model {model.name!r} has nq = {model.nq} but nv = {model.nv}; only arms "
+            "with one-degree-of-freedom joints (revolute, prismatic) are supported "
+            "(a 'continuous' URDF joint has nq = 2: declare it 'revolute')"
+        )
+    if model.nv == 0:
+        raise InvalidInputError(f"model {model.name!r} has no moving joint")
+    for joint in list(model.joints)[1:]:
+        if joint.nq != 1 or joint.nv != 1:
+            raise InvalidInputError(
+                f"joint {joint.shortname()} of model {model.name!r} has nq = {joint.nq}, "
+                f"nv = {joint.nv}; only one-degree-of-freedom joints are supported"
+            )
+
+
+def _parse_urdf(path: str) -> pin.Model:
+    try:
+        return pin.buildModelFromUrdf(path)
+    except (RuntimeError, ValueError) as exc:
+        raise InvalidInputError(f"URDF file {path!r} could not be parsed: {exc}") from exc
+
+
+def _reduced(
+    model: pin.Model, source: _UrdfSource, visual: pin.GeometryModel | None = None
+) -> tuple[pin.Model, pin.GeometryModel | None]:
+    """The model (and its visual geometry) with the source's locked joints removed."""
+    if not source.locked_joints:
+        return model, visual
+    missing = [j for j in source.locked_joints if not model.existJointName(j)]
+    if missing:
+        known = ", ".join(model.names[1:])
+        raise UnknownNameError(f"locked joints {missing} not in the model; joints: {known}")
+    ids = [model.getJointId(j) for j in source.locked_joints]
+    if visual is None:
+        return pin.buildReducedModel(model, ids, pin.neutral(model)), None
+    reduced, geometry = pin.buildReducedModel(model, visual, ids, pin.neutral(model))
+    return reduced, geometry
+
+
+def _load_visual(source: _UrdfSource) -> pin.GeometryModel | None:
+    full = _parse_urdf(source.path)
+    try:
+        visual = pin.buildGeomFromUrdf(
+            full, source.path, pin.GeometryType.VISUAL, package_dirs=list(source.package_dirs)
+        )
+    except (RuntimeError, ValueError):
+        return None  # meshes missing: the dynamics still work, viewers draw nothing
+    return _reduced(full, source, visual)[1]
+
+
 def _frame_id(model: pin.Model, name: str) -> int:
     """Id of the frame called ``name``; a link (body) frame wins over a joint's of that name."""
     ids = [k for k, f in enumerate(model.frames) if f.name == name]
@@ -434,6 +448,4 @@ def _frame_id(model: pin.Model, name: str) -> int:
     return ids[0]
 
 
-def example_robot_names() -> tuple[str, ...]:
-    """Names accepted by :meth:`RobotModel.example_robot`."""
-    return tuple(sorted(EXAMPLE_ROBOTS))
+__all__ = ["Perturbation", "RobotModel"]

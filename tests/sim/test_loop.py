@@ -8,8 +8,8 @@ import numpy as np
 import pytest
 
 from smcvel_pin import RobotModel
-from smcvel_pin.actuators import Drive, MotorParameters
-from smcvel_pin.controllers import (
+from smcvel_pin.model.motor import Drive, MotorParameters
+from smcvel_pin.control import (
     ConstantCommand,
     Controller,
     InverseDynamicsVelocityController,
@@ -22,10 +22,10 @@ from smcvel_pin.exceptions import (
     SimulationDivergedError,
     UnknownNameError,
 )
-from smcvel_pin.metrics import l2_norm
-from smcvel_pin.plant import Plant
-from smcvel_pin.references import CallableReference, PaperReference, SampledReference
-from smcvel_pin.simulation import LOG_FIELDS, SimulationLog, SimulationSettings, simulate
+from smcvel_pin.sim.metrics import l2_norm
+from smcvel_pin.sim.plant import Plant
+from smcvel_pin.sim.references import CallableReference, PaperReference, SampledReference
+from smcvel_pin.sim import LOG_FIELDS, SimulationLog, SimulationSettings, simulate
 
 
 def ideal(robot: RobotModel) -> Plant:
@@ -314,7 +314,7 @@ def test_the_chunk_size_changes_nothing(arm: RobotModel, chunk: int) -> None:
         assert mb[key] == pytest.approx(value, rel=1e-12, abs=0.0), key
     for name in ("t", *LOG_FIELDS):
         np.testing.assert_array_equal(getattr(a.log, name), getattr(b.log, name), err_msg=name)
-    assert a.log.signals.keys() == b.log.signals.keys() and len(a.log.signals) == 10
+    assert a.log.signals.keys() == b.log.signals.keys() and len(a.log.signals) == 9
     for name, value in a.log.signals.items():
         np.testing.assert_array_equal(value, b.log.signals[name], err_msg=name)
 

@@ -27,6 +27,8 @@ This stays exact for any h (no stability limit at h = 2L/R, no accuracy loss at 
 The torque applied over the step uses the exact mean current over the step,
 ī = i∞ + (i_k − i∞)(1 − e^(−hR/L)) / (hR/L). With the RK4 integrator the current is
 advanced by the integrating-factor (Lawson) RK4 scheme, exact on this linear part too.
+The update is written once, in :class:`smcvel_pin.sim.plant.Plant`; this module holds the
+motor data, the drives' coefficients and the exact decay factors.
 
 The default motor data are representative values for a small PMDC motor
 (R = 1.26 Ω, L = 1 mH, Kb = 0.26 V·s/rad, Km = 0.26 N·m/A, Jm = 2e-4 kg·m²,
@@ -43,8 +45,8 @@ from typing import Any, ClassVar
 
 import numpy as np
 
-from . import _validation as val
-from .exceptions import InvalidInputError
+from .. import _validation as val
+from ..exceptions import DimensionError, InvalidInputError
 
 Scalars = float | Sequence[float]
 
@@ -97,10 +99,13 @@ class MotorParameters:
         """The parameters resolved to ``n`` joints (a scalar is repeated)."""
         out = {}
         for f in fields(self):
-            minimum, strict, _unit = self._RULES[f.name]
-            out[f.name] = np.array(
-                val.per_joint(getattr(self, f.name), n, f.name, minimum=minimum, strict=strict)
-            )
+            value = getattr(self, f.name)
+            if isinstance(value, tuple) and len(value) != n:
+                raise DimensionError(
+                    f"motor {f.name} has {len(value)} entries, expected one value or {n} "
+                    "(one per joint)"
+                )
+            out[f.name] = np.broadcast_to(np.asarray(value, dtype=float), (n,)).copy()
         return MotorArrays(**out)
 
     def as_dict(self) -> dict[str, Any]:
@@ -177,38 +182,6 @@ class Drive:
             return np.ones(motor.n), np.zeros(motor.n)
         raise InvalidInputError("the ideal drive has no voltage: there is no motor")
 
-    def voltage(self, command: Any, velocity: Any, motor: MotorArrays) -> np.ndarray:
-        """Armature voltage V in [V] for a command and joint velocities q̇ in [rad/s]."""
-        n = motor.n
-        u = val.vector(command, n, "command", f"the motor bank has {n} joints")
-        qd = val.vector(velocity, n, "velocity", f"the motor bank has {n} joints")
-        a, b = self.voltage_coefficients(motor)
-        V = a * u + b * qd
-        if self.voltage_limit is not None:
-            V = np.clip(V, -self.voltage_limit, self.voltage_limit)
-        return V
-
-
-def current_step(
-    current: np.ndarray, voltage: np.ndarray, velocity: np.ndarray, h: float, motor: MotorArrays
-) -> tuple[np.ndarray, np.ndarray]:
-    """Exact current update over a step h with V and q̇ held.
-
-    Returns:
-        (i(t+h), mean current over the step), both in [A].
-    """
-    lam = motor.resistance / motor.inductance
-    i_inf = (voltage - motor.back_emf * velocity) / motor.resistance
-    decay = np.exp(-lam * h)
-    mean_factor = -np.expm1(-lam * h) / (lam * h)
-    d = current - i_inf
-    return i_inf + d * decay, i_inf + d * mean_factor
-
-
-def motor_torque(current: np.ndarray, velocity: np.ndarray, motor: MotorArrays) -> np.ndarray:
-    """Torque on the joints τ = Km i − B q̇ in [N·m]."""
-    return motor.torque_constant * current - motor.friction * velocity
-
 
 def decay_factors(h: float, motor: MotorArrays) -> tuple[list[float], list[float], list[float]]:
     """Per joint e^(−hR/L), e^(−hR/(2L)) and the mean-current factor (1 − e^(−hR/L))/(hR/L)."""
@@ -217,3 +190,6 @@ def decay_factors(h: float, motor: MotorArrays) -> tuple[list[float], list[float
     half = [math.exp(-0.5 * x * h) for x in lam]
     mean = [-math.expm1(-x * h) / (x * h) for x in lam]
     return full, half, mean
+
+
+__all__ = ["DRIVE_KINDS", "Drive", "MotorArrays", "MotorParameters", "decay_factors"]

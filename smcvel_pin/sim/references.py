@@ -23,8 +23,8 @@ from typing import Any, NamedTuple
 import numpy as np
 from scipy.interpolate import CubicSpline
 
-from . import _validation as val
-from .exceptions import DimensionError, InvalidInputError
+from .. import _validation as val
+from ..exceptions import DimensionError, InvalidInputError
 
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
 

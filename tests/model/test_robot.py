@@ -16,7 +16,7 @@ from smcvel_pin.exceptions import (
     SmcvelError,
     UnknownNameError,
 )
-from smcvel_pin.robot import example_robot_names
+from smcvel_pin.model.robots import example_robot_names
 
 G = 9.81
 

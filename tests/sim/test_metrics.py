@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from smcvel_pin.metrics import MetricAccumulator, l2_norm
+from smcvel_pin.sim.metrics import MetricAccumulator, l2_norm
 
 
 def _feed(acc: MetricAccumulator, e0, e, u, V, i, sizes) -> None:  # type: ignore[no-untyped-def]

@@ -10,8 +10,8 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from smcvel_pin import RobotModel
-from smcvel_pin.actuators import Drive
-from smcvel_pin.controllers import (
+from smcvel_pin.model.motor import Drive
+from smcvel_pin.control import (
     PAPER_SLIDING_MODE_GAINS,
     PAPER_VELOCITY_GAINS,
     SWITCHING_FUNCTIONS,
@@ -23,9 +23,9 @@ from smcvel_pin.controllers import (
     phi,
 )
 from smcvel_pin.exceptions import DimensionError, InvalidInputError, SmcvelError, UnknownNameError
-from smcvel_pin.plant import Plant
-from smcvel_pin.references import PaperReference, ReferenceSample
-from smcvel_pin.simulation import SimulationSettings, simulate
+from smcvel_pin.sim.plant import Plant
+from smcvel_pin.sim.references import PaperReference, ReferenceSample
+from smcvel_pin.sim import SimulationSettings, simulate
 
 
 def random_inputs(
@@ -65,7 +65,7 @@ def test_id_on_the_exact_model_follows_eq7(robot_name: str, request: pytest.Fixt
 
 
 def _zero_reference(n: int):  # type: ignore[no-untyped-def]
-    from smcvel_pin.references import CallableReference
+    from smcvel_pin.sim.references import CallableReference
 
     return CallableReference(lambda t: np.zeros((len(t), n)), n, vectorized=True)
 
@@ -74,6 +74,7 @@ def test_id_is_one_rnea_of_eq5(arm: RobotModel, rng: np.random.Generator) -> Non
     ctrl = InverseDynamicsVelocityController.paper(arm)
     q0 = np.array([0.1, 0.2, -0.1])
     ctrl.reset(0.0, q0, np.zeros(3), 1e-5)
+    ctrl.record = True  # keep the signals of every step
     for _ in range(10):
         q, v, ref = random_inputs(rng, 3)
         tau = ctrl.compute(0.3, q, v, ref)
@@ -84,7 +85,7 @@ def test_id_is_one_rnea_of_eq5(arm: RobotModel, rng: np.random.Generator) -> Non
         np.testing.assert_allclose(tau, M @ vv + C @ v + g, rtol=1e-11, atol=1e-9)  # eq. 4
         sig = ctrl.signals()
         np.testing.assert_allclose(sig["v"], vv, rtol=1e-12, atol=1e-9)
-        np.testing.assert_allclose(sig["error"], ref.velocity - v)
+        np.testing.assert_allclose(sig["xi"], ref.integral - psi, rtol=1e-12, atol=1e-15)
         np.testing.assert_allclose(sig["tau"], tau)
 
 
@@ -95,10 +96,10 @@ def test_id_is_one_rnea_of_eq5(arm: RobotModel, rng: np.random.Generator) -> Non
 @settings(max_examples=300, deadline=None)
 def test_switching_functions_are_odd_and_bounded(s: float, delta: float) -> None:
     for name, fn in SWITCHING_FUNCTIONS.items():
-        a = fn.scalar(s, delta)
+        a = fn(s, delta)
         assert abs(a) <= 1.0
-        assert fn.scalar(-s, delta) == -a
-        assert a == pytest.approx(float(fn.array(np.array([s]), np.array([delta]))[0]), abs=1e-15)
+        assert fn(-s, delta) == -a
+        assert a == float(phi(np.array([s]), delta, name)[0])
         if s != 0.0:
             assert np.sign(a) == np.sign(s) or (name != "sign" and a == 0.0)
 
@@ -143,6 +144,7 @@ def test_smc_matches_the_formulas_on_random_inputs(
     q0 = np.array([0.2, -0.1, 0.3])
     h = 1e-4
     ctrl.reset(0.0, q0, np.zeros(3), h)
+    ctrl.record = True
     zeta = np.zeros(3)
     xi_prev = np.zeros(3)
     for k in range(20):
@@ -171,6 +173,7 @@ def test_the_two_laws_differ_exactly_by_minus_ki_s1(
     q0 = np.zeros(6)
     for c in (paper, reduced):
         c.reset(0.0, q0, np.zeros(6), 1e-3)
+        c.record = True
     for k in range(10):
         q, v, ref = random_inputs(rng, 6)
         tp = paper.compute(k * 1e-3, q, v, ref)
@@ -184,8 +187,9 @@ def test_the_two_laws_differ_exactly_by_minus_ki_s1(
 
 
 def test_beta_on_velocity_uses_the_printed_eq47(arm: RobotModel, rng: np.random.Generator) -> None:
-    ctrl = SlidingModeCompensatedController(arm, beta_on="velocity")
+    ctrl = SlidingModeCompensatedController.paper(arm, beta_on="velocity")
     ctrl.reset(0.0, np.zeros(3), np.zeros(3), 1e-5)
+    ctrl.record = True
     q, v, ref = random_inputs(rng, 3)
     ctrl.compute(0.0, q, v, ref)
     sig = ctrl.signals()
@@ -265,16 +269,21 @@ def test_gain_conditions_eq34_eq52() -> None:
         (lambda r: SlidingModeGains(c=0.0), InvalidInputError, "c = 0.0 is not allowed"),
         (lambda r: SlidingModeGains(alpha=-5), InvalidInputError, "alpha = -5.0"),
         (
-            lambda r: SlidingModeCompensatedController(r, law="textbook"),
+            lambda r: SlidingModeGains(law="textbook"),
             UnknownNameError,
             "unknown law 'textbook'; known: paper, reduced",
         ),
         (
-            lambda r: SlidingModeCompensatedController(r, switching="sigmoid"),
+            lambda r: SlidingModeGains(switching="sigmoid"),
             UnknownNameError,
             "unknown switching function 'sigmoid'; known: eq56, sat, sign, tanh",
         ),
-        (lambda r: SlidingModeCompensatedController(r, beta_on="q"), UnknownNameError, "beta_on"),
+        (lambda r: SlidingModeGains(beta_on="q"), UnknownNameError, "beta_on"),
+        (
+            lambda r: SlidingModeCompensatedController.paper(r, delt=0.1),
+            UnknownNameError,
+            "unknown sliding-mode setting.s. delt; known: c, alpha",
+        ),
         (
             lambda r: SlidingModeCompensatedController(r, gains=1.0),
             InvalidInputError,
@@ -309,5 +318,8 @@ def test_presets_are_the_papers() -> None:
         "beta": 1650.0,
         "gamma": 7.5,
         "delta": 1e-3,
+        "switching": "eq56",
+        "law": "paper",
+        "beta_on": "error",
     }
     assert VelocityGains.critically_damped(30.0) == PAPER_VELOCITY_GAINS

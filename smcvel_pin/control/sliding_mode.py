@@ -1,0 +1,242 @@
+"""Inverse-dynamics velocity control with sliding-mode compensation (Sec. VI of the paper).
+
+    τ = M(q)[v + u_sl] + C(q, q̇) q̇ + g(q)                   (30)
+    s  = q̃̇ + C ξ                                            (35)
+    s1 = ψ_r − ψ = ξ + C ∫ξ,  with q̇_r = q̇_d + C ξ            (38), (41)
+    u_sl = −Ki s1 + Δu_sl                                     (46)
+    Δu_sl = [α + β |q̃̇| + γ |ξ|] φ(s)                         (47), elementwise
+
+with φ the switching function, by default the continuous sign of eq. (56),
+φ(s) = s / (|s| + δ). Eq. (30) is one RNEA call on the nominal model at
+(q, q̇, v + u_sl).
+
+Two readings of eq. (46), chosen by ``law``:
+
+- ``"paper"`` (as printed): u_sl = −Ki s1 + Δu_sl. Since s1 = ξ + C∫ξ, the −Ki s1
+  cancels the Ki ξ inside v and leaves −Ki C ∫ξ: with z = ∫ξ the linear part becomes
+  z''' + Kv z'' − Ki C z = 0, which has a positive real root. Only the high gain of the
+  switching term (≈ α/δ near s = 0) masks the instability; with a wide boundary layer
+  (large δ) this law diverges.
+- ``"reduced"``: u_sl = Δu_sl alone, i.e. eq. (7) plus the robust term; stable for
+  any δ > 0.
+
+Eq. (47) prints β|q̇|, while the proof (eqs. 33, 49-51) bounds the uncertainty with the
+velocity error; ``beta_on="error"`` (default) uses β|q̃̇|, ``beta_on="velocity"`` the print.
+
+The integral ∫ξ of s1 is advanced by the trapezoid rule at the control period.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from dataclasses import asdict, dataclass, fields, replace
+from typing import Any
+
+import numpy as np
+
+from .. import _validation as val
+from ..exceptions import InvalidInputError, UnknownNameError
+from ..model.robot import RobotModel
+from .base import check_gain, gain_vector, plain
+from .inverse_dynamics import PAPER_VELOCITY_GAINS, ModelBasedController, VelocityGains
+from .switching import SWITCHING_FUNCTIONS, switching_function
+
+Gain = float | Sequence[float]
+
+#: Readings of eq. (46).
+LAWS = ("paper", "reduced")
+#: What β multiplies in eq. (47).
+BETA_ON = ("error", "velocity")
+
+
+@dataclass(frozen=True)
+class SlidingModeGains:
+    """Settings of the compensation, eqs. (35), (46), (47) and (56). Gains take one value
+    for all joints, or one per joint.
+
+    Attributes:
+        c: sliding-surface slope C in [1/s], > 0.
+        alpha: constant switching gain α in [rad/s²], >= 0.
+        beta: gain on |q̃̇| in [1/s], >= 0.
+        gamma: gain on |ξ| in [1/s²], >= 0.
+        delta: boundary-layer width δ of φ in [rad/s], > 0 (unused by ``"sign"``).
+        switching: φ, one of "eq56" (default), "sat", "tanh", "sign".
+        law: "paper" (eq. 46 as printed, default) or "reduced" (u_sl = Δu_sl).
+        beta_on: "error" (β|q̃̇|, default) or "velocity" (β|q̇| as printed in eq. 47).
+    """
+
+    c: Gain = 60.0
+    alpha: Gain = 750.0
+    beta: Gain = 1650.0
+    gamma: Gain = 7.5
+    delta: Gain = 1e-3
+    switching: str = "eq56"
+    law: str = "paper"
+    beta_on: str = "error"
+
+    def __post_init__(self) -> None:
+        for name in ("alpha", "beta", "gamma"):
+            object.__setattr__(self, name, check_gain(getattr(self, name), name))
+        for name in ("c", "delta"):
+            object.__setattr__(self, name, check_gain(getattr(self, name), name, strict=True))
+        val.choice(self.switching, "switching function", SWITCHING_FUNCTIONS)
+        val.choice(self.law, "law", LAWS)
+        val.choice(self.beta_on, "beta_on", BETA_ON)
+
+    def as_dict(self) -> dict[str, Any]:
+        return {k: plain(v) for k, v in asdict(self).items()}
+
+
+#: The paper's settings (Sec. VIII-A, 3 kg payload): C = 60, α = 750, β = 1650, γ = 7.5,
+#: δ = 0.001 for every joint.
+PAPER_SLIDING_MODE_GAINS = SlidingModeGains(c=60.0, alpha=750.0, beta=1650.0, gamma=7.5, delta=1e-3)
+
+
+def _replace(smc: SlidingModeGains, changes: dict[str, Any]) -> SlidingModeGains:
+    """``dataclasses.replace`` with a typed error for a misspelt field."""
+    known = [f.name for f in fields(SlidingModeGains)]
+    unknown = sorted(set(changes) - set(known))
+    if unknown:
+        raise UnknownNameError(
+            f"unknown sliding-mode setting(s) {', '.join(unknown)}; known: {', '.join(known)}"
+        )
+    return replace(smc, **changes)
+
+
+class SlidingModeCompensatedController(ModelBasedController):
+    """Eq. (30): the inverse-dynamics velocity controller plus the sliding-mode term u_sl.
+
+    Args:
+        robot: the nominal model.
+        gains: Kv, Ki of eq. (5) (default: the paper's).
+        smc: C, α, β, γ, δ, φ, the law and what β multiplies (default: the paper's).
+
+    Signals: ``xi`` ξ, ``zeta`` ∫ξ, ``s`` (eq. 35), ``s1`` (eq. 41), ``v`` (eq. 5),
+    ``du_sl`` Δu_sl (eq. 47), ``u_sl`` (eq. 46), ``a`` = v + u_sl, ``tau`` (eq. 30).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        gains: VelocityGains = PAPER_VELOCITY_GAINS,
+        smc: SlidingModeGains = PAPER_SLIDING_MODE_GAINS,
+    ) -> None:
+        super().__init__(robot)
+        if not isinstance(gains, VelocityGains):
+            raise InvalidInputError(f"gains must be a VelocityGains, got {gains!r}")
+        if not isinstance(smc, SlidingModeGains):
+            raise InvalidInputError(f"smc must be a SlidingModeGains, got {smc!r}")
+        self._phi = switching_function(smc.switching)
+        self.gains, self.smc = gains, smc
+        n = self.nv
+        self._kv, self._ki = gain_vector(gains.kv, n, "kv"), gain_vector(gains.ki, n, "ki")
+        names = ("c", "alpha", "beta", "gamma", "delta")
+        self._c, self._alpha, self._beta, self._gamma, self._delta = (
+            gain_vector(getattr(smc, k), n, k) for k in names
+        )
+        # the coefficient of s1 in u_sl: Ki for the printed law, 0 for the reduced one
+        self._ks1 = list(self._ki) if smc.law == "paper" else [0.0] * n
+        self._zeta = [0.0] * n
+        self._xi_prev = [0.0] * n
+
+    @classmethod
+    def paper(cls, robot: RobotModel, **smc: Any) -> SlidingModeCompensatedController:
+        """The paper's controller and gains; keyword overrides of the fields of
+        :class:`SlidingModeGains` allowed (``delta=0.01, law="reduced"``...)."""
+        return cls(robot, PAPER_VELOCITY_GAINS, _replace(PAPER_SLIDING_MODE_GAINS, smc))
+
+    def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
+        super().reset(t0, q0, v0, period)
+        assert self.period is not None
+        n = self.nv
+        # v + u_sl = q̈_d + Kv q̃̇ + Ki ξ − ks1 (ξ + C ζ) + Δu_sl
+        #          = q̈_d + Kv q̃̇ + (Ki − ks1) ξ − ks1 C ζ + Δu_sl      (ζ = ∫ξ)
+        # folded so that the printed law's Ki ξ − Ki ξ cancels exactly. Per joint: Kv,
+        # Ki − ks1, ks1·C, C, α, β, γ, δ, q0, where q̇_d, q̈_d, ψ_d are in the reference row
+        self._joint = [
+            (
+                self._kv[j],
+                self._ki[j] - self._ks1[j],
+                self._ks1[j] * self._c[j],
+                self._c[j],
+                self._alpha[j],
+                self._beta[j],
+                self._gamma[j],
+                self._delta[j],
+                float(self.q0[j]),
+                j,
+                n + j,
+                2 * n + j,
+            )
+            for j in range(n)
+        ]
+        self._zeta[:] = [0.0] * n
+        self._xi_prev[:] = [0.0] * n
+        self._half_period = 0.5 * self.period
+        self._signals = {}
+
+    def step(
+        self,
+        t: float,
+        q: list[float],
+        v: list[float],
+        qa: np.ndarray,
+        va: np.ndarray,
+        ref: list[float],
+    ) -> list[float]:
+        zeta, xi_prev, hh, phi = self._zeta, self._xi_prev, self._half_period, self._phi
+        on_error = self.smc.beta_on == "error"
+        acc, parts = [], []
+        for j, (kv, kx, kz, c, alpha, beta, gamma, delta, q0, jv, ja, jp) in enumerate(
+            self._joint
+        ):
+            e = ref[jv] - v[j]  # q̃̇
+            xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
+            z = zeta[j] + hh * (xi + xi_prev[j])  # ζ = ∫ξ by the trapezoid rule
+            zeta[j] = z
+            xi_prev[j] = xi
+            s = e + c * xi  # eq. 35
+            du = (alpha + beta * abs(e if on_error else v[j]) + gamma * abs(xi)) * phi(s, delta)
+            acc.append(ref[ja] + kv * e + kx * xi - kz * z + du)  # v + u_sl, eqs. 5, 46, 47
+            parts.append((e, xi, z, s, du))
+        tau = self._rnea(qa, va, acc)  # eq. 30
+        if self.record:
+            self._record(ref, parts, acc, tau)
+        return tau
+
+    def _record(
+        self, ref: list[float], parts: list[tuple[float, ...]], acc: list[float], tau: list[float]
+    ) -> None:
+        """The signals of the step (eqs. 5, 41, 46) from its intermediate values."""
+        e, xi, zeta, s, du = (list(x) for x in zip(*parts, strict=True))
+        s1 = [x + c * z for x, c, z in zip(xi, self._c, zeta, strict=True)]
+        u_sl = [d - k * y for d, k, y in zip(du, self._ks1, s1, strict=True)]
+        n = self.nv
+        v = [ref[n + j] + self._kv[j] * e[j] + self._ki[j] * xi[j] for j in range(n)]
+        self._signals = {
+            "xi": xi,
+            "zeta": zeta,
+            "s": s,
+            "s1": s1,
+            "v": v,
+            "du_sl": du,
+            "u_sl": u_sl,
+            "a": acc,
+            "tau": tau,
+        }
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "type": "SlidingModeCompensatedController",
+            **self.gains.as_dict(),
+            **self.smc.as_dict(),
+        }
+
+
+__all__ = [
+    "BETA_ON",
+    "LAWS",
+    "PAPER_SLIDING_MODE_GAINS",
+    "SlidingModeCompensatedController",
+    "SlidingModeGains",
+]

@@ -1,0 +1,221 @@
+"""The paper's experiment (Sec. VIII).
+
+Set-up (DESIGN.md point 8): the nominal 3-DOF arm for the controllers; the true plant is
+that arm with every link's mass and rotational inertia ×1.5 ("50 % variation") and a
+3 kg payload at the tool, driven through the PMDC motors (torque drive by default);
+Kv = 60, Ki = 900, C = 60, α = 750, β = 1650, γ = 7.5, δ = 0.001; h = 1e-5 s, T = 4 s,
+start at rest at q = 0 (arm stretched horizontally), the references of Sec. VIII-A.
+The figure of merit is eq. (58).
+
+:func:`run_paper_experiment` runs inverse dynamics alone ("id") and with sliding-mode
+compensation ("smc"); :mod:`smcvel_pin.experiments.report` prints and writes the results.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+from .. import _validation as val
+from ..control import (
+    PAPER_SLIDING_MODE_GAINS,
+    PAPER_VELOCITY_GAINS,
+    Controller,
+    InverseDynamicsVelocityController,
+    SlidingModeCompensatedController,
+    SlidingModeGains,
+    VelocityGains,
+)
+from ..exceptions import InvalidInputError, SimulationDivergedError, UnknownNameError
+from ..model.motor import Drive, MotorParameters
+from ..model.robot import RobotModel
+from ..model.robots import load_robot
+from ..sim import PaperReference, Plant, Sensing, SimulationResult, SimulationSettings, simulate
+
+#: Controller names of the paper experiment, in order.
+CONTROLLERS = ("id", "smc")
+
+
+@dataclass(frozen=True)
+class PaperExperiment:
+    """The paper experiment; the defaults are the paper's (Sec. VIII-A).
+
+    Attributes:
+        payload: point mass at the tool of the true plant [kg].
+        inertia_scale: factor on link masses and inertias of the true plant.
+        viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m] (the paper
+            names uncompensated friction; none by default).
+        motor: the motor data of the true plant.
+        drive: how commands reach the motors (torque drive, no voltage limit).
+        gains: Kv, Ki of eq. (5).
+        smc: the sliding-mode settings (C, α, β, γ, δ, φ, law).
+        settings: step, duration, controller period, integrator, log rate, seed.
+        sensing: encoders, noise and delay before the controllers (exact by default).
+    """
+
+    payload: float = 3.0
+    inertia_scale: float = 1.5
+    viscous: float = 0.0
+    coulomb: float = 0.0
+    motor: MotorParameters = field(default_factory=MotorParameters)
+    drive: Drive = field(default_factory=Drive)
+    gains: VelocityGains = PAPER_VELOCITY_GAINS
+    smc: SlidingModeGains = PAPER_SLIDING_MODE_GAINS
+    settings: SimulationSettings = field(default_factory=SimulationSettings)
+    sensing: Sensing = field(default_factory=Sensing)
+
+    def __post_init__(self) -> None:
+        val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
+        val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
+        val.scalar(self.viscous, "viscous", minimum=0.0, unit="N m s/rad")
+        val.scalar(self.coulomb, "coulomb", minimum=0.0, unit="N m")
+        for name, kind in (
+            ("motor", MotorParameters),
+            ("drive", Drive),
+            ("gains", VelocityGains),
+            ("smc", SlidingModeGains),
+            ("settings", SimulationSettings),
+            ("sensing", Sensing),
+        ):
+            if not isinstance(getattr(self, name), kind):
+                raise InvalidInputError(
+                    f"{name} must be a {kind.__name__}, got {getattr(self, name)!r}"
+                )
+
+    def replace(self, **changes: Any) -> PaperExperiment:
+        """A copy with fields replaced; nested fields by dotted name ("smc.delta",
+        "settings.step", "drive.voltage_limit")."""
+        top: dict[str, Any] = {}
+        nested: dict[str, dict[str, Any]] = {}
+        for name, value in changes.items():
+            head, _, rest = name.partition(".")
+            if rest:
+                nested.setdefault(head, {})[rest] = value
+            else:
+                top[name] = value
+        known = [f.name for f in dataclasses.fields(self)]
+        for name in [*top, *nested]:
+            if name not in known:
+                raise UnknownNameError(
+                    f"unknown experiment setting {name!r}; known: {', '.join(known)}"
+                )
+        for head, sub in nested.items():
+            inner = top.get(head, getattr(self, head))
+            inner_known = [f.name for f in dataclasses.fields(inner)]
+            for name in sub:
+                if name not in inner_known:
+                    raise UnknownNameError(
+                        f"unknown setting {head}.{name}; known: "
+                        + ", ".join(f"{head}.{k}" for k in inner_known)
+                    )
+            top[head] = dataclasses.replace(inner, **sub)
+        return dataclasses.replace(self, **top)
+
+    def nominal(self) -> RobotModel:
+        """The nominal model the controllers believe in."""
+        return load_robot("dd3dof")
+
+    def plant(self, nominal: RobotModel) -> Plant:
+        """The true plant: the perturbed arm behind the motors."""
+        true = nominal.perturbed(
+            self.inertia_scale, self.payload, viscous=self.viscous, coulomb=self.coulomb
+        )
+        return Plant(true, self.motor, self.drive)
+
+    def controller(self, name: str, nominal: RobotModel) -> Controller:
+        """"id" (eqs. 4-6) or "smc" (eq. 30) on the nominal model."""
+        if name == "id":
+            return InverseDynamicsVelocityController(nominal, self.gains)
+        if name == "smc":
+            return SlidingModeCompensatedController(nominal, self.gains, self.smc)
+        raise UnknownNameError(f"unknown controller {name!r}; known: {', '.join(CONTROLLERS)}")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            "payload": self.payload,
+            "inertia_scale": self.inertia_scale,
+            "viscous": self.viscous,
+            "coulomb": self.coulomb,
+            "motor": self.motor.as_dict(),
+            "drive": {"kind": self.drive.kind, "voltage_limit": self.drive.voltage_limit},
+            "gains": self.gains.as_dict(),
+            "smc": self.smc.as_dict(),
+            "settings": self.settings.as_dict(),
+            "sensing": self.sensing.as_dict(),
+        }
+
+
+@dataclass
+class Run:
+    """One controller's run: its result, and the divergence if it stopped early."""
+
+    name: str
+    result: SimulationResult
+    diverged: SimulationDivergedError | None = None
+
+    def summary(self) -> dict[str, Any]:
+        out: dict[str, Any] = self.result.metrics.as_dict()
+        out["wall_time"] = self.result.wall_time
+        out["real_time_factor"] = self.result.real_time_factor
+        d = self.diverged
+        out["diverged"] = (
+            None
+            if d is None
+            else {
+                "time": d.time,
+                "joint": d.joint,
+                "joint_name": d.joint_name,
+                "quantity": d.quantity,
+                "value": d.value,
+                "message": str(d),
+            }
+        )
+        out["controller"] = self.result.log.metadata.get("controller", {})
+        return out
+
+
+def run_controller(
+    config: PaperExperiment,
+    name: str,
+    *,
+    nominal: RobotModel | None = None,
+    progress: Callable[[float], None] | None = None,
+) -> Run:
+    """Run one controller of the experiment; a divergence is caught and recorded."""
+    nominal = nominal if nominal is not None else config.nominal()
+    try:
+        result = simulate(
+            config.plant(nominal),
+            config.controller(name, nominal),
+            PaperReference(),
+            config.settings,
+            sensing=config.sensing,
+            progress=progress,
+        )
+        return Run(name, result)
+    except SimulationDivergedError as exc:
+        assert exc.result is not None
+        return Run(name, exc.result, exc)
+
+
+def run_paper_experiment(
+    config: PaperExperiment | None = None,
+    *,
+    controllers: Sequence[str] = CONTROLLERS,
+    progress: Callable[[str], Callable[[float], None] | None] | None = None,
+) -> dict[str, Run]:
+    """Run the paper experiment; ``progress(name)`` may return a per-run progress callback."""
+    config = config if config is not None else PaperExperiment()
+    for name in controllers:
+        val.choice(name, "controller", CONTROLLERS)
+    nominal = config.nominal()
+    runs = {}
+    for name in controllers:
+        cb = progress(name) if progress is not None else None
+        runs[name] = run_controller(config, name, nominal=nominal, progress=cb)
+    return runs
+
+
+__all__ = ["CONTROLLERS", "PaperExperiment", "Run", "run_controller", "run_paper_experiment"]

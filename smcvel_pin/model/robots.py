@@ -1,0 +1,134 @@
+"""Where robots come from: the paper's arm, the arms shipped by example-robot-data, and
+URDF files, behind one name resolver, :func:`load_robot`.
+
+example-robot-data 6.x ships URDFs and meshes but no Python module: its folder is found
+through the installed distribution (``cmeel.prefix/share/example-robot-data/robots``);
+nothing is downloaded.
+"""
+
+from __future__ import annotations
+
+import importlib.metadata
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import TYPE_CHECKING
+
+from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
+
+if TYPE_CHECKING:
+    from .robot import RobotModel
+
+#: The paper arm's URDF file name, looked up in the source tree and the installed data.
+PAPER_ARM_URDF = "dd3dof.urdf"
+#: Names of the paper's arm accepted by :func:`load_robot`.
+PAPER_ARM_NAMES = ("dd3dof", "paper")
+
+
+@dataclass(frozen=True)
+class ExampleRobot:
+    """An arm shipped by example-robot-data.
+
+    Attributes:
+        urdf: path of the URDF below example-robot-data's ``robots`` folder.
+        tool_frame: the frame a payload is attached to.
+        locked_joints: joints held at zero (grippers), so the model is the arm alone.
+    """
+
+    urdf: str
+    tool_frame: str
+    locked_joints: tuple[str, ...] = ()
+
+
+#: Arms from example-robot-data known by name.
+EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
+    "panda": ExampleRobot(
+        "panda_description/urdf/panda.urdf",
+        "panda_hand_tcp",
+        ("panda_finger_joint1", "panda_finger_joint2"),
+    ),
+    "ur3": ExampleRobot("ur_description/urdf/ur3_robot.urdf", "tool0"),
+    "ur5": ExampleRobot("ur_description/urdf/ur5_robot.urdf", "tool0"),
+    "ur10": ExampleRobot("ur_description/urdf/ur10_robot.urdf", "tool0"),
+    "xarm7": ExampleRobot("xarm_description/urdf/xarm7.urdf", "link_eef"),
+    "z1": ExampleRobot("z1_description/urdf/z1.urdf", "gripperStator", ("jointGripper",)),
+}
+
+
+def example_robot_names() -> tuple[str, ...]:
+    """Names of the example-robot-data arms known by name."""
+    return tuple(sorted(EXAMPLE_ROBOTS))
+
+
+def robot_names() -> tuple[str, ...]:
+    """Every name :func:`load_robot` accepts (besides a path to a .urdf file)."""
+    return (PAPER_ARM_NAMES[0], *example_robot_names())
+
+
+def example_robot_data_dir() -> Path:
+    """The ``robots`` folder of the installed example-robot-data (nothing is downloaded)."""
+    try:
+        dist = importlib.metadata.distribution("example-robot-data")
+    except importlib.metadata.PackageNotFoundError as exc:
+        raise ModelNotFoundError(
+            "example-robot-data is not installed; install it with "
+            "'pip install example-robot-data' (it ships the URDFs and meshes)"
+        ) from exc
+    root = Path(str(dist.locate_file("cmeel.prefix/share/example-robot-data/robots")))
+    if not root.is_dir():
+        raise ModelNotFoundError(f"example-robot-data is installed but {root} does not exist")
+    return root
+
+
+def paper_arm_urdf() -> Path:
+    """Path of ``dd3dof.urdf``: the source tree's ``urdf/`` or the installed data files."""
+    candidates = [
+        Path(__file__).resolve().parents[2] / "urdf" / PAPER_ARM_URDF,
+        Path(sys.prefix) / "share" / "smcvel-pin" / "urdf" / PAPER_ARM_URDF,
+    ]
+    for path in candidates:
+        if path.is_file():
+            return path
+    raise ModelNotFoundError(
+        f"{PAPER_ARM_URDF} not found; looked in: " + ", ".join(str(p) for p in candidates)
+    )
+
+
+def load_robot(name: str | Path) -> RobotModel:
+    """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
+    ("ur5", "panda", ...; see :func:`example_robot_names`) or the path of a .urdf file."""
+    from .robot import RobotModel
+
+    if isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf")):
+        return RobotModel.from_urdf(name)
+    if not isinstance(name, str):
+        raise InvalidInputError(f"robot must be a name or a .urdf path, got {name!r}")
+    if name in PAPER_ARM_NAMES:
+        path = paper_arm_urdf()
+        return RobotModel.from_urdf(path, tool_frame="tool", package_dirs=[path.parent], name="dd3dof")
+    entry = EXAMPLE_ROBOTS.get(name)
+    if entry is None:
+        raise UnknownNameError(
+            f"unknown robot {name!r}; known: {', '.join(robot_names())} (or a .urdf file)"
+        )
+    root = example_robot_data_dir()
+    # their URDFs say package://example-robot-data/robots/...: resolve against share/
+    return RobotModel.from_urdf(
+        root / entry.urdf,
+        tool_frame=entry.tool_frame,
+        package_dirs=[root.parent.parent],
+        locked_joints=entry.locked_joints,
+        name=name,
+    )
+
+
+__all__ = [
+    "EXAMPLE_ROBOTS",
+    "PAPER_ARM_NAMES",
+    "ExampleRobot",
+    "example_robot_data_dir",
+    "example_robot_names",
+    "load_robot",
+    "paper_arm_urdf",
+    "robot_names",
+]

@@ -1,0 +1,324 @@
+"""The true plant: drive → DC motors → rigid body, with its state (q, q̇, i).
+
+Eq. (12) of the paper with the motor of :mod:`smcvel_pin.model.motor`:
+
+    L di/dt = V − R i − Kb q̇,     V = drive(command, q̇)
+    (M'(q) + Jm) q̈ + C'(q, q̇) q̇ + g'(q) = Km i − B q̇ − d q̇ − f_c sign(q̇)
+
+M', C', g' are those of the true-plant :class:`~smcvel_pin.model.robot.RobotModel` (a
+perturbed copy of the nominal one); the motors' rotor inertias Jm are added to its
+armature; d and f_c are the joint's own viscous and Coulomb friction (the URDF's
+``<dynamics damping friction>``, Pinocchio's ``model.damping`` and ``model.friction``),
+which the nominal model used by a controller never sees. With the ideal drive the command
+is the joint torque (less the joint friction). q̈ comes from ABA. The command is held over
+each integration step (zero-order hold).
+
+Integrators (``integrator=``):
+
+- ``"euler"`` (default): semi-implicit Euler, q̇ₖ₊₁ = q̇ₖ + h q̈ₖ, qₖ₊₁ = qₖ + h q̇ₖ₊₁,
+  with the current advanced exactly for held V and q̇ and the torque from the exact mean
+  current over the step. It is first-order; with a configuration-dependent M it is *not*
+  symplectic (the passive arm's energy drifts in proportion to h).
+- ``"rk4"``: classic fourth-order Runge–Kutta on (q, q̇), integrating-factor (Lawson) RK4
+  on the current; the drive is re-evaluated at every stage (an analogue amplifier).
+
+The step works on Python floats per joint: for a handful of joints that is several times
+faster than numpy calls on small vectors. This is the readable form of the plant; the
+native loop (:mod:`smcvel_pin.sim.native`) is tested against it.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import pinocchio as pin
+
+from .. import _validation as val
+from ..exceptions import InvalidInputError, SmcvelError
+from ..model.motor import Drive, MotorArrays, MotorParameters, decay_factors
+from ..model.robot import RobotModel
+
+#: Integrators of :class:`Plant`.
+INTEGRATORS = ("euler", "rk4")
+
+
+class Plant:
+    """The true plant with its state; advance it with :meth:`step`.
+
+    Users who own the loop (as MuJoCo users do) call :meth:`reset`, :meth:`configure` and
+    then :meth:`step` once per integration step; :func:`~smcvel_pin.sim.loop.simulate`
+    does exactly that.
+
+    Args:
+        robot: the true rigid-body model (e.g. ``nominal.perturbed(1.5, payload=3.0)``).
+        motor: motor data (default: the representative set); ignored by the ideal drive.
+        drive: how commands become voltages (default: torque drive, no voltage limit).
+        joint_friction: apply the robot's own joint friction (``model.damping`` viscous
+            [N·m·s/rad], ``model.friction`` Coulomb [N·m]; from the URDF's ``<dynamics>``);
+            False ignores it.
+
+    Attributes:
+        robot: the rigid-body model actually integrated (rotor inertia added to armature).
+        n: number of joints.
+        q, v: joint positions [rad] and velocities [rad/s] (lists, updated in place by each
+            step and by reset: copy them to keep a snapshot; do not rebind them);
+            qa, va: the same as numpy arrays.
+        i: armature currents [A] (list, updated in place; zeros for the ideal drive).
+        voltage, mean_current, torque: V [V], ī [A] and the joint torque [N·m] applied over
+            the last step (lists).
+    """
+
+    def __init__(
+        self,
+        robot: RobotModel,
+        motor: MotorParameters | None = None,
+        drive: Drive | None = None,
+        *,
+        joint_friction: bool = True,
+    ) -> None:
+        if not isinstance(robot, RobotModel):
+            raise InvalidInputError(f"robot must be a RobotModel, got {robot!r}")
+        self.drive = drive if drive is not None else Drive()
+        if not isinstance(self.drive, Drive):
+            raise InvalidInputError(f"drive must be a Drive, got {self.drive!r}")
+        self.motor_parameters = motor if motor is not None else MotorParameters()
+        if not isinstance(self.motor_parameters, MotorParameters):
+            raise InvalidInputError(f"motor must be a MotorParameters, got {motor!r}")
+        n = robot.nv
+        self.n = n
+        self.joint_friction = bool(joint_friction)
+        self.motor: MotorArrays | None = None
+        if self.drive.uses_motor:
+            self.motor = self.motor_parameters.for_joints(n)
+            robot = robot.perturbed(armature=robot.armature + self.motor.rotor_inertia)
+        self.robot = robot
+        self.viscous = robot.model.damping.tolist() if joint_friction else [0.0] * n
+        self.coulomb = robot.model.friction.tolist() if joint_friction else [0.0] * n
+        self.h: float | None = None
+        self.integrator = "euler"
+        self.q, self.v, self.i = [0.0] * n, [0.0] * n, [0.0] * n
+        self.voltage, self.mean_current, self.torque = [0.0] * n, [0.0] * n, [0.0] * n
+        self._setup()
+
+    def _setup(self) -> None:
+        """Pinocchio's data and the numpy mirrors of the state (rebuilt after unpickling)."""
+        self._model = self.robot.model
+        self._data = self._model.createData()
+        self.qa, self.va = np.array(self.q), np.array(self.v)
+        self._tau_a = np.array(self.torque)
+        # element writes through a memoryview are about twice as fast as through numpy
+        self._mq, self._mv, self._mt = memoryview(self.qa), memoryview(self.va), memoryview(self._tau_a)
+
+    def __getstate__(self) -> dict[str, Any]:
+        state = self.__dict__.copy()
+        for key in ("_model", "_data", "qa", "va", "_tau_a", "_mq", "_mv", "_mt"):
+            del state[key]
+        return state
+
+    def __setstate__(self, state: dict[str, Any]) -> None:
+        self.__dict__.update(state)
+        self._setup()
+
+    def __repr__(self) -> str:
+        return (
+            f"Plant(robot={self.robot.name!r}, n={self.n}, drive={self.drive.kind!r}, "
+            f"integrator={self.integrator!r}, h={self.h})"
+        )
+
+    # ------------------------------------------------------------------ state
+    def reset(self, q0: Any, v0: Any, i0: Any = None) -> None:
+        """Set the state: positions [rad], velocities [rad/s], currents [A] (default 0)."""
+        n = self.n
+        owner = f"the plant has nv = {n}"
+        q = val.vector(q0, n, "q0", owner).tolist()
+        v = val.vector(v0, n, "v0", owner).tolist()
+        i = [0.0] * n if i0 is None else val.vector(i0, n, "i0", owner).tolist()
+        if not self.drive.uses_motor and any(i):
+            raise InvalidInputError("the ideal drive has no motor: i0 must be zero")
+        self._set_state(q, v)
+        self.i[:] = i
+        self.voltage[:] = self.mean_current[:] = self.torque[:] = [0.0] * n
+
+    def configure(self, step: float, integrator: str = "euler") -> None:
+        """Fix the integration step h [s] and the integrator before stepping."""
+        self.h = val.scalar(step, "step", minimum=0.0, strict=True, unit="s")
+        self.integrator = val.choice(integrator, "integrator", INTEGRATORS)
+        n, h, m = self.n, self.h, self.motor
+        friction = list(zip(self.viscous, self.coulomb, strict=True))
+        if m is None:
+            # τ = 1·u − d q̇ − f_c sign(q̇)
+            self._torque_coeffs = [(1.0, d, fc) for d, fc in friction]
+        else:
+            a_u, b_v = self.drive.voltage_coefficients(m)
+            self._drive_coeffs = list(zip(a_u.tolist(), b_v.tolist(), strict=True))
+            limit = self.drive.voltage_limit
+            self._limit = None if limit is None else float(limit)
+            full, half, mean = decay_factors(h, m)
+            kb, r, ell = m.back_emf.tolist(), m.resistance.tolist(), m.inductance.tolist()
+            # the exact current update over a step: Kb, 1/R, e^(−hR/L), mean-current factor
+            self._exact = [(kb[j], 1.0 / r[j], full[j], mean[j]) for j in range(n)]
+            # Lawson RK4: Kb, 1/L, e^(−hR/L), e^(−hR/2L)
+            self._lawson = [(kb[j], 1.0 / ell[j], full[j], half[j]) for j in range(n)]
+            # τ = Km ī − (B + d) q̇ − f_c sign(q̇)
+            km, b = m.torque_constant.tolist(), m.friction.tolist()
+            self._torque_coeffs = [(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction)]
+        if self.integrator == "euler":
+            self.step = self._euler_motor if m is not None else self._euler_ideal
+        else:
+            self.step = self._rk4_motor if m is not None else self._rk4_ideal
+
+    def step(self, u: list[float]) -> None:
+        """Advance one step h with the command u (nv floats) held over it.
+
+        The state lists q, v, i and the arrays qa, va are updated in place; voltage,
+        mean_current and torque then hold what was applied over the step.
+        :meth:`configure` must be called first (it picks the integrator's step).
+        """
+        raise SmcvelError("Plant.configure(step, integrator) must be called before step()")
+
+    def outputs(self, u: list[float]) -> tuple[list[float], list[float]]:
+        """(V, τ) the drive and motors apply at the current state for command u, no step."""
+        if self.h is None:
+            raise SmcvelError("Plant.configure(step, integrator) must be called first")
+        if self.motor is None:
+            return [0.0] * self.n, self._torques(u, self.v)
+        return self._voltages(u, self.v), self._torques(self.i, self.v)
+
+    def mechanical_energy(self) -> float:
+        """Kinetic (rotors included) plus gravitational energy of the current state [J]."""
+        return self.robot.kinetic_energy(self.q, self.v) + self.robot.potential_energy(self.q)
+
+    # ------------------------------------------------------------------ the laws
+    def _voltages(self, u: list[float], v: list[float]) -> list[float]:
+        """The drive: V = a·u + b·q̇ per joint, clipped to ±limit [V]."""
+        V = [a * uj + b * vj for (a, b), uj, vj in zip(self._drive_coeffs, u, v)]
+        if self._limit is not None:
+            lim = self._limit
+            V = [min(max(x, -lim), lim) for x in V]
+        return V
+
+    def _torques(self, x: list[float], v: list[float]) -> list[float]:
+        """Joint torque [N·m]: Km ī − B q̇ (x = ī; the ideal drive: x = u, Km = 1, B = 0),
+        less the joint friction d q̇ + f_c sign(q̇)."""
+        return [
+            k * xj - b * vj - fc * ((vj > 0.0) - (vj < 0.0))
+            for (k, b, fc), xj, vj in zip(self._torque_coeffs, x, v)
+        ]
+
+    def _accel(self, q: list[float], v: list[float], tau: list[float]) -> list[float]:
+        """q̈ = ABA(q, q̇, τ) of the true rigid body [rad/s²]."""
+        acc: list[float] = pin.aba(
+            self._model, self._data, np.array(q), np.array(v), np.array(tau)
+        ).tolist()
+        return acc
+
+    def _set_state(self, q: list[float], v: list[float]) -> None:
+        self.q[:], self.v[:] = q, v
+        self.qa[:], self.va[:] = q, v
+
+    # ------------------------------------------------------------------ integrators
+    def _euler_motor(self, u: list[float]) -> None:
+        v, cur, mean = self.v, self.i, self.mean_current
+        V = self._voltages(u, v)
+        for j, (kb, inv_r, decay, mean_factor) in enumerate(self._exact):
+            i_inf = (V[j] - kb * v[j]) * inv_r  # the current V would settle to at this q̇
+            d = cur[j] - i_inf
+            cur[j] = i_inf + d * decay
+            mean[j] = i_inf + d * mean_factor
+        self.voltage[:] = V
+        self._euler_advance(self._torques(mean, v))
+
+    def _euler_ideal(self, u: list[float]) -> None:
+        self._euler_advance(self._torques(u, self.v))
+
+    def _euler_advance(self, tau: list[float]) -> None:
+        """Semi-implicit Euler update of (q, q̇) under the joint torque τ."""
+        h, q, v, mq, mv, mt = self.h, self.q, self.v, self._mq, self._mv, self._mt
+        assert h is not None
+        self.torque[:] = tau
+        for j, x in enumerate(tau):
+            mt[j] = x
+        acc = pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist()
+        for j, aj in enumerate(acc):
+            w = v[j] + h * aj
+            x = q[j] + h * w
+            v[j] = mv[j] = w
+            q[j] = mq[j] = x
+
+    def _motor_stage(
+        self, u: list[float], v: list[float], cur: list[float]
+    ) -> tuple[list[float], list[float], list[float]]:
+        """(V, the forcing (V − Kb q̇)/L of di/dt = −(R/L) i + (V − Kb q̇)/L, τ) at a stage."""
+        V = self._voltages(u, v)
+        g = [(Vj - kb * vj) * inv_l for (kb, inv_l, _, _), Vj, vj in zip(self._lawson, V, v)]
+        return V, g, self._torques(cur, v)
+
+    def _rk4_motor(self, u: list[float]) -> None:
+        h = self.h
+        assert h is not None
+        hh = 0.5 * h
+        q, v, c = self.q, self.v, self.i
+        E = [p[2] for p in self._lawson]  # e^(-hR/L)
+        E2 = [p[3] for p in self._lawson]  # e^(-hR/2L)
+        V1, g1, t1 = self._motor_stage(u, v, c)
+        a1 = self._accel(q, v, t1)
+        q2 = [x + hh * y for x, y in zip(q, v)]
+        v2 = [x + hh * y for x, y in zip(v, a1)]
+        c2 = [e2 * (x + hh * y) for e2, x, y in zip(E2, c, g1)]
+        _, g2, t2 = self._motor_stage(u, v2, c2)
+        a2 = self._accel(q2, v2, t2)
+        q3 = [x + hh * y for x, y in zip(q, v2)]
+        v3 = [x + hh * y for x, y in zip(v, a2)]
+        c3 = [e2 * x + hh * y for e2, x, y in zip(E2, c, g2)]
+        _, g3, t3 = self._motor_stage(u, v3, c3)
+        a3 = self._accel(q3, v3, t3)
+        q4 = [x + h * y for x, y in zip(q, v3)]
+        v4 = [x + h * y for x, y in zip(v, a3)]
+        c4 = [e * x + h * e2 * y for e, e2, x, y in zip(E, E2, c, g3)]
+        _, g4, t4 = self._motor_stage(u, v4, c4)
+        a4 = self._accel(q4, v4, t4)
+        h6 = h / 6.0
+        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
+        vn = [
+            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)
+        ]
+        cn = [
+            e * x + h6 * (e * k1 + 2.0 * e2 * (k2 + k3) + k4)
+            for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
+        ]
+        self.voltage[:] = V1
+        self.mean_current[:] = [(w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)]
+        self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
+        self.i[:] = cn
+        self._set_state(qn, vn)
+
+    def _rk4_ideal(self, u: list[float]) -> None:
+        h = self.h
+        assert h is not None
+        hh = 0.5 * h
+        q, v = self.q, self.v
+        t1 = self._torques(u, v)
+        a1 = self._accel(q, v, t1)
+        q2 = [x + hh * y for x, y in zip(q, v)]
+        v2 = [x + hh * y for x, y in zip(v, a1)]
+        t2 = self._torques(u, v2)
+        a2 = self._accel(q2, v2, t2)
+        q3 = [x + hh * y for x, y in zip(q, v2)]
+        v3 = [x + hh * y for x, y in zip(v, a2)]
+        t3 = self._torques(u, v3)
+        a3 = self._accel(q3, v3, t3)
+        q4 = [x + h * y for x, y in zip(q, v3)]
+        v4 = [x + h * y for x, y in zip(v, a3)]
+        t4 = self._torques(u, v4)
+        a4 = self._accel(q4, v4, t4)
+        h6 = h / 6.0
+        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
+        vn = [
+            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)
+        ]
+        self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
+        self._set_state(qn, vn)
+
+
+__all__ = ["INTEGRATORS", "Plant"]

@@ -1,0 +1,97 @@
+"""How a closed-loop run is stepped: integration step, trip time, control period,
+integrator, log rate and the divergence limit."""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+from typing import Any
+
+import numpy as np
+
+from .. import _validation as val
+from .plant import INTEGRATORS
+
+
+def _multiple(value: float, step: float, name: str) -> int:
+    """value / step as an integer, or a clear error."""
+    ratio = value / step
+    k = round(ratio)
+    if k < 1 or abs(ratio - k) > 1e-6 * max(1.0, ratio):
+        raise val.InvalidInputError(
+            f"{name} = {value:g} s is not allowed: it must be a whole multiple of the "
+            f"step h = {step:g} s"
+        )
+    return int(k)
+
+
+@dataclass(frozen=True)
+class SimulationSettings:
+    """How to run the closed loop.
+
+    Attributes:
+        step: integration step h in [s] (> 0).
+        duration: trip time T in [s], a multiple of h.
+        controller_period: control period Tc in [s], a multiple of h; None means h.
+        integrator: "euler" (semi-implicit) or "rk4".
+        log_rate: rows per second in the log [Hz]; 1/log_rate must be a multiple of h.
+        max_speed: a joint speed beyond this [rad/s] counts as divergence.
+        seed: seed of the run's random numbers (the sensors' noise), an integer >= 0.
+    """
+
+    step: float = 1e-5
+    duration: float = 4.0
+    controller_period: float | None = None
+    integrator: str = "euler"
+    log_rate: float = 1000.0
+    max_speed: float = 1e4
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        h = val.scalar(self.step, "step", minimum=0.0, strict=True, unit="s")
+        object.__setattr__(self, "step", h)
+        T = val.scalar(self.duration, "duration", minimum=0.0, strict=True, unit="s")
+        object.__setattr__(self, "duration", T)
+        _multiple(T, h, "duration")
+        if self.controller_period is not None:
+            tc = val.scalar(self.controller_period, "controller_period", minimum=0.0, strict=True)
+            object.__setattr__(self, "controller_period", tc)
+            _multiple(tc, h, "controller_period")
+        val.choice(self.integrator, "integrator", INTEGRATORS)
+        rate = val.scalar(self.log_rate, "log_rate", minimum=0.0, strict=True, unit="Hz")
+        object.__setattr__(self, "log_rate", rate)
+        if 1.0 / rate < h * (1 - 1e-9):
+            raise val.InvalidInputError(
+                f"log_rate = {rate:g} Hz is not allowed: at most 1/h = {1.0 / h:g} Hz"
+            )
+        _multiple(1.0 / rate, h, "the log period 1/log_rate")
+        ms = val.scalar(self.max_speed, "max_speed", minimum=0.0, strict=True, unit="rad/s")
+        object.__setattr__(self, "max_speed", ms)
+        seed = self.seed
+        if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
+            raise val.InvalidInputError(f"seed = {seed!r} is not allowed: it must be an integer >= 0")
+        object.__setattr__(self, "seed", int(seed))
+
+    @property
+    def n_steps(self) -> int:
+        """Integration steps in the trip, K = T / h."""
+        return _multiple(self.duration, self.step, "duration")
+
+    @property
+    def control_every(self) -> int:
+        """N = Tc / h."""
+        if self.controller_period is None:
+            return 1
+        return _multiple(self.controller_period, self.step, "controller_period")
+
+    @property
+    def log_every(self) -> int:
+        """D = (1 / log_rate) / h."""
+        return _multiple(1.0 / self.log_rate, self.step, "the log period 1/log_rate")
+
+    def as_dict(self) -> dict[str, Any]:
+        d = asdict(self)
+        d["controller_period"] = self.control_every * self.step
+        return d
+
+
+__all__ = ["SimulationSettings"]

@@ -1,0 +1,21 @@
+"""Small models and references shared by the tests."""
+
+from __future__ import annotations
+
+import numpy as np
+
+from smcvel_pin import RobotModel
+
+
+def rotor(inertia: float = 1.0) -> RobotModel:
+    """One revolute joint about the vertical axis (no gravity torque), body inertia [kg m^2]."""
+    import pinocchio as pin
+
+    model = pin.Model()
+    model.name = "rotor"
+    j = model.addJoint(0, pin.JointModelRZ(), pin.SE3.Identity(), "rotor_joint")
+    model.appendBodyToJoint(
+        j, pin.Inertia(1.0, np.zeros(3), np.diag([inertia, inertia, inertia])), pin.SE3.Identity()
+    )
+    model.addBodyFrame("rotor_body", j, pin.SE3.Identity(), 0)
+    return RobotModel(model, name="rotor")

@@ -1,0 +1,66 @@
+"""The command line: the real subcommands on short trips, and its errors."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from smcvel_pin import cli
+
+
+def test_cli_paper_writes_its_outputs(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = tmp_path / "paper"
+    code = cli.main(["paper", "--duration", "0.02", "--out", str(out), "--no-html", "--quiet"])
+    assert code == 0
+    printed = capsys.readouterr().out
+    assert "L2_T(id) / L2_T(smc)" in printed
+    assert (out / "summary.json").is_file() and (out / "fig5_error_smc.png").is_file()
+
+
+def test_cli_sweep_and_info(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    js = tmp_path / "s.json"
+    code = cli.main(
+        [
+            "sweep",
+            "controller_period",
+            "--values",
+            "1e-5",
+            "1e-4",
+            "--law",
+            "reduced",
+            "--duration",
+            "0.01",
+            "--json",
+            str(js),
+            "--quiet",
+        ]
+    )
+    assert code == 0
+    rows = json.loads(js.read_text())["rows"]
+    assert [r["value"] for r in rows] == [1e-5, 1e-4]
+    assert cli.main(["info", "ur5"]) == 0
+    assert "ur5: nq = 6" in capsys.readouterr().out
+
+
+@pytest.mark.parametrize(
+    ("argv", "text"),
+    [
+        (["paper", "--delta", "0"], "'0' is not allowed: it must be > 0"),
+        (["paper", "--payload", "-1"], "'-1' is not allowed: it must be >= 0"),
+        (["paper", "--law", "book"], "invalid choice: 'book'"),
+        (["paper", "--step", "abc"], "'abc' is not a number"),
+    ],
+)
+def test_cli_rejects_bad_values(argv, text, capsys) -> None:  # type: ignore[no-untyped-def]
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2
+    assert text in capsys.readouterr().err
+
+
+def test_cli_reports_library_errors(capsys) -> None:  # type: ignore[no-untyped-def]
+    code = cli.main(["paper", "--controller-period", "2.5e-5", "--duration", "0.01", "--quiet"])
+    assert code == 2
+    assert "controller_period = 2.5e-05 s is not allowed" in capsys.readouterr().err
+    assert cli.main(["info", "talos"]) == 2
