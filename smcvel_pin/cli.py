@@ -54,6 +54,11 @@ nonnegative_int = _number(int, lambda k: k >= 0, ">= 0")
 def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = False) -> None:
     """The options of the paper experiment (defaults: the paper's)."""
     g = p.add_argument_group("experiment (defaults: the paper's)")
+    g.add_argument(
+        "--robot",
+        default="dd3dof",
+        help="the arm: dd3dof (the paper's), " + ", ".join(robot_names()[1:]) + " or a .urdf",
+    )
     g.add_argument("--payload", type=nonnegative, default=3.0, help="payload at the tool [kg] (3)")
     g.add_argument(
         "--inertia-scale", type=positive, default=1.5, help="true/nominal link inertia (1.5)"
@@ -108,6 +113,7 @@ def experiment(args: argparse.Namespace) -> Any:
     law = args.law[0] if isinstance(args.law, list) else args.law
     counts = args.encoder_counts
     return PaperExperiment(
+        robot=args.robot,
         payload=args.payload,
         inertia_scale=args.inertia_scale,
         viscous=args.viscous,

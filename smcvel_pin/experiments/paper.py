@@ -18,6 +18,8 @@ from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
+
 from .. import _validation as val
 from ..control import (
     PAPER_SLIDING_MODE_GAINS,
@@ -32,7 +34,16 @@ from ..exceptions import InvalidInputError, SimulationDivergedError, UnknownName
 from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
-from ..sim import PaperReference, Plant, Sensing, SimulationResult, SimulationSettings, simulate
+from ..sim import (
+    PaperReference,
+    Plant,
+    Reference,
+    Sensing,
+    SimulationResult,
+    SimulationSettings,
+    SinusoidReference,
+    simulate,
+)
 
 #: Controller names of the paper experiment, in order.
 CONTROLLERS = ("id", "smc")
@@ -43,6 +54,9 @@ class PaperExperiment:
     """The paper experiment; the defaults are the paper's (Sec. VIII-A).
 
     Attributes:
+        robot: the arm: "dd3dof" (the paper's, with its references) or any name or .urdf
+            that :func:`~smcvel_pin.model.robots.load_robot` knows (with the default
+            sinusoidal reference, :meth:`~smcvel_pin.sim.references.SinusoidReference.for_robot`).
         payload: point mass at the tool of the true plant [kg].
         inertia_scale: factor on link masses and inertias of the true plant.
         viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m] (the paper
@@ -55,6 +69,7 @@ class PaperExperiment:
         sensing: encoders, noise and delay before the controllers (exact by default).
     """
 
+    robot: str = "dd3dof"
     payload: float = 3.0
     inertia_scale: float = 1.5
     viscous: float = 0.0
@@ -115,7 +130,13 @@ class PaperExperiment:
 
     def nominal(self) -> RobotModel:
         """The nominal model the controllers believe in."""
-        return load_robot("dd3dof")
+        return load_robot(self.robot)
+
+    def reference(self, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
+        """The velocity reference and the start pose q0 [rad] (at rest)."""
+        if nominal.name == "dd3dof":
+            return PaperReference(), np.zeros(3)
+        return SinusoidReference.for_robot(nominal)
 
     def plant(self, nominal: RobotModel) -> Plant:
         """The true plant: the perturbed arm behind the motors."""
@@ -134,6 +155,7 @@ class PaperExperiment:
 
     def as_dict(self) -> dict[str, Any]:
         return {
+            "robot": self.robot,
             "payload": self.payload,
             "inertia_scale": self.inertia_scale,
             "viscous": self.viscous,
@@ -185,12 +207,14 @@ def run_controller(
 ) -> Run:
     """Run one controller of the experiment; a divergence is caught and recorded."""
     nominal = nominal if nominal is not None else config.nominal()
+    reference, q0 = config.reference(nominal)
     try:
         result = simulate(
             config.plant(nominal),
             config.controller(name, nominal),
-            PaperReference(),
+            reference,
             config.settings,
+            q0=q0,
             sensing=config.sensing,
             progress=progress,
         )

@@ -11,14 +11,15 @@ from .references import (
     Reference,
     ReferenceSample,
     SampledReference,
+    SinusoidReference,
 )
 from .sensing import Sensing
 from .settings import SimulationSettings
 
 __all__ = [
+    "CallableReference",
     "INTEGRATORS",
     "LOG_FIELDS",
-    "CallableReference",
     "Metrics",
     "PaperReference",
     "Plant",
@@ -29,6 +30,7 @@ __all__ = [
     "SimulationLog",
     "SimulationResult",
     "SimulationSettings",
+    "SinusoidReference",
     "l2_norm",
     "simulate",
 ]

@@ -194,6 +194,70 @@ class PaperReference(Reference):
         return {"type": "PaperReference", "nv": 3, "section": "VIII-A"}
 
 
+class SinusoidReference(Reference):
+    """One velocity sinusoid per joint, starting at rest:
+
+        q̇_dj(t) = A_j sin(ω_j t),   q̈_dj = A_j ω_j cos(ω_j t),   ψ_dj = A_j (1 − cos(ω_j t)) / ω_j.
+
+    Args:
+        amplitude: A per joint [rad/s].
+        omega: ω per joint [rad/s], > 0.
+    """
+
+    def __init__(self, amplitude: Any, omega: Any) -> None:
+        a = np.atleast_1d(np.asarray(amplitude, dtype=float))
+        super().__init__(int(a.shape[0]))
+        self.amplitude = val.vector(a, self.nv, "amplitude", f"the reference has nv = {self.nv}")
+        w = val.vector(np.broadcast_to(omega, a.shape), self.nv, "omega", "one per joint")
+        if not np.all(w > 0):
+            raise InvalidInputError(f"omega = {w.tolist()} is not allowed: it must be > 0")
+        self.omega = w
+
+    @classmethod
+    def for_robot(
+        cls, robot: Any, *, speed_fraction: float = 0.3, max_speed: float = 2.0
+    ) -> tuple[SinusoidReference, np.ndarray]:
+        """The default reference of a robot other than the paper's, with its start pose.
+
+        Joint j gets ω_j = 2π (0.5 + 0.1 j) rad/s and A_j = the smallest of
+        ``speed_fraction`` × its velocity limit, ``max_speed`` [rad/s] and ω_j/4 × its
+        range, so that the motion, q0 ± A_j/ω_j, stays inside the joint limits; q0 is the
+        middle of the range less A_j/ω_j (0 for joints without finite limits).
+        """
+        model = robot.model
+        n = robot.nv
+        omega = 2 * np.pi * (0.5 + 0.1 * np.arange(n))
+        lo, hi = np.array(model.lowerPositionLimit), np.array(model.upperPositionLimit)
+        finite = np.isfinite(lo) & np.isfinite(hi) & (hi > lo) & (hi - lo < 1e3)
+        span = np.where(finite, hi - lo, np.inf)
+        vmax = np.where(np.array(model.velocityLimit) > 0, np.array(model.velocityLimit), np.inf)
+        amp = np.minimum(np.minimum(speed_fraction * vmax, max_speed), omega / 4 * span)
+        q0 = np.where(finite, 0.5 * (lo + hi), 0.0) - np.where(finite, amp / omega, 0.0)
+        return cls(amp, omega), q0
+
+    def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
+        wt = self.omega * _times(t)[:, None]
+        return self.amplitude * np.sin(wt), self.amplitude * self.omega * np.cos(wt)
+
+    def velocity(self, t: Any) -> np.ndarray:
+        return self.velocity_and_acceleration(t)[0]
+
+    def acceleration(self, t: Any) -> np.ndarray:
+        return self.velocity_and_acceleration(t)[1]
+
+    def integral(self, t: Any) -> np.ndarray:
+        wt = self.omega * _times(t)[:, None]
+        return self.amplitude * (1.0 - np.cos(wt)) / self.omega
+
+    def describe(self) -> dict[str, Any]:
+        return {
+            "type": "SinusoidReference",
+            "nv": self.nv,
+            "amplitude": self.amplitude.tolist(),
+            "omega": self.omega.tolist(),
+        }
+
+
 class CallableReference(Reference):
     """A reference from a function of time.
 
@@ -317,4 +381,5 @@ __all__ = [
     "Reference",
     "ReferenceSample",
     "SampledReference",
+    "SinusoidReference",
 ]
