@@ -32,6 +32,7 @@ controller can skip building them otherwise) and ``describe()`` (settings for su
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections.abc import Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -41,6 +42,10 @@ from ..exceptions import DimensionError, InvalidInputError, SmcvelError
 
 if TYPE_CHECKING:
     from ..sim.references import ReferenceSample
+
+#: The per-joint values a float controller works on, and their array twins (for Pinocchio).
+Floats = list[float]
+Array = np.ndarray
 
 
 def check_gain(value: Any, name: str, *, strict: bool = False) -> float | tuple[float, ...]:
@@ -62,15 +67,17 @@ def check_gain(value: Any, name: str, *, strict: bool = False) -> float | tuple[
             )
         arr = np.diag(arr)
     if arr.ndim != 1 or arr.size == 0:
-        raise InvalidInputError(f"{name} must be a scalar, one value per joint or a diagonal matrix")
+        raise InvalidInputError(
+            f"{name} must be a scalar, one value per joint or a diagonal matrix"
+        )
     return tuple(
         val.scalar(x, f"{name}[{k}]", minimum=0.0, strict=strict) for k, x in enumerate(arr)
     )
 
 
-def gain_vector(value: float | tuple[float, ...], n: int, name: str) -> list[float]:
+def gain_vector(value: float | Sequence[float], n: int, name: str) -> list[float]:
     """A checked gain (see :func:`check_gain`) resolved to one value per joint."""
-    if isinstance(value, tuple):
+    if not isinstance(value, int | float):
         if len(value) != n:
             raise DimensionError(f"{name} has {len(value)} entries, the controller has nv = {n}")
         return list(value)
@@ -140,15 +147,7 @@ class FloatController(Controller):
     """
 
     @abstractmethod
-    def step(
-        self,
-        t: float,
-        q: list[float],
-        v: list[float],
-        qa: np.ndarray,
-        va: np.ndarray,
-        ref: list[float],
-    ) -> list[float]:
+    def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         """One control step at time t [s]: the command (nv floats).
 
         Args:
@@ -182,19 +181,20 @@ class ConstantCommand(FloatController):
         super().__init__(nv)
         self.command = list(val.per_joint(command, self.nv, "command"))
 
-    def step(
-        self,
-        t: float,
-        q: list[float],
-        v: list[float],
-        qa: np.ndarray,
-        va: np.ndarray,
-        ref: list[float],
-    ) -> list[float]:
+    def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         return self.command
 
     def describe(self) -> dict[str, Any]:
         return {"type": "ConstantCommand", "command": list(self.command)}
 
 
-__all__ = ["ConstantCommand", "Controller", "FloatController", "check_gain", "gain_vector", "plain"]
+__all__ = [
+    "Array",
+    "ConstantCommand",
+    "Controller",
+    "FloatController",
+    "Floats",
+    "check_gain",
+    "gain_vector",
+    "plain",
+]

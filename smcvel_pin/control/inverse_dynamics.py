@@ -23,7 +23,7 @@ import pinocchio as pin
 
 from ..exceptions import InvalidInputError
 from ..model.robot import RobotModel
-from .base import FloatController, check_gain, gain_vector, plain
+from .base import Array, FloatController, Floats, check_gain, gain_vector, plain
 
 Gain = float | Sequence[float]
 
@@ -128,15 +128,7 @@ class InverseDynamicsVelocityController(ModelBasedController):
         ]
         self._signals = {}
 
-    def step(
-        self,
-        t: float,
-        q: list[float],
-        v: list[float],
-        qa: np.ndarray,
-        va: np.ndarray,
-        ref: list[float],
-    ) -> list[float]:
+    def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         acc, xis = [], []
         for j, (kv, ki, q0, jv, ja, jp) in enumerate(self._joint):
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)

@@ -32,12 +32,10 @@ from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
-import numpy as np
-
 from .. import _validation as val
 from ..exceptions import InvalidInputError, UnknownNameError
 from ..model.robot import RobotModel
-from .base import check_gain, gain_vector, plain
+from .base import Array, Floats, check_gain, gain_vector, plain
 from .inverse_dynamics import PAPER_VELOCITY_GAINS, ModelBasedController, VelocityGains
 from .switching import SWITCHING_FUNCTIONS, switching_function
 
@@ -175,21 +173,11 @@ class SlidingModeCompensatedController(ModelBasedController):
         self._half_period = 0.5 * self.period
         self._signals = {}
 
-    def step(
-        self,
-        t: float,
-        q: list[float],
-        v: list[float],
-        qa: np.ndarray,
-        va: np.ndarray,
-        ref: list[float],
-    ) -> list[float]:
+    def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         zeta, xi_prev, hh, phi = self._zeta, self._xi_prev, self._half_period, self._phi
         on_error = self.smc.beta_on == "error"
         acc, parts = [], []
-        for j, (kv, kx, kz, c, alpha, beta, gamma, delta, q0, jv, ja, jp) in enumerate(
-            self._joint
-        ):
+        for j, (kv, kx, kz, c, alpha, beta, gamma, delta, q0, jv, ja, jp) in enumerate(self._joint):
             e = ref[jv] - v[j]  # q̃̇
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             z = zeta[j] + hh * (xi + xi_prev[j])  # ζ = ∫ξ by the trapezoid rule
@@ -205,7 +193,7 @@ class SlidingModeCompensatedController(ModelBasedController):
         return tau
 
     def _record(
-        self, ref: list[float], parts: list[tuple[float, ...]], acc: list[float], tau: list[float]
+        self, ref: Floats, parts: Sequence[tuple[float, ...]], acc: Floats, tau: Floats
     ) -> None:
         """The signals of the step (eqs. 5, 41, 46) from its intermediate values."""
         e, xi, zeta, s, du = (list(x) for x in zip(*parts, strict=True))

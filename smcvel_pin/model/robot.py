@@ -315,7 +315,9 @@ class RobotModel:
         n, nb = self.nv, self.model.njoints - 1
         scales = val.per_joint(inertia_scale, nb, "inertia_scale", minimum=0.0, strict=True)
         mass = val.scalar(payload, "payload", minimum=0.0, unit="kg")
-        offset = tuple(val.vector(payload_offset, 3, "payload_offset", "it is a 3-D position").tolist())
+        offset = tuple(
+            val.vector(payload_offset, 3, "payload_offset", "it is a 3-D position").tolist()
+        )
         arm, visc, coul = (
             None if x is None else val.per_joint(x, n, name, minimum=0.0, unit=unit)
             for x, name, unit in (
@@ -338,7 +340,7 @@ class RobotModel:
         for values, field in ((arm, "armature"), (visc, "damping"), (coul, "friction")):
             if values is not None:
                 setattr(model, field, np.array(values, dtype=float))
-        p = Perturbation(scales, mass, arm, offset, visc, coul)  # type: ignore[arg-type]
+        p = Perturbation(scales, mass, arm, offset, visc, coul)
         base = self.perturbation
         if base is not None:  # compose with an earlier perturbation
             p = Perturbation(

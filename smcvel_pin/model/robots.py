@@ -105,7 +105,9 @@ def load_robot(name: str | Path) -> RobotModel:
         raise InvalidInputError(f"robot must be a name or a .urdf path, got {name!r}")
     if name in PAPER_ARM_NAMES:
         path = paper_arm_urdf()
-        return RobotModel.from_urdf(path, tool_frame="tool", package_dirs=[path.parent], name="dd3dof")
+        return RobotModel.from_urdf(
+            path, tool_frame="tool", package_dirs=[path.parent], name="dd3dof"
+        )
     entry = EXAMPLE_ROBOTS.get(name)
     if entry is None:
         raise UnknownNameError(

@@ -363,7 +363,9 @@ def _first_bad(
 class _LogPart:
     """Log rows of one chunk as arrays: t (m,), the per-joint fields and signals (m, n)."""
 
-    def __init__(self, t: np.ndarray, fields: dict[str, np.ndarray], signals: dict[str, np.ndarray]):
+    def __init__(
+        self, t: np.ndarray, fields: dict[str, np.ndarray], signals: dict[str, np.ndarray]
+    ):
         self.t, self.fields, self.signals = t, fields, signals
 
     @classmethod

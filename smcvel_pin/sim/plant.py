@@ -107,8 +107,7 @@ class Plant:
         self._data = self._model.createData()
         self.qa, self.va = np.array(self.q), np.array(self.v)
         self._tau_a = np.array(self.torque)
-        # element writes through a memoryview are about twice as fast as through numpy
-        self._mq, self._mv, self._mt = memoryview(self.qa), memoryview(self.va), memoryview(self._tau_a)
+        self._mq, self._mv, self._mt = _views(self.qa, self.va, self._tau_a)
 
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
@@ -164,9 +163,9 @@ class Plant:
             km, b = m.torque_constant.tolist(), m.friction.tolist()
             self._torque_coeffs = [(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction)]
         if self.integrator == "euler":
-            self.step = self._euler_motor if m is not None else self._euler_ideal
+            self.step = self._euler_motor if m is not None else self._euler_ideal  # type: ignore[method-assign]
         else:
-            self.step = self._rk4_motor if m is not None else self._rk4_ideal
+            self.step = self._rk4  # type: ignore[method-assign]
 
     def step(self, u: list[float]) -> None:
         """Advance one step h with the command u (nv floats) held over it.
@@ -246,79 +245,68 @@ class Plant:
             v[j] = mv[j] = w
             q[j] = mq[j] = x
 
-    def _motor_stage(
+    def _stage(
         self, u: list[float], v: list[float], cur: list[float]
     ) -> tuple[list[float], list[float], list[float]]:
-        """(V, the forcing (V − Kb q̇)/L of di/dt = −(R/L) i + (V − Kb q̇)/L, τ) at a stage."""
+        """(V, the forcing (V − Kb q̇)/L of di/dt = −(R/L) i + (V − Kb q̇)/L, τ) at an RK4
+        stage; the ideal drive has no voltage nor current (zeros)."""
+        if self.motor is None:
+            zeros = [0.0] * self.n
+            return zeros, zeros, self._torques(u, v)
         V = self._voltages(u, v)
         g = [(Vj - kb * vj) * inv_l for (kb, inv_l, _, _), Vj, vj in zip(self._lawson, V, v)]
         return V, g, self._torques(cur, v)
 
-    def _rk4_motor(self, u: list[float]) -> None:
+    def _rk4(self, u: list[float]) -> None:
+        """Classic RK4 on (q, q̇); integrating-factor (Lawson) RK4 on the current, exact on
+        its linear part −(R/L) i (the ideal drive has no current: the factors are 1)."""
         h = self.h
         assert h is not None
         hh = 0.5 * h
         q, v, c = self.q, self.v, self.i
-        E = [p[2] for p in self._lawson]  # e^(-hR/L)
-        E2 = [p[3] for p in self._lawson]  # e^(-hR/2L)
-        V1, g1, t1 = self._motor_stage(u, v, c)
+        E = [p[2] for p in self._lawson] if self.motor is not None else [1.0] * self.n
+        E2 = [p[3] for p in self._lawson] if self.motor is not None else [1.0] * self.n
+        V1, g1, t1 = self._stage(u, v, c)
         a1 = self._accel(q, v, t1)
         q2 = [x + hh * y for x, y in zip(q, v)]
         v2 = [x + hh * y for x, y in zip(v, a1)]
         c2 = [e2 * (x + hh * y) for e2, x, y in zip(E2, c, g1)]
-        _, g2, t2 = self._motor_stage(u, v2, c2)
+        _, g2, t2 = self._stage(u, v2, c2)
         a2 = self._accel(q2, v2, t2)
         q3 = [x + hh * y for x, y in zip(q, v2)]
         v3 = [x + hh * y for x, y in zip(v, a2)]
         c3 = [e2 * x + hh * y for e2, x, y in zip(E2, c, g2)]
-        _, g3, t3 = self._motor_stage(u, v3, c3)
+        _, g3, t3 = self._stage(u, v3, c3)
         a3 = self._accel(q3, v3, t3)
         q4 = [x + h * y for x, y in zip(q, v3)]
         v4 = [x + h * y for x, y in zip(v, a3)]
         c4 = [e * x + h * e2 * y for e, e2, x, y in zip(E, E2, c, g3)]
-        _, g4, t4 = self._motor_stage(u, v4, c4)
+        _, g4, t4 = self._stage(u, v4, c4)
         a4 = self._accel(q4, v4, t4)
-        h6 = h / 6.0
-        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
-        vn = [
-            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)
-        ]
-        cn = [
-            e * x + h6 * (e * k1 + 2.0 * e2 * (k2 + k3) + k4)
-            for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
-        ]
+
+        def rk(x0: list[float], *ks: list[float]) -> list[float]:
+            return [
+                x + h / 6.0 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(x0, *ks)
+            ]
+
+        qn, vn = rk(q, v, v2, v3, v4), rk(v, a1, a2, a3, a4)
+        if self.motor is not None:
+            self.i[:] = [
+                e * x + h / 6.0 * (e * k1 + 2.0 * e2 * (k2 + k3) + k4)
+                for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
+            ]
+            self.mean_current[:] = [
+                (w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)
+            ]
         self.voltage[:] = V1
-        self.mean_current[:] = [(w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)]
         self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
-        self.i[:] = cn
         self._set_state(qn, vn)
 
-    def _rk4_ideal(self, u: list[float]) -> None:
-        h = self.h
-        assert h is not None
-        hh = 0.5 * h
-        q, v = self.q, self.v
-        t1 = self._torques(u, v)
-        a1 = self._accel(q, v, t1)
-        q2 = [x + hh * y for x, y in zip(q, v)]
-        v2 = [x + hh * y for x, y in zip(v, a1)]
-        t2 = self._torques(u, v2)
-        a2 = self._accel(q2, v2, t2)
-        q3 = [x + hh * y for x, y in zip(q, v2)]
-        v3 = [x + hh * y for x, y in zip(v, a2)]
-        t3 = self._torques(u, v3)
-        a3 = self._accel(q3, v3, t3)
-        q4 = [x + h * y for x, y in zip(q, v3)]
-        v4 = [x + h * y for x, y in zip(v, a3)]
-        t4 = self._torques(u, v4)
-        a4 = self._accel(q4, v4, t4)
-        h6 = h / 6.0
-        qn = [x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(q, v, v2, v3, v4)]
-        vn = [
-            x + h6 * (k1 + 2.0 * k2 + 2.0 * k3 + k4) for x, k1, k2, k3, k4 in zip(v, a1, a2, a3, a4)
-        ]
-        self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
-        self._set_state(qn, vn)
+
+def _views(*arrays: np.ndarray) -> Any:
+    """Memoryviews on float64 arrays: element writes through them are about twice as fast
+    as through numpy (the loops write per joint)."""
+    return tuple(memoryview(a) for a in arrays)  # type: ignore[arg-type]
 
 
 __all__ = ["INTEGRATORS", "Plant"]

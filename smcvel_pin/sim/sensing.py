@@ -51,8 +51,9 @@ class Sensing:
 
     def __post_init__(self) -> None:
         if self.encoder_resolution is not None:
-            r = val.scalar(self.encoder_resolution, "encoder_resolution", minimum=0.0,
-                           strict=True, unit="rad")
+            r = val.scalar(
+                self.encoder_resolution, "encoder_resolution", minimum=0.0, strict=True, unit="rad"
+            )
             object.__setattr__(self, "encoder_resolution", r)
         val.choice(self.velocity, "velocity source", VELOCITY_SOURCES)
         for name in ("position_noise", "velocity_noise"):

@@ -68,7 +68,9 @@ class SimulationSettings:
         object.__setattr__(self, "max_speed", ms)
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
-            raise val.InvalidInputError(f"seed = {seed!r} is not allowed: it must be an integer >= 0")
+            raise val.InvalidInputError(
+                f"seed = {seed!r} is not allowed: it must be an integer >= 0"
+            )
         object.__setattr__(self, "seed", int(seed))
 
     @property
