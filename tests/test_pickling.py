@@ -37,10 +37,13 @@ def test_models_pickle_without_their_meshes(ur5: RobotModel) -> None:
     assert back.visual_model is not None  # ...and are reloaded from the URDF when asked
 
 
-@pytest.mark.parametrize("make", [
-    lambda arm: SlidingModeCompensatedController.paper(arm, delta=0.01),
-    lambda arm: InverseDynamicsVelocityController.paper(arm),
-])
+@pytest.mark.parametrize(
+    "make",
+    [
+        lambda arm: SlidingModeCompensatedController.paper(arm, delta=0.01),
+        lambda arm: InverseDynamicsVelocityController.paper(arm),
+    ],
+)
 def test_a_pickled_plant_and_controller_run_the_same_trip(arm: RobotModel, make) -> None:  # type: ignore[no-untyped-def]
     settings = SimulationSettings(duration=0.01, log_rate=10_000.0)
     plant = Plant(arm.perturbed(1.5, payload=3.0), MotorParameters(inductance=2e-3), Drive())
@@ -54,6 +57,10 @@ def test_a_pickled_plant_and_controller_run_the_same_trip(arm: RobotModel, make)
 
 
 def test_settings_and_experiments_pickle() -> None:
-    for obj in (SimulationSettings(step=2e-5, duration=0.2), PaperExperiment(), Drive("voltage", 40.0),
-                ConstantCommand(3, 1.0)):
+    for obj in (
+        SimulationSettings(step=2e-5, duration=0.2),
+        PaperExperiment(),
+        Drive("voltage", 40.0),
+        ConstantCommand(3, 1.0),
+    ):
         assert repr(roundtrip(obj)) == repr(obj)

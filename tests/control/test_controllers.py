@@ -10,7 +10,6 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from smcvel_pin import RobotModel
-from smcvel_pin.model.motor import Drive
 from smcvel_pin.control import (
     PAPER_SLIDING_MODE_GAINS,
     PAPER_VELOCITY_GAINS,
@@ -23,9 +22,10 @@ from smcvel_pin.control import (
     phi,
 )
 from smcvel_pin.exceptions import DimensionError, InvalidInputError, SmcvelError, UnknownNameError
+from smcvel_pin.model.motor import Drive
+from smcvel_pin.sim import SimulationSettings, simulate
 from smcvel_pin.sim.plant import Plant
 from smcvel_pin.sim.references import PaperReference, ReferenceSample
-from smcvel_pin.sim import SimulationSettings, simulate
 
 
 def random_inputs(

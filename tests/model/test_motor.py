@@ -8,12 +8,12 @@ import numpy as np
 import pytest
 from helpers import rotor
 
-from smcvel_pin.model.motor import Drive, MotorParameters
 from smcvel_pin.control import ConstantCommand
 from smcvel_pin.exceptions import DimensionError, InvalidInputError, UnknownNameError
+from smcvel_pin.model.motor import Drive, MotorParameters
+from smcvel_pin.sim import SimulationSettings, simulate
 from smcvel_pin.sim.plant import Plant
 from smcvel_pin.sim.references import CallableReference
-from smcvel_pin.sim import SimulationSettings, simulate
 
 R, L, KB, KM, B = 1.26, 1e-3, 0.26, 0.26, 1e-3
 TAU_E = L / R

@@ -8,7 +8,6 @@ import numpy as np
 import pytest
 
 from smcvel_pin import RobotModel
-from smcvel_pin.model.motor import Drive, MotorParameters
 from smcvel_pin.control import (
     ConstantCommand,
     Controller,
@@ -22,10 +21,11 @@ from smcvel_pin.exceptions import (
     SimulationDivergedError,
     UnknownNameError,
 )
+from smcvel_pin.model.motor import Drive, MotorParameters
+from smcvel_pin.sim import LOG_FIELDS, SimulationLog, SimulationSettings, simulate
 from smcvel_pin.sim.metrics import l2_norm
 from smcvel_pin.sim.plant import Plant
 from smcvel_pin.sim.references import CallableReference, PaperReference, SampledReference
-from smcvel_pin.sim import LOG_FIELDS, SimulationLog, SimulationSettings, simulate
 
 
 def ideal(robot: RobotModel) -> Plant:

@@ -38,7 +38,9 @@ def free_run(arm: RobotModel, sensing: Sensing, period: float = 1e-4, **settings
     s = SimulationSettings(step=1e-5, duration=0.05, controller_period=period, **settings)
     res = simulate(Plant(arm, drive=Drive("ideal")), rec, PaperReference(), s, sensing=sensing)
     q_true = simulate(
-        Plant(arm, drive=Drive("ideal")), ConstantCommand(3), PaperReference(),
+        Plant(arm, drive=Drive("ideal")),
+        ConstantCommand(3),
+        PaperReference(),
         SimulationSettings(step=1e-5, duration=0.05, log_rate=1 / period),
     ).log
     return rec.seen, res, q_true
