@@ -31,6 +31,7 @@ CHROMIUM_FLAGS = (
     "--headless",
     "--no-sandbox",
     "--disable-gpu",
+    "--disable-quic",
     "--disable-background-networking",
     "--disable-component-update",
     "--disable-sync",
@@ -45,7 +46,7 @@ CHROMIUM_FLAGS = (
 )
 #: Screenshots are kept here (gitignored): the repository's test-artifacts/ folder.
 ARTIFACTS = Path(
-    os.environ.get("SMCVEL_ARTIFACTS", Path(__file__).resolve().parent.parent / "test-artifacts")
+    os.environ.get("SMCVEL_ARTIFACTS", Path(__file__).resolve().parents[2] / "test-artifacts")
 )
 
 
