@@ -13,8 +13,14 @@ def progress_bar(label: str, total: float = 1.0, unit: str = "") -> Callable[[fl
     ``total`` and ``unit`` set what the bar counts: with a trip's duration and "sim s" the
     rate it shows is the real-time factor.
     """
-    bar = tqdm(total=total, desc=label, unit=unit or "it", mininterval=0.5, delay=1.0,
-               bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} {unit} [{elapsed}<{remaining}, {rate_fmt}]")
+    bar = tqdm(
+        total=total,
+        desc=label,
+        unit=unit or "it",
+        mininterval=0.5,
+        delay=1.0,
+        bar_format="{l_bar}{bar}| {n:.3g}/{total:.3g} {unit} [{elapsed}<{remaining}, {rate_fmt}]",
+    )
 
     def update(fraction: float) -> None:
         bar.update(min(total, fraction * total) - bar.n)

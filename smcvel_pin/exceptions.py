@@ -36,6 +36,15 @@ class LogFormatError(SmcvelError, ValueError):
     """A saved simulation log could not be read back."""
 
 
+class StudyError(InvalidInputError):
+    """A robustness study is not valid: its file, a parameter, a range, a distribution, a
+    controller, its output folder or its scheduler (see :mod:`smcvel_pin.studies`)."""
+
+
+class SchedulerUnavailableError(StudyError):
+    """A Dask scheduler address did not answer (or is not a scheduler address)."""
+
+
 class SimulationDivergedError(SmcvelError, RuntimeError):
     """The closed loop blew up: a state became non-finite or ran away.
 
@@ -74,7 +83,9 @@ __all__ = [
     "InvalidInputError",
     "LogFormatError",
     "ModelNotFoundError",
+    "SchedulerUnavailableError",
     "SimulationDivergedError",
     "SmcvelError",
+    "StudyError",
     "UnknownNameError",
 ]

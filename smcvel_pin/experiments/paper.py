@@ -146,7 +146,7 @@ class PaperExperiment:
         return Plant(true, self.motor, self.drive)
 
     def controller(self, name: str, nominal: RobotModel) -> Controller:
-        """"id" (eqs. 4-6) or "smc" (eq. 30) on the nominal model."""
+        """ "id" (eqs. 4-6) or "smc" (eq. 30) on the nominal model."""
         if name == "id":
             return InverseDynamicsVelocityController(nominal, self.gains)
         if name == "smc":

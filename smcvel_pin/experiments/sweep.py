@@ -47,8 +47,11 @@ class SweepRow:
 
 def sweep_parameter(name: str) -> str:
     """The canonical name of a sweep parameter ("inertia-scale" is "inertia_scale")."""
-    return val.choice(name.replace("-", "_") if isinstance(name, str) else name,
-                      "sweep parameter", SWEEP_PARAMETERS)
+    return val.choice(
+        name.replace("-", "_") if isinstance(name, str) else name,
+        "sweep parameter",
+        SWEEP_PARAMETERS,
+    )
 
 
 def sweep(
@@ -92,7 +95,9 @@ def sweep(
     if jobs == 1 or len(points) < 2:
         nominal = base.nominal()
         return [
-            _sweep_point(parameter, value, name, law, cfg, nominal, progress(label) if progress else None)
+            _sweep_point(
+                parameter, value, name, law, cfg, nominal, progress(label) if progress else None
+            )
             for name, law, value, cfg, label in points
         ]
     # "spawn": fresh interpreters, safe whatever threads this process runs (a viewer, say)

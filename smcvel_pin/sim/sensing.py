@@ -19,6 +19,7 @@ the native loop is given the same samples.
 
 from __future__ import annotations
 
+import math
 from collections import deque
 from dataclasses import asdict, dataclass
 from typing import Any
@@ -97,7 +98,12 @@ class Sensor:
 
     def _quantize(self, q: list[float]) -> list[float]:
         r = self.sensing.encoder_resolution
-        return list(q) if r is None else [r * round(x / r) for x in q]
+        if r is None:
+            return list(q)
+        try:
+            return [r * round(x / r) for x in q]
+        except (ValueError, OverflowError):  # a NaN or infinite state: passed on, so that
+            return [r * round(x / r) if math.isfinite(x) else x for x in q]  # the loop reports it
 
     def measure(
         self, q: list[float], v: list[float], noise: list[float] | None

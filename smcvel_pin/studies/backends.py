@@ -1,0 +1,282 @@
+"""Where a study's runs execute: in this process, in local processes, or on Dask.
+
+Every backend takes run indices and yields ``(row, log)`` as runs finish, in any order
+(rows carry their run index; nothing depends on the order). At most a few runs per worker
+are in flight, so memory does not grow with the number of runs.
+
+- :class:`SerialBackend`: one run after the other, here.
+- :class:`ProcessBackend`: a ``ProcessPoolExecutor`` ("spawn"); a worker that dies breaks
+  the pool: the study stops with its finished rows saved (run again to resume).
+- :class:`DaskBackend`: ``dask.distributed``. By default an embedded ``LocalCluster``
+  (one single-threaded worker process per core, on 127.0.0.1, no dashboard); with a
+  scheduler address or a ``Client`` an existing cluster is used unchanged. A task whose
+  worker dies is run again elsewhere (the scheduler's ``allowed-failures``), and a task
+  that raises is retried (``retries``). The embedded cluster and its client are closed at
+  the end and on Ctrl-C; a cluster given is left running.
+
+In a script, create a process or embedded-cluster backend under
+``if __name__ == "__main__":`` (workers are started with "spawn").
+"""
+
+from __future__ import annotations
+
+import logging
+import multiprocessing
+import os
+import time
+import uuid
+from collections.abc import Iterable, Iterator
+from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
+from typing import Any
+
+from ..exceptions import SchedulerUnavailableError, SmcvelError, StudyError
+from .runner import Prepared, execute_point, execute_run
+
+#: Backend names of :func:`~smcvel_pin.studies.run_study`.
+BACKENDS = ("dask", "processes", "serial")
+
+Result = tuple[dict[str, Any], Any]
+
+
+class SerialBackend:
+    """Runs in this process."""
+
+    name = "serial"
+
+    def __init__(self, prepared: Prepared) -> None:
+        self.prepared = prepared
+        self.threads = 1
+
+    def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
+        for i in indices:
+            yield execute_point(self.prepared, i, log=i in logs)
+
+    def close(self) -> None:
+        pass
+
+
+class ProcessBackend:
+    """Runs in ``workers`` local processes (started with "spawn")."""
+
+    name = "processes"
+
+    def __init__(self, prepared: Prepared, workers: int) -> None:
+        self.payload = prepared.payload()
+        self.threads = workers
+        context = multiprocessing.get_context("spawn")
+        self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+
+    def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
+        todo = iter(indices)
+        window = 4 * self.threads
+        pending: set[Any] = set()
+        while True:
+            for i in todo:
+                pending.add(self.pool.submit(execute_run, self.payload, i, i in logs))
+                if len(pending) >= window:
+                    break
+            if not pending:
+                return
+            done, pending = wait(pending, return_when=FIRST_COMPLETED)
+            for future in done:
+                try:
+                    yield future.result()
+                except Exception as exc:
+                    if type(exc).__name__ == "BrokenProcessPool":
+                        raise SmcvelError(
+                            "a worker process died; the finished rows are saved: run the "
+                            "study again to resume (the dask backend retries lost runs)"
+                        ) from exc
+                    raise
+
+    def close(self) -> None:
+        self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+def _normalize_address(address: str) -> str:
+    if not isinstance(address, str) or not address.strip():
+        raise SchedulerUnavailableError(f"scheduler address {address!r} is not an address")
+    address = address.strip()
+    if "://" not in address:
+        address = f"tcp://{address}"
+    proto, _, rest = address.partition("://")
+    host, _, port = rest.rpartition(":")
+    if proto not in ("tcp", "tls", "inproc", "ws", "wss") or not host or not port.isdigit():
+        raise SchedulerUnavailableError(
+            f"scheduler address {address!r} is not allowed: give tcp://host:port"
+        )
+    return address
+
+
+class DaskBackend:
+    """Runs on a Dask cluster: an embedded LocalCluster, a scheduler address, or a client.
+
+    Args:
+        prepared: the study.
+        workers: worker processes of the embedded cluster (default: the cores).
+        scheduler: an existing scheduler's address, "tcp://host:port".
+        client: an existing ``dask.distributed.Client`` (left open at the end).
+        retries: how often a run that raised is tried again.
+        timeout: seconds to wait for a scheduler to answer, and for a first worker.
+        allowed_failures: worker deaths a run survives (the embedded cluster only).
+    """
+
+    name = "dask"
+
+    def __init__(
+        self,
+        prepared: Prepared,
+        *,
+        workers: int | None = None,
+        scheduler: str | None = None,
+        client: Any = None,
+        retries: int = 2,
+        timeout: float = 5.0,
+        allowed_failures: int = 5,
+    ) -> None:
+        import dask
+        from distributed import Client, LocalCluster
+
+        self.payload = prepared.payload()
+        self.retries = retries
+        self.session = uuid.uuid4().hex[:8]
+        self._own_client = self._own_cluster = False
+        self._live: dict[Any, int] = {}
+        self.cluster: Any = None
+        if sum(x is not None for x in (scheduler, client)) > 1:
+            raise StudyError("give a scheduler address or a client, not both")
+        if client is not None:
+            self.client = client
+        elif scheduler is not None:
+            address = _normalize_address(scheduler)
+            try:
+                self.client = Client(address, timeout=f"{timeout}s", set_as_default=False)
+            except (OSError, TimeoutError) as exc:
+                raise SchedulerUnavailableError(
+                    f"the scheduler at {address} did not answer within {timeout:g} s ({exc})"
+                ) from exc
+            self._own_client = True
+        else:
+            n = workers or os.cpu_count() or 1
+            with dask.config.set({"distributed.scheduler.allowed-failures": allowed_failures}):
+                self.cluster = LocalCluster(
+                    n_workers=n,
+                    threads_per_worker=1,
+                    processes=True,
+                    host="127.0.0.1",
+                    dashboard_address=None,
+                    # no dashboard; its bare HTTP server on a free port of 127.0.0.1
+                    scheduler_kwargs={"dashboard": False, "dashboard_address": "127.0.0.1:0"},
+                    silence_logs=logging.ERROR,
+                    preload=["smcvel_pin.studies._worker"],
+                )
+            self._own_cluster = True
+            self.client = Client(self.cluster, set_as_default=False)
+            self._own_client = True
+        try:
+            self.client.wait_for_workers(1, timeout=max(timeout, 30.0 if self._own_cluster else 0))
+        except (OSError, TimeoutError) as exc:
+            self.close()
+            raise SchedulerUnavailableError(
+                f"the scheduler at {self.client.scheduler.address} has no workers "
+                f"(none joined within {timeout:g} s)"
+            ) from exc
+        self.threads = sum(self.client.nthreads().values())
+
+    def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
+        from distributed import as_completed
+
+        todo = iter(indices)
+        window = max(8, 4 * self.threads)
+        live = self._live
+
+        def submit(i: int) -> Any:
+            future = self.client.submit(
+                execute_run,
+                self.payload,
+                i,
+                i in logs,
+                key=f"smcvel-run-{self.session}-{i}",
+                pure=False,
+                retries=self.retries,
+            )
+            live[future] = i
+            return future
+
+        first = [submit(i) for _, i in zip(range(window), todo)]
+        queue = as_completed(first, loop=self.client.loop)
+        checked = time.monotonic()
+        for future in queue:
+            if time.monotonic() - checked > 2.0:  # workers may join (or leave) a cluster
+                self.threads = max(self.threads, sum(self.client.nthreads().values()))
+                checked = time.monotonic()
+            i = live.pop(future)
+            try:
+                result = future.result()
+            except Exception as exc:
+                raise SmcvelError(f"run {i} failed on the cluster: {exc!r}") from exc
+            finally:
+                future.release()
+            yield result
+            for j in todo:
+                queue.add(submit(j))
+                break
+        live.clear()
+
+    def close(self) -> None:
+        """Close what this backend opened (a client given to it is left open, with this
+        study's unfinished tasks cancelled)."""
+        if self._live:
+            self.client.cancel(list(self._live))
+            self._live.clear()
+        if self._own_client:
+            self.client.close()
+        if self._own_cluster and self.cluster is not None:
+            self.cluster.close()
+            self.cluster = None
+
+
+def make_backend(
+    name: str,
+    prepared: Prepared,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: Any = None,
+    retries: int = 2,
+    timeout: float = 5.0,
+) -> SerialBackend | ProcessBackend | DaskBackend:
+    """The backend called ``name`` (see :data:`BACKENDS`)."""
+    if name not in BACKENDS:
+        raise StudyError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
+    if workers is not None and (
+        isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
+    ):
+        raise StudyError(f"workers = {workers!r} is not allowed: an integer >= 1")
+    if (scheduler is not None or client is not None) and name != "dask":
+        raise StudyError(f"a scheduler or a client needs the dask backend, not {name!r}")
+    if (scheduler is not None or client is not None) and workers is not None:
+        raise StudyError("--workers is for the embedded cluster; an existing cluster keeps its own")
+    if name != "serial":
+        local = sorted(lbl for lbl, p in prepared.factories.items() if p.startswith("__main__:"))
+        if local:
+            raise StudyError(
+                f"controller(s) {', '.join(local)} come from a factory defined in __main__, "
+                f"which {name} workers cannot import; move it to a module or use the serial "
+                "backend"
+            )
+    if name == "serial":
+        return SerialBackend(prepared)
+    if name == "processes":
+        return ProcessBackend(prepared, workers or os.cpu_count() or 1)
+    return DaskBackend(
+        prepared,
+        workers=workers,
+        scheduler=scheduler,
+        client=client,
+        retries=retries,
+        timeout=timeout,
+    )
+
+
+__all__ = ["BACKENDS", "DaskBackend", "ProcessBackend", "SerialBackend", "make_backend"]

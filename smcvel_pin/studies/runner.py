@@ -1,0 +1,324 @@
+"""One run of a study, rebuilt from the study's spec and a run index (what workers do).
+
+Workers receive a small JSON *payload* (the study's normalized tables and the import paths
+of its controller factories) and a run index; they rebuild the nominal robot (cached per
+process), the perturbed plant, the controller and the sensors, simulate, and return a flat
+row of figures: metrics, not logs (a log only when asked for, for chosen runs).
+
+The true plant of a run: the nominal model perturbed (link inertia scales, payload and its
+position in the tool frame, joint friction), behind motors whose R, L, Km, Kb, Jm, B are
+the study's motor data times the run's scale factors. The torque drive's amplifier keeps
+believing the nominal motor (``Drive(nominal_motor=study.motor)``): a perturbed motor is
+also a miscalibrated amplifier, as a real one would be.
+"""
+
+from __future__ import annotations
+
+import functools
+import inspect
+import json
+import math
+import os
+import socket
+import time
+from dataclasses import dataclass, fields
+from typing import Any
+
+import numpy as np
+
+from ..control import Controller
+from ..exceptions import SimulationDivergedError, SmcvelError, StudyError
+from ..model.motor import Drive, MotorParameters
+from ..model.robot import RobotModel
+from ..model.robots import load_robot
+from ..sim import (
+    PaperReference,
+    Plant,
+    Reference,
+    SimulationResult,
+    SimulationSettings,
+    SinusoidReference,
+    simulate,
+)
+from ..sim.log import SimulationLog
+from ..sim.metrics import Metrics
+from ..sim.sensing import Sensing
+from . import controllers as registry
+from .parameters import MOTOR_FIELDS
+from .plan import RunPlan, RunPoint
+from .spec import Study
+
+#: Row columns before the parameters, and after the metrics.
+HEAD_COLUMNS = ("run", "plant", "point", "draw", "controller", "seed")
+TAIL_COLUMNS = (
+    "status",
+    "diverged_at",
+    "diverged_joint",
+    "diverged_quantity",
+    "message",
+    "wall_time",
+    "sim_wall_time",
+    "worker",
+)
+#: Row statuses: finished, diverged (metrics up to the divergence), error (no metrics).
+STATUSES = ("ok", "diverged", "error")
+#: Columns that differ between two executions of the same run (timing, placement).
+VOLATILE_COLUMNS = ("wall_time", "sim_wall_time", "worker")
+
+
+def metric_columns(nv: int) -> list[str]:
+    """Metric columns of a row: the scalar metrics, and ``name_j`` for per-joint ones."""
+    out: list[str] = []
+    for f in fields(Metrics):
+        if f.name in ("rms_error", "max_error", "chattering_per_joint"):
+            out.extend(f"{f.name}_{j}" for j in range(nv))
+        else:
+            out.append(f.name)
+    return out
+
+
+@dataclass(frozen=True)
+class Prepared:
+    """A study made ready to run: its nominal robot, reference, start pose and plan."""
+
+    study: Study
+    nominal: RobotModel
+    reference: Reference
+    q0: np.ndarray
+    plan: RunPlan
+    factories: dict[str, str]
+
+    @property
+    def nv(self) -> int:
+        return self.nominal.nv
+
+    def columns(self) -> list[str]:
+        """Every column of a row, in order."""
+        return [*HEAD_COLUMNS, *self.plan.column_names(), *metric_columns(self.nv), *TAIL_COLUMNS]
+
+    def payload(self) -> str:
+        """What a worker needs to rebuild any run (JSON text, a few kB): the study's tables
+        with each controller's type replaced by its factory's import path."""
+        data = self.study.to_dict()
+        for label, path in self.factories.items():
+            data["controllers"][label]["type"] = path
+        return json.dumps(data)  # key order kept: grid axes and controllers are ordered
+
+
+def prepare(study: Study, *, check: bool = True) -> Prepared:
+    """Load the robot and check what needs it (per-joint lengths, the reference, each
+    controller built once on the nominal model, the backend option), before any run."""
+    try:
+        nominal = load_robot(study.robot)
+    except SmcvelError as exc:
+        raise StudyError(f"[study] robot: {exc}") from exc
+    n = nominal.nv
+    for section in ("plant", "sensing"):
+        for name, value in getattr(study, section).items():
+            if isinstance(value, tuple) and len(value) != n:
+                raise StudyError(
+                    f"[{section}] {name} has {len(value)} values; {study.robot} has {n} joints "
+                    "(give one value or one per joint)"
+                )
+    varied = set(study.grid) | set(study.random)
+    friction = {"viscous", "coulomb"} & (varied | set(study.plant))
+    if friction and not study.plant["joint_friction"]:
+        raise StudyError(
+            f"{', '.join(sorted(friction))} set, but [plant] joint_friction = false ignores "
+            "the joint friction"
+        )
+    reference, q0 = _reference(study, nominal)
+    factories = {
+        c.label: registry.resolve(c.type, f"[controllers.{c.label}]").path
+        for c in study.controllers
+    }
+    backend = study.settings.backend
+    if backend is not None and "backend" not in inspect.signature(simulate).parameters:
+        raise StudyError(
+            f"[settings] backend = {backend!r}: this smcvel-pin's simulate() has no backends "
+            "yet (leave it unset)"
+        )
+    prepared = Prepared(study, nominal, reference, q0, RunPlan(study, n), factories)
+    if check:  # the first plant, its sensors and every controller build
+        for k in range(len(study.controllers)):
+            _, _, controller = _objects(prepared, prepared.plan.point(k))
+            if controller.nv != n:
+                raise StudyError(
+                    f"controller {study.labels[k]!r} has nv = {controller.nv}, the robot has "
+                    f"nv = {n}"
+                )
+    return prepared
+
+
+def _reference(study: Study, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
+    ref = study.reference
+    kind = ref["kind"]
+    if kind == "default":
+        kind = "paper" if nominal.name == "dd3dof" else "sinusoid"
+    if kind == "paper":
+        if nominal.nv != 3:
+            raise StudyError(
+                f'[reference] kind = "paper" is the paper arm\'s (3 joints); {study.robot} '
+                f'has {nominal.nv}: use "sinusoid" or "default"'
+            )
+        if "speed_fraction" in ref or "max_speed" in ref:
+            raise StudyError('[reference] speed_fraction and max_speed are for kind = "sinusoid"')
+        return PaperReference(), np.zeros(3)
+    kw = {k: float(ref[k]) for k in ("speed_fraction", "max_speed") if k in ref}
+    return SinusoidReference.for_robot(nominal, **kw)
+
+
+@functools.lru_cache(maxsize=4)
+def _from_payload(payload: str) -> Prepared:
+    """A worker's prepared study, kept per process (the robot is loaded once)."""
+    return prepare(Study.from_dict(json.loads(payload)), check=False)
+
+
+def _objects(prepared: Prepared, point: RunPoint) -> tuple[Plant, Sensing, Controller]:
+    """The true plant, the sensors and the controller of a run."""
+    study, nominal = prepared.study, prepared.nominal
+    v = {**{k: x for k, x in study.plant.items() if k != "joint_friction"}, **point.values}
+    true = nominal.perturbed(
+        v.get("inertia_scale", 1.0),
+        v.get("payload", 0.0),
+        payload_offset=(v.get("payload_x", 0.0), v.get("payload_y", 0.0), v.get("payload_z", 0.0)),
+        viscous=v.get("viscous"),
+        coulomb=v.get("coulomb"),
+    )
+    base = study.motor.for_joints(nominal.nv)
+    motor = MotorParameters(
+        **{
+            field: tuple(
+                (getattr(base, field) * np.broadcast_to(v.get(name, 1.0), nominal.nv)).tolist()
+            )
+            for name, field in MOTOR_FIELDS.items()
+        }
+    )
+    drive = Drive(study.drive["kind"], study.drive.get("voltage_limit"), nominal_motor=study.motor)
+    plant = Plant(true, motor, drive, joint_friction=study.plant["joint_friction"])
+    s = {**{k: x for k, x in study.sensing.items()}, **point.values}
+    counts = s.get("encoder_counts")
+    sensing = Sensing(
+        encoder_resolution=None if counts is None else 2 * math.pi / round(counts),
+        velocity=s["velocity"],
+        position_noise=s.get("position_noise", 0.0),
+        velocity_noise=s.get("velocity_noise", 0.0),
+        delay=round(s.get("delay", 0)),
+    )
+    spec = study.controllers[study.labels.index(point.controller)]
+    context = registry.ControllerContext(
+        plant, _settings(study, point, False), study.motor, drive, prepared.q0
+    )
+    controller = registry.build(
+        prepared.factories[spec.label], nominal, spec.options, spec.label, context
+    )
+    return plant, sensing, controller
+
+
+def _settings(study: Study, point: RunPoint, log: bool) -> SimulationSettings:
+    st = study.settings
+    return st.simulation(point.seed, _log_rate(st.step) if log else None)
+
+
+def _log_rate(step: float) -> float:
+    """About 1 kHz, a rate whose period is a multiple of the step."""
+    return 1.0 / (max(1, round(1e-3 / step)) * step)
+
+
+def simulate_point(
+    prepared: Prepared, point: RunPoint, *, log: bool = False
+) -> tuple[SimulationResult, SimulationDivergedError | None]:
+    """Simulate one run; a divergence is caught and returned with the partial result."""
+    study = prepared.study
+    plant, sensing, controller = _objects(prepared, point)
+    settings = _settings(study, point, log)
+    st = study.settings
+    kw: dict[str, Any] = {} if st.backend is None else {"backend": st.backend}
+    try:
+        result = simulate(
+            plant, controller, prepared.reference, settings, q0=prepared.q0, sensing=sensing, **kw
+        )
+        return result, None
+    except SimulationDivergedError as exc:
+        assert exc.result is not None
+        return exc.result, exc
+
+
+def _row(prepared: Prepared, point: RunPoint) -> dict[str, Any]:
+    return {
+        "run": point.run,
+        "plant": point.plant,
+        "point": point.point,
+        "draw": point.draw,
+        "controller": point.controller,
+        "seed": point.seed,
+        **point.columns(),
+    }
+
+
+def _metrics(m: Metrics | None, nv: int) -> dict[str, Any]:
+    if m is None:
+        return {k: math.nan for k in metric_columns(nv)}
+    out: dict[str, Any] = {}
+    for k, value in m.as_dict().items():
+        if isinstance(value, list):
+            out.update({f"{k}_{j}": float(x) for j, x in enumerate(value)})
+        else:
+            out[k] = int(value) if k == "steps" else float(value)
+    return out
+
+
+def execute_point(
+    prepared: Prepared, index: int, *, log: bool = False
+) -> tuple[dict[str, Any], SimulationLog | None]:
+    """Run ``index`` of a prepared study: its row (and its log when ``log``)."""
+    t0 = time.perf_counter()
+    point = prepared.plan.point(index)
+    row = _row(prepared, point)
+    tail: dict[str, Any] = {
+        "status": "ok",
+        "diverged_at": math.nan,
+        "diverged_joint": -1,
+        "diverged_quantity": "",
+        "message": "",
+    }
+    result: SimulationResult | None = None
+    try:
+        result, diverged = simulate_point(prepared, point, log=log)
+    except Exception as exc:  # a run that cannot be built or fails: one row, the study goes on
+        diverged = None
+        text = str(exc) if isinstance(exc, SmcvelError) else f"{type(exc).__name__}: {exc}"
+        tail.update(status="error", message=text)
+    if diverged is not None:
+        tail.update(
+            status="diverged",
+            diverged_at=diverged.time,
+            diverged_joint=diverged.joint,
+            diverged_quantity=diverged.quantity,
+            message=str(diverged),
+        )
+    row.update(_metrics(None if result is None else result.metrics, prepared.nv))
+    row.update(tail)
+    row["sim_wall_time"] = math.nan if result is None else result.wall_time
+    row["wall_time"] = time.perf_counter() - t0
+    row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
+    return row, (None if result is None or not log else result.log)
+
+
+def execute_run(payload: str, index: int, log: bool = False) -> tuple[dict[str, Any], Any]:
+    """What a worker runs: rebuild the study from ``payload`` (cached) and run ``index``."""
+    return execute_point(_from_payload(payload), int(index), log=log)
+
+
+__all__ = [
+    "HEAD_COLUMNS",
+    "STATUSES",
+    "TAIL_COLUMNS",
+    "VOLATILE_COLUMNS",
+    "Prepared",
+    "execute_point",
+    "execute_run",
+    "metric_columns",
+    "prepare",
+    "simulate_point",
+]

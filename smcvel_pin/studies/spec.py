@@ -1,0 +1,457 @@
+"""A study's definition, :class:`Study`, read from a TOML file or built in Python.
+
+The file's tables (every one optional but ``[controllers]``; defaults: the paper's)::
+
+    [study]            name, description, robot, seed, samples (random draws per grid point)
+    [reference]        kind = "default" | "paper" | "sinusoid"; speed_fraction, max_speed
+    [settings]         step [s], controller_period [s], duration [s], integrator,
+                       max_speed [rad/s], backend (passed to simulate(); unset by default)
+    [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V]
+    [motor]            the nominal motor: resistance [Ω], inductance [H], back_emf [V·s/rad],
+                       torque_constant [N·m/A], rotor_inertia [kg·m²], friction [N·m·s/rad]
+    [plant]            fixed values of plant parameters; joint_friction = true | false
+    [sensing]          fixed values of sensing parameters; velocity = "measured" | "difference"
+    [controllers.<label>]   type (default: the label) and the factory's options
+    [uncertainty.grid]      parameter = [values] or {start, stop, num, scale}
+    [uncertainty.random]    parameter = {dist = "uniform" | "normal", ..., per}
+
+Parameter names are those of :mod:`smcvel_pin.studies.parameters`. Every mistake is a
+:class:`~smcvel_pin.exceptions.StudyError` with one line naming the value and what is
+allowed; a file that does not parse names its line. :meth:`Study.to_dict` gives the
+normalized tables back (what result metadata records and what workers receive).
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field, fields
+from pathlib import Path
+from typing import Any
+
+from ..exceptions import SmcvelError, StudyError
+from ..model.motor import Drive, MotorParameters
+from ..sim.sensing import VELOCITY_SOURCES
+from ..sim.settings import SimulationSettings
+from . import controllers as registry
+from .parameters import (
+    PARAMETERS,
+    Distribution,
+    Normal,
+    Uniform,
+    check_fixed,
+    parse_axis,
+    parse_distribution,
+)
+
+TABLES = (
+    "study",
+    "reference",
+    "settings",
+    "drive",
+    "motor",
+    "plant",
+    "sensing",
+    "controllers",
+    "uncertainty",
+)
+_STUDY_KEYS = ("name", "description", "robot", "seed", "samples")
+_REFERENCE_KINDS = ("default", "paper", "sinusoid")
+_REFERENCE_KEYS = ("kind", "speed_fraction", "max_speed")
+_DRIVE_KEYS = ("kind", "voltage_limit")
+
+
+def _unknown(table: Mapping[str, Any], known: Sequence[str], where: str) -> None:
+    extra = [k for k in table if k not in known]
+    if extra:
+        raise StudyError(
+            f"unknown key(s) {', '.join(map(repr, extra))} in {where}; known: {', '.join(known)}"
+        )
+
+
+def _table(value: Any, where: str) -> Mapping[str, Any]:
+    if value is None:
+        return {}
+    if not isinstance(value, Mapping):
+        raise StudyError(f"{where} must be a table, got {value!r}")
+    return value
+
+
+def _wrap(where: str, build: Any, *args: Any, **kw: Any) -> Any:
+    """Call a core constructor; its typed error becomes a StudyError naming the table."""
+    try:
+        return build(*args, **kw)
+    except StudyError:
+        raise
+    except (SmcvelError, TypeError) as exc:
+        raise StudyError(f"{where}: {exc}") from exc
+
+
+@dataclass(frozen=True)
+class StudySettings:
+    """How each run is stepped (see :class:`~smcvel_pin.sim.SimulationSettings`).
+
+    Attributes:
+        step: integration step h [s]; duration: trip time T [s] (a multiple of h);
+        controller_period: Tc [s] (a multiple of h), None: h;
+        integrator: "euler" or "rk4"; max_speed: divergence limit [rad/s];
+        backend: passed to ``simulate(..., backend=...)`` when set (None: the default loop).
+    """
+
+    step: float = 1e-5
+    duration: float = 4.0
+    controller_period: float | None = None
+    integrator: str = "euler"
+    max_speed: float = 1e4
+    backend: str | None = None
+
+    def __post_init__(self) -> None:
+        s = _wrap("[settings]", self.simulation, 0, None)
+        object.__setattr__(self, "step", s.step)
+        object.__setattr__(self, "duration", s.duration)
+        object.__setattr__(self, "max_speed", s.max_speed)
+        if self.controller_period is not None:
+            object.__setattr__(self, "controller_period", s.controller_period)
+        if self.backend is not None and not isinstance(self.backend, str):
+            raise StudyError(f"[settings] backend must be a name, got {self.backend!r}")
+
+    def simulation(self, seed: int, log_rate: float | None) -> SimulationSettings:
+        """The run's settings; ``log_rate`` None logs only at t = 0 and T (metrics only)."""
+        return SimulationSettings(
+            step=self.step,
+            duration=self.duration,
+            controller_period=self.controller_period,
+            integrator=self.integrator,
+            log_rate=1.0 / self.duration if log_rate is None else log_rate,
+            max_speed=self.max_speed,
+            seed=seed,
+        )
+
+    def as_dict(self) -> dict[str, Any]:
+        return {
+            f.name: getattr(self, f.name) for f in fields(self) if getattr(self, f.name) is not None
+        }
+
+
+@dataclass(frozen=True)
+class ControllerSpec:
+    """One controller of a study: a label (its name in the results), the factory's type
+    (default: the label) and the factory's options."""
+
+    label: str
+    type: str | None = None
+    options: Mapping[str, Any] = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.label, str) or not self.label:
+            raise StudyError(f"a controller label must be a non-empty name, got {self.label!r}")
+        kind = self.label if self.type is None else self.type
+        if not isinstance(kind, str):
+            raise StudyError(f"[controllers.{self.label}] type must be a name, got {kind!r}")
+        object.__setattr__(self, "type", kind)
+        object.__setattr__(
+            self, "options", dict(_table(self.options, f"[controllers.{self.label}]"))
+        )
+        entry = registry.resolve(kind, f"[controllers.{self.label}]")
+        registry.check_options(entry, self.options, f"[controllers.{self.label}]")
+
+    def as_dict(self) -> dict[str, Any]:
+        return {"type": self.type, **self.options}
+
+
+def _controllers(value: Any) -> tuple[ControllerSpec, ...]:
+    if isinstance(value, Mapping):
+        specs = []
+        for label, options in value.items():
+            options = dict(_table(options, f"[controllers.{label}]"))
+            kind = options.pop("type", None)
+            specs.append(ControllerSpec(label, kind, options))
+        out = tuple(specs)
+    elif isinstance(value, str):
+        out = (ControllerSpec(value),)
+    elif isinstance(value, Sequence):
+        out = tuple(c if isinstance(c, ControllerSpec) else ControllerSpec(c) for c in value)
+    else:
+        raise StudyError(f"[controllers] must be a table of controllers, got {value!r}")
+    if not out:
+        raise StudyError("[controllers] is empty: give at least one, e.g. [controllers.smc]")
+    labels = [c.label for c in out]
+    if len(set(labels)) != len(labels):
+        raise StudyError(f"controller labels repeat: {labels}")
+    return out
+
+
+@dataclass(frozen=True)
+class Study:
+    """A robustness study: a robot, its controllers, the uncertainty, the run settings.
+
+    Attributes:
+        robot: "dd3dof" (the paper's arm), an example-robot-data name or a .urdf path.
+        controllers: labels, or :class:`ControllerSpec`, or a mapping label -> options.
+        grid: parameter -> values (or ``{start, stop, num}``); the runs cover every point.
+        random: parameter -> distribution (:class:`Uniform`, :class:`Normal` or its table).
+        samples: random draws per grid point (>= 1).
+        seed: the study's seed; each run's draws and noise derive from (seed, plant index).
+        settings: :class:`StudySettings`.
+        plant: fixed plant parameter values, and ``joint_friction`` (the URDF's own
+            damping and friction in the true plant, default True).
+        sensing: fixed sensing parameter values, and ``velocity`` ("measured" or "difference").
+        motor: the nominal motor (the amplifier's belief; perturbed in the plant by scales).
+        drive: ``kind`` and ``voltage_limit`` [V] of the drive.
+        reference: ``kind`` "default" (the paper's for dd3dof, else a sinusoid within the
+            robot's limits), "paper" or "sinusoid" (``speed_fraction``, ``max_speed`` [rad/s]).
+        name, description: for reports.
+
+    The order of the grid axes and of the controllers is the order of the runs (see
+    :mod:`smcvel_pin.studies.plan`); it is part of what identifies a study's results.
+    """
+
+    robot: str = "dd3dof"
+    controllers: Any = ("id", "smc")
+    grid: Mapping[str, Any] = field(default_factory=dict)
+    random: Mapping[str, Any] = field(default_factory=dict)
+    samples: int = 1
+    seed: int = 0
+    settings: StudySettings = field(default_factory=StudySettings)
+    plant: Mapping[str, Any] = field(default_factory=dict)
+    sensing: Mapping[str, Any] = field(default_factory=dict)
+    motor: MotorParameters = field(default_factory=MotorParameters)
+    drive: Mapping[str, Any] = field(default_factory=dict)
+    reference: Mapping[str, Any] = field(default_factory=dict)
+    name: str = "study"
+    description: str = ""
+
+    def __post_init__(self) -> None:
+        if not isinstance(self.robot, str | Path) or not str(self.robot):
+            raise StudyError(
+                f"[study] robot must be a robot name or a .urdf path, got {self.robot!r}"
+            )
+        object.__setattr__(self, "robot", str(self.robot))
+        object.__setattr__(self, "controllers", _controllers(self.controllers))
+        for key, minimum in (("samples", 1), ("seed", 0)):
+            v = getattr(self, key)
+            if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
+                raise StudyError(f"[study] {key} = {v!r} is not allowed: an integer >= {minimum}")
+        if not isinstance(self.settings, StudySettings):
+            raise StudyError(f"settings must be a StudySettings, got {self.settings!r}")
+        if not isinstance(self.motor, MotorParameters):
+            raise StudyError(f"motor must be a MotorParameters, got {self.motor!r}")
+        grid = {
+            n: parse_axis(n, v, "[uncertainty.grid]")
+            for n, v in _table(self.grid, "[uncertainty.grid]").items()
+        }
+        rand = {
+            n: parse_distribution(n, v, "[uncertainty.random]")
+            for n, v in _table(self.random, "[uncertainty.random]").items()
+        }
+        object.__setattr__(self, "grid", grid)
+        object.__setattr__(self, "random", rand)
+        both = sorted(set(grid) & set(rand))
+        if both:
+            raise StudyError(f"{', '.join(both)}: both a grid axis and a distribution; pick one")
+        object.__setattr__(self, "plant", self._fixed("plant", {"joint_friction": True}))
+        object.__setattr__(self, "sensing", self._fixed("sensing", {"velocity": "measured"}))
+        jf, vel = self.plant["joint_friction"], self.sensing["velocity"]
+        if not isinstance(jf, bool):
+            raise StudyError(f"[plant] joint_friction = {jf!r} is not allowed: true or false")
+        if vel not in VELOCITY_SOURCES:
+            raise StudyError(f"[sensing] velocity = {vel!r}; known: {', '.join(VELOCITY_SOURCES)}")
+        drive = dict(_table(self.drive, "[drive]"))
+        _unknown(drive, _DRIVE_KEYS, "[drive]")
+        drive.setdefault("kind", "torque")
+        _wrap("[drive]", Drive, drive["kind"], drive.get("voltage_limit"))
+        object.__setattr__(self, "drive", drive)
+        ref = dict(_table(self.reference, "[reference]"))
+        _unknown(ref, _REFERENCE_KEYS, "[reference]")
+        ref.setdefault("kind", "default")
+        if ref["kind"] not in _REFERENCE_KINDS:
+            raise StudyError(
+                f"[reference] kind = {ref['kind']!r}; known: {', '.join(_REFERENCE_KINDS)}"
+            )
+        for key in ("speed_fraction", "max_speed"):
+            x = ref.get(key)
+            if x is not None and (
+                isinstance(x, bool)
+                or not isinstance(x, int | float)
+                or not math.isfinite(x)
+                or x <= 0
+            ):
+                raise StudyError(f"[reference] {key} = {x!r} is not allowed: it must be > 0")
+        object.__setattr__(self, "reference", ref)
+        if self.n_runs > 10_000_000:
+            raise StudyError(f"the study has {self.n_runs} runs; at most 10 000 000")
+
+    def _fixed(self, section: str, extra: dict[str, Any]) -> dict[str, Any]:
+        table = dict(_table(getattr(self, section), f"[{section}]"))
+        out: dict[str, Any] = dict(extra)
+        known = [*extra, *(n for n, p in PARAMETERS.items() if p.section == section)]
+        for name, value in table.items():
+            if name in extra:
+                out[name] = value
+                continue
+            if name not in known:
+                raise StudyError(
+                    f"unknown key {name!r} in [{section}]; known: {', '.join(sorted(known))}"
+                )
+            if name in self.grid or name in self.random:
+                raise StudyError(f"{name} is fixed in [{section}] and varied in [uncertainty]")
+            out[name] = check_fixed(name, value, f"[{section}]")
+        return out
+
+    # ----------------------------------------------------------------- sizes
+    @property
+    def grid_shape(self) -> tuple[int, ...]:
+        return tuple(len(v) for v in self.grid.values())
+
+    @property
+    def n_points(self) -> int:
+        return math.prod(self.grid_shape)
+
+    @property
+    def n_plants(self) -> int:
+        """Distinct true plants (with their noise seed): grid points × samples."""
+        return self.n_points * self.samples
+
+    @property
+    def n_runs(self) -> int:
+        return self.n_plants * len(self.controllers)
+
+    @property
+    def labels(self) -> tuple[str, ...]:
+        return tuple(c.label for c in self.controllers)
+
+    # ----------------------------------------------------------------- I/O
+    @classmethod
+    def from_dict(cls, data: Mapping[str, Any]) -> Study:
+        """A study from the tables of a study file (see the module docstring)."""
+        if not isinstance(data, Mapping):
+            raise StudyError(f"a study is a table of tables, got {type(data).__name__}")
+        _unknown(data, TABLES, "the study file")
+        head = dict(_table(data.get("study"), "[study]"))
+        _unknown(head, _STUDY_KEYS, "[study]")
+        unc = _table(data.get("uncertainty"), "[uncertainty]")
+        _unknown(unc, ("grid", "random"), "[uncertainty]")
+        settings = dict(_table(data.get("settings"), "[settings]"))
+        _unknown(settings, [f.name for f in fields(StudySettings)], "[settings]")
+        motor = dict(_table(data.get("motor"), "[motor]"))
+        _unknown(motor, [f.name for f in fields(MotorParameters)], "[motor]")
+        if "controllers" not in data:
+            raise StudyError(
+                "the study has no [controllers]; e.g. [controllers.id] and [controllers.smc]"
+            )
+        return cls(
+            robot=head.get("robot", "dd3dof"),
+            controllers=data["controllers"],
+            grid=unc.get("grid", {}),
+            random=unc.get("random", {}),
+            samples=head.get("samples", 1),
+            seed=head.get("seed", 0),
+            settings=_wrap("[settings]", StudySettings, **settings),
+            plant=data.get("plant", {}),
+            sensing=data.get("sensing", {}),
+            motor=_wrap("[motor]", MotorParameters, **motor),
+            drive=data.get("drive", {}),
+            reference=data.get("reference", {}),
+            name=str(head.get("name", "study")),
+            description=str(head.get("description", "")),
+        )
+
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Study:
+        """Read a study file (``tomllib``); a syntax error names its line."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError as exc:
+            raise StudyError(f"study file {str(path)!r} does not exist") from exc
+        except (OSError, UnicodeDecodeError) as exc:
+            raise StudyError(f"study file {str(path)!r} cannot be read: {exc}") from exc
+        toml = _toml()
+        try:
+            data = toml.loads(text)
+        except toml.TOMLDecodeError as exc:
+            raise StudyError(f"{path}: not valid TOML: {exc}") from exc
+        try:
+            study = cls.from_dict(data)
+        except StudyError as exc:
+            raise StudyError(f"{path}: {exc}") from exc
+        if "name" not in data.get("study", {}):
+            study = _replace_name(study, path.stem)
+        return study
+
+    def to_dict(self) -> dict[str, Any]:
+        """The normalized tables (JSON-friendly); ``Study.from_dict`` reads them back."""
+        motor = self.motor.as_dict()
+        return {
+            "study": {
+                "name": self.name,
+                "description": self.description,
+                "robot": self.robot,
+                "seed": self.seed,
+                "samples": self.samples,
+            },
+            "reference": dict(self.reference),
+            "settings": self.settings.as_dict(),
+            "drive": {k: v for k, v in self.drive.items() if v is not None},
+            "motor": motor,
+            "plant": {k: list(v) if isinstance(v, tuple) else v for k, v in self.plant.items()},
+            "sensing": {k: list(v) if isinstance(v, tuple) else v for k, v in self.sensing.items()},
+            "controllers": {c.label: c.as_dict() for c in self.controllers},
+            "uncertainty": {
+                "grid": {n: list(v) for n, v in self.grid.items()},
+                "random": {n: d.as_dict() for n, d in self.random.items()},
+            },
+        }
+
+    def to_json(self) -> str:
+        """Canonical JSON of :meth:`to_dict` (what identifies a study's results)."""
+        return json.dumps(self.to_dict(), separators=(",", ":"))  # order matters: not sorted
+
+
+def _toml() -> Any:
+    """``tomllib`` (Python >= 3.11), or ``tomli`` where it is installed."""
+    import importlib
+
+    for name in ("tomllib", "tomli"):
+        try:
+            return importlib.import_module(name)
+        except ModuleNotFoundError:  # pragma: no cover - Python 3.10 without tomli
+            continue
+    raise StudyError("reading a study file needs Python >= 3.11 or 'pip install tomli'")
+
+
+def _replace_name(study: Study, name: str) -> Study:
+    return dataclasses.replace(study, name=name)
+
+
+def load_study(source: str | Path | Study | Mapping[str, Any]) -> Study:
+    """A :class:`Study` from itself, its tables, a TOML file, or the name of a shipped study
+    (a file of the source tree's ``studies/`` folder, e.g. "paper_robustness")."""
+    if isinstance(source, Study):
+        return source
+    if isinstance(source, Mapping):
+        return Study.from_dict(source)
+    path = Path(source)
+    if not path.exists() and path.suffix == "" and (shipped := shipped_study(str(source))):
+        path = shipped
+    return Study.from_toml(path)
+
+
+def shipped_study(name: str) -> Path | None:
+    """The path of a study shipped in the source tree's ``studies/`` folder, or None."""
+    path = Path(__file__).resolve().parents[2] / "studies" / f"{name}.toml"
+    return path if path.is_file() else None
+
+
+__all__ = [
+    "ControllerSpec",
+    "Distribution",
+    "Normal",
+    "Study",
+    "StudySettings",
+    "Uniform",
+    "load_study",
+    "shipped_study",
+]

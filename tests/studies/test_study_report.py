@@ -1,0 +1,91 @@
+"""study report: per-controller statistics, the per-plant ratio and where compensation
+fails, the ECDF and heatmap figures, and the worst runs re-simulated to the same figures."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from smcvel_pin import cli
+from smcvel_pin.exceptions import StudyError
+from smcvel_pin.studies import Study, StudySettings, read_rows, report_study, run_study
+from smcvel_pin.studies.report import _ratio
+
+
+@pytest.fixture(scope="module")
+def grid_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    out = tmp_path_factory.mktemp("grid")
+    study = Study(
+        name="grid",
+        controllers={"id": {}, "smc": {"law": "reduced"}},
+        grid={"payload": [0.0, 10.0], "inertia_scale": [0.5, 1.0, 1.5]},
+        random={"coulomb": {"dist": "uniform", "low": 0.0, "high": 1.0}},
+        samples=2,
+        settings=StudySettings(duration=0.01),
+    )
+    run_study(study, out, backend="serial")
+    return out
+
+
+def test_report_statistics_and_figures(grid_out: Path) -> None:
+    rep = report_study(grid_out)
+    df = read_rows(grid_out)
+    smc = df[df["controller"] == "smc"]["L2"]
+    s = rep.stats["smc"]
+    assert s["runs"] == 12 and s["fraction_diverged"] == 0.0
+    assert np.isclose(s["mean"], smc.mean()) and np.isclose(s["median"], smc.median())
+    assert np.isclose(s["p95"], np.percentile(smc, 95)) and s["worst"] == smc.max()
+    ratios = (
+        df[df["controller"] == "id"].set_index("plant")["L2"]
+        / df[df["controller"] == "smc"].set_index("plant")["L2"]
+    )
+    assert np.isclose(rep.ratio["min"], ratios.min())
+    assert np.isclose(rep.ratio["median"], ratios.median())
+    assert rep.ratio["plants"] == 12
+    for name in ("ecdf_L2.png", "heatmap_L2_smc.png", "heatmap_ratio.png", "summary.json"):
+        assert (grid_out / "report" / name).is_file(), name
+    for label in ("id", "smc"):
+        w = rep.worst[label]
+        assert w["reproduced"] and w["L2_resimulated"] == w["L2"]
+        assert (grid_out / "report" / f"worst_{label}" / "error.png").is_file()
+    summary = json.loads((grid_out / "report" / "summary.json").read_text())
+    assert summary["stats"]["id"]["runs"] == 12
+    text = rep.text()
+    assert "L2_T(id) / L2_T(smc) over 12 plants" in text and "reproduced" in text
+
+
+def test_cli_report_and_its_errors(grid_out: Path, capsys) -> None:  # type: ignore[no-untyped-def]
+    code = cli.main(
+        ["study", "report", str(grid_out), "--axes", "inertia_scale", "payload", "--no-worst"]
+    )
+    assert code == 0 and "median" in capsys.readouterr().out
+    assert cli.main(["study", "report", str(grid_out), "--axes", "payload", "coulomb"]) == 2
+    assert "must be two of the grid axes" in capsys.readouterr().err
+    assert cli.main(["study", "report", str(grid_out), "--controller", "pid"]) == 2
+    assert "not in the study" in capsys.readouterr().err
+    with pytest.raises(StudyError, match="holds no study results"):
+        report_study(grid_out / "report")
+
+
+def test_where_the_compensation_fails() -> None:
+    pairs = pd.DataFrame(
+        {
+            "payload": [0.0, 5.0, 10.0],
+            "status": ["ok", "ok", "diverged"],
+            "diverged_at": [np.nan, np.nan, 1.25],
+            "status_base": ["ok", "ok", "ok"],
+            "ratio": [3.0, 0.8, np.nan],
+        },
+        index=pd.Index([0, 1, 2], name="plant"),
+    )
+    r = _ratio(pairs, ["payload"])
+    assert (r["min"], r["median"], r["max"], r["plants"]) == (0.8, 1.9, 3.0, 2)
+    assert [(f["plant"], f["why"]) for f in r["failed"]] == [
+        (1, "ratio 0.8 < 1"),
+        (2, "the controller diverged at t = 1.25 s"),
+    ]
+    assert r["failed"][1]["parameters"] == "payload = 10"

@@ -1,0 +1,170 @@
+"""run_study: rows as runs finish, resume after an interruption, the same rows on every
+backend and any number of workers, logs on request, and errors before any run."""
+
+from __future__ import annotations
+
+import json
+import socket
+import time
+from pathlib import Path
+
+import numpy as np
+import pandas as pd
+import pytest
+from studyutil import stable, tiny_study
+
+from smcvel_pin.exceptions import SchedulerUnavailableError, StudyError
+from smcvel_pin.sim.log import SimulationLog
+from smcvel_pin.studies import read_rows, run_study
+from smcvel_pin.studies.runner import HEAD_COLUMNS, metric_columns
+
+
+def test_serial_rows_metadata_and_csv(tmp_path: Path) -> None:
+    out = tmp_path / "tiny"
+    result = run_study(tiny_study(), out, backend="serial", logs=[3])
+    assert (result.ran, result.skipped, result.finished, result.ok) == (16, 0, 16, 16)
+    df = read_rows(out)
+    assert list(df["run"]) == list(range(16))
+    for column in [
+        *HEAD_COLUMNS,
+        "payload",
+        "inertia_scale_2",
+        "resistance_scale_0",
+        "coulomb",
+        *metric_columns(3),
+        "status",
+        "diverged_at",
+        "wall_time",
+    ]:
+        assert column in df.columns, column
+    assert (df["status"] == "ok").all() and df["diverged_at"].isna().all()
+    assert (df["L2"] > 0).all() and (df["peak_current"] > 0).all() and (df["energy"] != 0).all()
+    meta = json.loads((out / "study.json").read_text())
+    assert set(meta["versions"]) >= {"smcvel_pin", "pinocchio", "numpy"}
+    assert meta["study"]["study"]["name"] == "tiny" and meta["plan"]["n_runs"] == 16
+    assert meta["sessions"][-1]["ran"] == 16 and not meta["sessions"][-1]["interrupted"]
+    csv = pd.read_csv(out / "runs.csv")  # plain pandas reads it right
+    assert list(csv.columns) == list(df.columns)
+    assert (
+        np.allclose(csv["L2"], df["L2"]) and csv["controller"].tolist() == df["controller"].tolist()
+    )
+    log = SimulationLog.load(out / "logs" / "run-000003.npz")
+    assert len(log) > 10 and not (out / "logs" / "run-000002.npz").exists()
+
+
+def test_interrupted_study_resumes(tmp_path: Path) -> None:
+    out = tmp_path / "resume"
+
+    def interrupt(done: int, todo: int) -> None:
+        if done == 5:
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
+    assert sorted(read_rows(out)["run"]) == [0, 1, 2, 3, 4]  # every finished row was kept
+    again = run_study(tiny_study(), out, backend="serial")
+    assert (again.skipped, again.ran, again.finished) == (5, 11, 16)
+    nothing = run_study(tiny_study(), out, backend="serial")
+    assert nothing.ran == 0 and nothing.finished == 16
+    whole = tmp_path / "whole"
+    run_study(tiny_study(), whole, backend="serial")
+    pd.testing.assert_frame_equal(stable(out), stable(whole))
+    sessions = json.loads((out / "study.json").read_text())["sessions"]
+    assert [s["interrupted"] for s in sessions] == [True, False, False]
+
+
+def test_limit_runs_part_of_a_study(tmp_path: Path) -> None:
+    first = run_study(tiny_study(), tmp_path, backend="serial", limit=3)
+    assert first.finished == 3 and "run the same command again" in first.text()
+    assert run_study(tiny_study(), tmp_path, backend="serial").ran == 13
+
+
+def test_same_rows_on_every_backend_and_worker_count(tmp_path: Path) -> None:
+    study = tiny_study()
+    reference = stable(_run(study, tmp_path / "serial", backend="serial"))
+    for name, kw in (("processes", {"workers": 1}), ("dask", {"workers": 2})):
+        out = tmp_path / name
+        _run(study, out, backend=name, **kw)
+        pd.testing.assert_frame_equal(stable(out), reference)
+    assert read_rows(tmp_path / "dask")["worker"].nunique() == 2
+
+
+def _run(study, out, **kw):  # type: ignore[no-untyped-def]
+    run_study(study, out, **kw)
+    return out
+
+
+def test_diverging_and_failing_runs_are_rows(tmp_path: Path) -> None:
+    from smcvel_pin.sim.sensing import Sensing, Sensor
+    from smcvel_pin.studies import Study, StudySettings
+
+    # a gain far too high behind a quantized encoder: the state runs away within 20 ms
+    study = Study(
+        controllers={"id": {"kv": 5e5, "ki": 0.0}, "smc": {"law": "reduced"}},
+        sensing={"encoder_counts": 2**16},
+        settings=StudySettings(duration=0.05),
+    )
+    run_study(study, tmp_path, backend="serial")
+    df = read_rows(tmp_path).set_index("controller")
+    assert list(df["status"]) == ["diverged", "ok"]
+    div = df.loc["id"]
+    assert 0 < div["diverged_at"] < 0.05 and div["diverged_joint"] >= 0
+    assert div["diverged_quantity"] == "velocity" and "diverged" in div["message"]
+    assert np.isfinite(div["L2"]) and div["steps"] < 5000  # the metrics up to there
+    # a NaN state goes through the encoder (the loop then reports the divergence)
+    sensor = Sensor(Sensing(encoder_resolution=1e-3), [0.0, 0.0], [0.0, 0.0], 1e-5)
+    q = sensor._quantize([float("nan"), 0.0012])
+    assert np.isnan(q[0]) and q[1] == 1e-3
+
+
+def test_a_folder_of_another_study_is_refused(tmp_path: Path) -> None:
+    run_study(tiny_study(), tmp_path, backend="serial", limit=1)
+    with pytest.raises(StudyError, match="holds the results of another study"):
+        run_study(tiny_study(seed=8), tmp_path, backend="serial")
+
+
+def test_out_that_cannot_be_written(tmp_path: Path) -> None:
+    blocker = tmp_path / "file"
+    blocker.write_text("x")
+    for out in (blocker, blocker / "sub"):
+        with pytest.raises(StudyError, match="--out"):
+            run_study(tiny_study(), out, backend="serial")
+
+
+def test_scheduler_that_does_not_answer_fails_fast(tmp_path: Path) -> None:
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]  # closed again: nothing listens there
+    t0 = time.perf_counter()
+    with pytest.raises(SchedulerUnavailableError, match=f"127.0.0.1:{port} did not answer"):
+        run_study(tiny_study(), tmp_path, scheduler=f"tcp://127.0.0.1:{port}", timeout=2.0)
+    assert time.perf_counter() - t0 < 10.0
+    assert not list((tmp_path / "rows").glob("*.parquet"))
+    for bad in ("", "tcp://127.0.0.1", "http://host:1"):
+        with pytest.raises(SchedulerUnavailableError, match="address"):
+            run_study(tiny_study(), tmp_path, scheduler=bad)
+
+
+def test_bad_call_arguments(tmp_path: Path) -> None:
+    with pytest.raises(StudyError, match="unknown backend 'mpi'"):
+        run_study(tiny_study(), tmp_path, backend="mpi")
+    with pytest.raises(StudyError, match="run index 16 is not allowed"):
+        run_study(tiny_study(), tmp_path, backend="serial", logs=[16])
+    with pytest.raises(StudyError, match="needs the dask backend"):
+        run_study(tiny_study(), tmp_path, backend="serial", scheduler="tcp://127.0.0.1:1")
+    with pytest.raises(StudyError, match="workers = 0"):
+        run_study(tiny_study(), tmp_path, backend="processes", workers=0)
+
+
+def test_one_session_at_a_time_per_folder(tmp_path: Path) -> None:
+    from smcvel_pin.studies.runner import prepare
+    from smcvel_pin.studies.store import ResultStore
+
+    study = tiny_study()
+    holder = ResultStore(tmp_path, study.to_json(), prepare(study).columns())
+    try:
+        with pytest.raises(StudyError, match="another session is writing"):
+            run_study(study, tmp_path, backend="serial")
+    finally:
+        holder.close()
+    assert run_study(study, tmp_path, backend="serial", limit=1).ran == 1

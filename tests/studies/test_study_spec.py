@@ -1,0 +1,181 @@
+"""A study's definition: TOML and Python forms, normalization, and every bad input refused
+with one typed line before any run."""
+
+from __future__ import annotations
+
+import re
+from pathlib import Path
+
+import pytest
+from studyutil import tiny_study, write_tiny
+
+from smcvel_pin.exceptions import InvalidInputError, StudyError
+from smcvel_pin.studies import Normal, Study, StudySettings, Uniform, load_study, prepare
+from smcvel_pin.studies.spec import shipped_study
+
+SHIPPED = Path(__file__).resolve().parents[2] / "studies"
+
+
+def test_toml_and_python_forms_are_the_same_study(tmp_path: Path) -> None:
+    from_file = load_study(write_tiny(tmp_path / "tiny.toml"))
+    assert from_file == tiny_study()
+    assert Study.from_dict(from_file.to_dict()) == from_file  # normalized tables round-trip
+    python = Study(
+        name="tiny",
+        seed=7,
+        samples=2,
+        controllers={"smc": {"law": "reduced"}, "id": {}},
+        grid={"payload": [0, 5], "coulomb": [0.0, 2.0]},
+        random={
+            "inertia_scale": Uniform(0.5, 1.5, per="link"),
+            "resistance_scale": Normal(1.0, 0.1, per="joint", min=0.5),
+        },
+        sensing={"encoder_counts": 2**24, "velocity": "difference", "position_noise": 1e-7},
+        settings=StudySettings(duration=0.01),
+    )
+    assert python.to_json() == from_file.to_json()
+    assert (python.n_points, python.n_plants, python.n_runs) == (4, 8, 16)
+    swapped = Study.from_dict(
+        {
+            **python.to_dict(),
+            "uncertainty": {"grid": {"coulomb": [0.0, 2.0], "payload": [0.0, 5.0]}},
+        }
+    )
+    assert swapped.to_json() != python.to_json()  # the axes' order is the runs' order
+
+
+def test_shipped_studies_parse_and_prepare() -> None:
+    sizes = {}
+    for path in sorted(SHIPPED.glob("*.toml")):
+        study = load_study(path)
+        prepare(study)  # robot, reference, controllers and the first plant all build
+        sizes[study.name] = (study.n_runs, study.grid_shape)
+    assert sizes == {
+        "montecarlo_1000": (1000, ()),
+        "paper_robustness": (60, (6, 5)),
+        "ur5": (24, (4, 3)),
+    }
+    assert shipped_study("paper_robustness") == SHIPPED / "paper_robustness.toml"
+    assert load_study("paper_robustness").name == "paper_robustness"
+
+
+def _error(tmp_path: Path, text: str) -> str:
+    path = tmp_path / "bad.toml"
+    path.write_text(text)
+    with pytest.raises(StudyError) as info:
+        prepare(load_study(path))
+    message = str(info.value)
+    assert "\n" not in message
+    assert isinstance(info.value, InvalidInputError)
+    return message
+
+
+BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
+
+
+@pytest.mark.parametrize(
+    ("text", "expected"),
+    [
+        ("[study\nrobot = 1", r"not valid TOML: .*line 1"),
+        ("[controllers.smc]\n\nx = = 1", r"line 3"),
+        (BASE + "[studdy]\n", r"unknown key\(s\) 'studdy' in the study file; known: study,"),
+        (
+            BASE + "[plant]\npayloadd = 1\n",
+            r"unknown key 'payloadd' in \[plant\]; known: .*payload",
+        ),
+        (
+            BASE + "[uncertainty.grid]\ninertia = [1]\n",
+            r"unknown parameter 'inertia' .*inertia_scale",
+        ),
+        (BASE + "[uncertainty.grid]\npayload = []\n", r"payload is empty"),
+        (BASE + "[uncertainty.grid]\npayload = {start = 2, stop = 1, num = 3}\n", r"inverted"),
+        (BASE + "[uncertainty.grid]\npayload = {start = 0, stop = 1, num = 0}\n", r"empty axis"),
+        (BASE + "[uncertainty.grid]\npayload = [-1, 2]\n", r"payload must be >= 0"),
+        (
+            BASE + '[uncertainty.random]\npayload = {dist = "uniform", low = 3, high = 1}\n',
+            r"inverted: low = 3 > high = 1",
+        ),
+        (
+            BASE + '[uncertainty.random]\npayload = {dist = "normal", mean = 1, std = -1}\n',
+            r"std = -1 is not allowed",
+        ),
+        (
+            BASE + '[uncertainty.random]\npayload = {dist = "normal", mean = 1, std = 1}\n',
+            r"can draw -inf, but payload must be >= 0; truncate it with min >= 0",
+        ),
+        (
+            BASE + '[uncertainty.random]\npayload = {dist = "beta", a = 1}\n',
+            r"unknown distribution 'beta'; known: normal, uniform",
+        ),
+        (
+            BASE + '[uncertainty.random]\npayload = {dist = "uniform", low = 0, high = 1, '
+            'per = "joint"}\n',
+            r"payload is one value for the arm",
+        ),
+        (
+            BASE + '[uncertainty.random]\npayload = {dist = "uniform", lo = 0, high = 1}\n',
+            r"unknown key\(s\) lo for a uniform distribution",
+        ),
+        (
+            BASE + "[plant]\npayload = 1\n[uncertainty.grid]\npayload = [1, 2]\n",
+            r"payload is fixed in \[plant\] and varied",
+        ),
+        (BASE + "[plant]\ninertia_scale = [1, 1]\n", r"inertia_scale has 2 values; dd3dof has 3"),
+        (BASE + "[sensing]\ndelay = 0.5\n", r"delay is a whole number"),
+        (
+            BASE + '[sensing]\nvelocity = "tacho"\n',
+            r"velocity = 'tacho'; known: measured, difference",
+        ),
+        (
+            BASE + "[plant]\njoint_friction = false\n[uncertainty.grid]\nviscous = [0, 1]\n",
+            r"joint_friction = false ignores",
+        ),
+        ("[controllers.pid]\n", r"unknown controller type 'pid' .*known: .*id, .*smc"),
+        ("[controllers.smc]\nalfa = 1\n", r"unknown option\(s\) alfa .*known: kv, ki, c, alpha"),
+        ("[controllers.smc]\nlaw = 'printed'\n", r"unknown law 'printed'"),
+        ("[study]\nrobot = 'r2d2'\n[controllers.smc]\n", r"unknown robot 'r2d2'"),
+        (
+            "[study]\nrobot = 'ur5'\n[reference]\nkind = 'paper'\n[controllers.smc]\n",
+            r"the paper arm's \(3 joints\); ur5 has 6",
+        ),
+        ("[study]\nsamples = 0\n[controllers.smc]\n", r"samples = 0 is not allowed"),
+        ("[controllers.smc]\n[settings]\nduration = 0.01\nstep = 3e-3\n", r"whole multiple"),
+        ("[controllers.smc]\n[settings]\nbackend = 'native'\n", r"backend = 'native'"),
+        ("[controllers.smc]\n[motor]\nresistance = -1\n", r"\[motor\]: resistance = -1"),
+        ("[controllers.smc]\n[drive]\nkind = 'hydraulic'\n", r"unknown drive 'hydraulic'"),
+        ("[study]\nrobot = 'dd3dof'\n", r"no \[controllers\]"),
+    ],
+)
+def test_bad_input_is_one_typed_line(tmp_path: Path, text: str, expected: str) -> None:
+    message = _error(tmp_path, text)
+    assert re.search(expected, message), message
+
+
+def test_missing_file() -> None:
+    with pytest.raises(StudyError, match="does not exist"):
+        load_study("/no/such/study.toml")
+
+
+def test_normal_truncation_and_log_axis() -> None:
+    study = Study(
+        controllers=["smc"],
+        grid={"encoder_counts": {"start": 2**12, "stop": 2**24, "num": 4, "scale": "log"}},
+        random={
+            "resistance_scale": {
+                "dist": "normal",
+                "mean": 1.0,
+                "std": 0.5,
+                "min": 0.9,
+                "max": 1.1,
+                "per": "joint",
+            }
+        },
+        samples=50,
+    )
+    assert study.grid["encoder_counts"] == (4096.0, 65536.0, 1048576.0, 16777216.0)
+    from smcvel_pin.studies import RunPlan
+
+    plan = RunPlan(study, 3)
+    draws = [plan.point(i).values["resistance_scale"] for i in range(0, 200, 7)]
+    flat = [x for d in draws for x in d]
+    assert min(flat) >= 0.9 and max(flat) <= 1.1 and len(set(flat)) == len(flat)
