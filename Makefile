@@ -24,7 +24,7 @@ test: $(STAMP)
 	$(PY) -m pytest -n 2 $(PYTEST_ARGS)
 
 bench: $(STAMP)
-	$(VENV)/bin/smcvel-pin bench --json results/bench.json
+	$(PY) benchmarks/run.py --json results/bench.json
 
 profile: $(STAMP)
 	$(PY) benchmarks/profile_trip.py --html results/profile.html

@@ -6,10 +6,10 @@
 Runs ``simulate()`` for the paper's arm (perturbed plant, paper gains) with the statistical
 profiler pyinstrument (installed with the ``dev`` extra, ``make`` installs it) and prints
 its call tree; ``--html FILE`` also writes the interactive page (made offline: its web
-font link is removed). Use it before optimising
-a controller of your own: swap the controller in :func:`run` (or pass ``--controller id``).
-A sampling profiler adds little overhead, but the figures are shares, not timings: the
-per-call times are in ``benchmarks/step_time.py``.
+font link is removed). Use it before optimising a controller of your own: swap the
+controller in :func:`run` (or pass ``--controller id``). A sampling profiler adds little
+overhead, but the figures are shares, not timings: the per-call times come from
+``benchmarks/run.py``.
 """
 
 from __future__ import annotations
@@ -19,26 +19,23 @@ import re
 import sys
 from pathlib import Path
 
-try:
-    import smcvel_pin  # noqa: F401
-except ImportError:  # run from a source tree without the package installed
+if __name__ == "__main__" and not __package__:  # run as a script: import the harness
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from smcvel_pin import PaperExperiment, PaperReference, SimulationResult, simulate
-from smcvel_pin._io import atomic_open
-from smcvel_pin.exceptions import SmcvelError
+from benchmarks.report import write_text_atomic
+from smcvel_pin import PaperExperiment, PaperReference, SimulationResult, SmcvelError, simulate
 
 
 def run(controller: str, duration: float) -> SimulationResult:
-    exp = PaperExperiment(duration=duration)
+    """One paper trip of ``duration`` [s] with controller "id" or "smc"."""
+    exp = PaperExperiment().replace(**{"settings.duration": duration})
     nominal = exp.nominal()
-    return simulate(
-        exp.plant(nominal), exp.controller(controller, nominal), PaperReference(), exp.settings()
-    )
+    ctrl = exp.controller(controller, nominal)
+    return simulate(exp.plant(nominal), ctrl, PaperReference(), exp.settings)
 
 
 def main(argv: list[str] | None = None) -> int:
-    p = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    p = argparse.ArgumentParser(prog="profile_trip.py", description=__doc__.split("\n\n")[0])
     p.add_argument("--controller", choices=("id", "smc"), default="smc", help="(smc)")
     p.add_argument("--duration", type=float, default=0.5, help="simulated time [s] (0.5)")
     p.add_argument("--interval", type=float, default=1e-4, help="sampling interval [s] (1e-4)")
@@ -47,12 +44,12 @@ def main(argv: list[str] | None = None) -> int:
     try:
         from pyinstrument import Profiler
     except ImportError:
-        print("profile_trip: pyinstrument is not installed (pip install pyinstrument)")
+        print("profile_trip.py: pyinstrument is not installed (pip install pyinstrument)")
         return 2
     try:
         run(args.controller, min(args.duration, 0.01))  # warm-up: imports, first calls
-    except SmcvelError as exc:  # bad --duration, say
-        print(f"profile_trip: {exc}", file=sys.stderr)
+    except SmcvelError as exc:  # a bad --duration, say
+        print(f"profile_trip.py: {exc}", file=sys.stderr)
         return 2
     profiler = Profiler(interval=args.interval)
     with profiler:
@@ -68,8 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         page = re.sub(
             r"https?://fonts\.googleapis\.com/[^\"']*", "data:text/css,", profiler.output_html()
         )
-        with atomic_open(args.html, "w") as f:
-            f.write(page)
+        write_text_atomic(args.html, page)
         print(f"wrote {args.html}")
     return 0
 

@@ -188,7 +188,7 @@ class BoundaryLayerSlidingModeController(ModelBasedController):
             x = 1.0 if x > 1.0 else (-1.0 if x < -1.0 else x)  # sat(s/Φ)
             acc.append(ref[ja] + lam * e + kd * s + k * x)
             parts.append((xi, s, x))
-        tau = self._rnea(qa, va, acc)
+        tau = self.torque_for(qa, va, acc)
         if self.record:
             xi_, s_, x_ = (list(p) for p in zip(*parts, strict=True))
             self._signals = {"xi": xi_, "s": s_, "sat": x_, "a": acc, "tau": tau}

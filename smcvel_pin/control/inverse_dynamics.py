@@ -85,8 +85,13 @@ class ModelBasedController(FloatController):
         self.__dict__.update(state)
         self._data = self.robot.model.createData()
 
-    def _rnea(self, qa: np.ndarray, va: np.ndarray, acc: list[float]) -> list[float]:
-        """M(q) a + C(q, q̇) q̇ + g(q) on the nominal model [N·m], one RNEA call."""
+    def torque_for(self, qa: np.ndarray, va: np.ndarray, acc: list[float]) -> list[float]:
+        """τ = M(q) a + C(q, q̇) q̇ + g(q) on the nominal model [N·m], one RNEA call.
+
+        The one place a model-based law turns its acceleration command a [rad/s²] into a
+        torque: override it to evaluate the model another way (the benchmarks' textbook
+        baseline forms M, C and g instead) while keeping the law itself.
+        """
         self._acc[:] = acc
         tau: list[float] = pin.rnea(self.robot.model, self._data, qa, va, self._acc).tolist()
         return tau
@@ -134,7 +139,7 @@ class InverseDynamicsVelocityController(ModelBasedController):
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             acc.append(ref[ja] + kv * (ref[jv] - v[j]) + ki * xi)  # v of eq. 5
             xis.append(xi)
-        tau = self._rnea(qa, va, acc)  # eq. 4
+        tau = self.torque_for(qa, va, acc)  # eq. 4
         if self.record:
             self._signals = {"xi": xis, "v": acc, "tau": tau}
         return tau

@@ -187,7 +187,7 @@ class SlidingModeCompensatedController(ModelBasedController):
             du = (alpha + beta * abs(e if on_error else v[j]) + gamma * abs(xi)) * phi(s, delta)
             acc.append(ref[ja] + kv * e + kx * xi - kz * z + du)  # v + u_sl, eqs. 5, 46, 47
             parts.append((e, xi, z, s, du))
-        tau = self._rnea(qa, va, acc)  # eq. 30
+        tau = self.torque_for(qa, va, acc)  # eq. 30
         if self.record:
             self._record(ref, parts, acc, tau)
         return tau

@@ -143,7 +143,7 @@ class SuperTwistingController(ModelBasedController):
             vj = ref[ja] + kv * e + ki * xi  # eq. 5
             acc.append(vj + u)
             parts.append((xi, s, vj, w, u))
-        tau = self._rnea(qa, va, acc)  # eq. 30
+        tau = self.torque_for(qa, va, acc)  # eq. 30
         if self.record:
             xi_, s_, v_, w_, u_ = (list(p) for p in zip(*parts, strict=True))
             self._signals = {"xi": xi_, "s": s_, "v": v_, "w": w_, "u_st": u_, "a": acc, "tau": tau}
