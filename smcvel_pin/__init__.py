@@ -14,7 +14,9 @@ drive robot manipulator". Quick start::
 Layout: :mod:`smcvel_pin.model` (robots, motors, drives), :mod:`smcvel_pin.control`
 (controllers), :mod:`smcvel_pin.sim` (references, plant, loop, log, metrics),
 :mod:`smcvel_pin.experiments` (the paper's, sweeps), :mod:`smcvel_pin.viz` (figures,
-meshcat, HTML replays).
+meshcat, HTML replays), :mod:`smcvel_pin.studies` (robustness studies: grids and Monte
+Carlo over the uncertainty, on Dask), :mod:`smcvel_pin.design` (bounds of eq. 33, gains and
+the boundary layer from them, verified by studies).
 """
 
 from .control import (
@@ -22,14 +24,22 @@ from .control import (
     PAPER_SLIDING_MODE_GAINS,
     PAPER_VELOCITY_GAINS,
     SWITCHING_FUNCTIONS,
+    BoundaryLayerGains,
+    BoundaryLayerSlidingModeController,
     ConstantCommand,
     Controller,
     FloatController,
     GainCondition,
     InverseDynamicsVelocityController,
     ModelBasedController,
+    PIGravityController,
+    PIGravityGains,
     SlidingModeCompensatedController,
     SlidingModeGains,
+    SuperTwistingController,
+    SuperTwistingGains,
+    TimeDelayEstimationController,
+    TimeDelayGains,
     VelocityGains,
     check_gain_conditions,
     phi,
@@ -39,11 +49,13 @@ from .exceptions import (
     InvalidInputError,
     LogFormatError,
     ModelNotFoundError,
+    SchedulerUnavailableError,
     SimulationDivergedError,
     SmcvelError,
+    StudyError,
     UnknownNameError,
 )
-from .experiments import PaperExperiment, run_paper_experiment, sweep
+from .experiments import PaperExperiment, run_comparison, run_paper_experiment, sweep
 from .model import (
     DRIVE_KINDS,
     EXAMPLE_ROBOTS,
@@ -66,16 +78,19 @@ from .sim import (
     SampledReference,
     Sensing,
     SimulationLog,
-    SinusoidReference,
     SimulationResult,
     SimulationSettings,
+    SinusoidReference,
     l2_norm,
     simulate,
 )
+from .studies import Study, StudySettings, report_study, run_study
 
 __version__ = "0.2.0"
 
 __all__ = [
+    "BoundaryLayerGains",
+    "BoundaryLayerSlidingModeController",
     "CallableReference",
     "ConstantCommand",
     "Controller",
@@ -96,6 +111,8 @@ __all__ = [
     "MotorParameters",
     "PAPER_SLIDING_MODE_GAINS",
     "PAPER_VELOCITY_GAINS",
+    "PIGravityController",
+    "PIGravityGains",
     "PaperExperiment",
     "PaperReference",
     "Perturbation",
@@ -105,6 +122,7 @@ __all__ = [
     "RobotModel",
     "SWITCHING_FUNCTIONS",
     "SampledReference",
+    "SchedulerUnavailableError",
     "Sensing",
     "SimulationDivergedError",
     "SimulationLog",
@@ -114,6 +132,13 @@ __all__ = [
     "SlidingModeCompensatedController",
     "SlidingModeGains",
     "SmcvelError",
+    "Study",
+    "StudyError",
+    "StudySettings",
+    "SuperTwistingController",
+    "SuperTwistingGains",
+    "TimeDelayEstimationController",
+    "TimeDelayGains",
     "UnknownNameError",
     "VelocityGains",
     "check_gain_conditions",
@@ -121,8 +146,11 @@ __all__ = [
     "l2_norm",
     "load_robot",
     "phi",
+    "report_study",
     "robot_names",
+    "run_comparison",
     "run_paper_experiment",
+    "run_study",
     "simulate",
     "sweep",
 ]
