@@ -1,5 +1,7 @@
 # Two commands set everything up: `make paper` (the paper experiment) and `make test`.
-# Each creates .venv with the package installed (editable) when it is missing.
+# Each creates .venv with the package installed (editable) when it is missing; the install
+# compiles the native closed loop (cpp/, a few minutes on two cores) when a C++ compiler is
+# there, and says in one line whether it is on. A change to the C++ sources reinstalls.
 PYTHON ?= python3
 VENV ?= .venv
 PY := $(VENV)/bin/python
@@ -11,10 +13,13 @@ PYTEST_ARGS ?=
 
 venv: $(STAMP)
 
-$(STAMP): pyproject.toml
+NATIVE_SOURCES := CMakeLists.txt cmake/cmeel_prefixes.py $(wildcard cpp/*.cpp cpp/*.hpp)
+
+$(STAMP): pyproject.toml $(NATIVE_SOURCES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
 	$(PY) -m pip install --quiet -e ".[test,dev]"
+	$(PY) -c "from smcvel_pin.sim import native; print(native.describe())"
 	touch $(STAMP)
 
 paper: $(STAMP)

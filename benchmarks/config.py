@@ -123,7 +123,7 @@ QUICK: dict[str, Any] = {
     "warmup": 20,
     "trip_duration": 0.002,
     "trip_repeats": 2,
-    "exclude": ("paper_trip",),
+    "exclude": ("paper_trip", "paper_trip_native"),
     "quick": True,
 }
 

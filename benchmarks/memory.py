@@ -1,7 +1,7 @@
 #!/usr/bin/env python3
 """Peak resident memory of one paper trip, measured in a fresh process.
 
-    python benchmarks/memory.py [STEP [DURATION]]      # prints one JSON line
+    python benchmarks/memory.py [STEP [DURATION [BACKEND]]]      # prints one JSON line
 
 A fresh process, because a peak is never lowered: in the benchmark's own process an
 earlier scenario may have set it. VmHWM of ``/proc/self/status``, because ``ru_maxrss``
@@ -35,9 +35,12 @@ def peak_rss_bytes() -> float:
     return resource.getrusage(resource.RUSAGE_SELF).ru_maxrss * scale
 
 
-def memory_probe(step: float = 1e-5, duration: float = 4.0) -> dict[str, Any]:
+def memory_probe(
+    step: float = 1e-5, duration: float = 4.0, backend: str = "python"
+) -> dict[str, Any]:
     """The peak RSS [MB] of this process after set-up and a 100-step warm-up trip, and after
-    one paper trip (SMC, step [s], duration [s]); also the size of its log [MB], rows."""
+    one paper trip (SMC, step [s], duration [s], on ``backend``); also the size of its log
+    [MB], rows."""
     from smcvel_pin import PaperExperiment, PaperReference, simulate
     from smcvel_pin.sim import LOG_FIELDS
 
@@ -45,10 +48,10 @@ def memory_probe(step: float = 1e-5, duration: float = 4.0) -> dict[str, Any]:
     nominal = exp.nominal()
     plant, ctrl = exp.plant(nominal), exp.controller("smc", nominal)
     warm = exp.replace(**{"settings.duration": 100 * step}).settings
-    simulate(plant, ctrl, PaperReference(), warm)
+    simulate(plant, ctrl, PaperReference(), warm, backend=backend)
     gc.collect()
     before = peak_rss_bytes()
-    res = simulate(plant, ctrl, PaperReference(), exp.settings)
+    res = simulate(plant, ctrl, PaperReference(), exp.settings, backend=backend)
     after = peak_rss_bytes()
     log = res.log
     arrays = [log.t, *(getattr(log, f) for f in LOG_FIELDS), *log.signals.values()]
@@ -63,11 +66,13 @@ def memory_probe(step: float = 1e-5, duration: float = 4.0) -> dict[str, Any]:
     }
 
 
-def memory_in_subprocess(step: float, duration: float, timeout: float = 600.0) -> dict[str, Any]:
+def memory_in_subprocess(
+    step: float, duration: float, timeout: float = 600.0, backend: str = "python"
+) -> dict[str, Any]:
     """:func:`memory_probe` in a fresh interpreter; an ``error`` entry if that fails."""
     try:
         proc = subprocess.run(
-            [sys.executable, str(Path(__file__).resolve()), repr(step), repr(duration)],
+            [sys.executable, str(Path(__file__).resolve()), repr(step), repr(duration), backend],
             capture_output=True,
             text=True,
             timeout=timeout,
@@ -91,7 +96,8 @@ def main(argv: list[str] | None = None) -> int:
     except ValueError as exc:
         print(f"memory.py: {exc}", file=sys.stderr)
         return 2
-    print(json.dumps(memory_probe(*values)))
+    backend = args[2] if len(args) > 2 else "python"
+    print(json.dumps(memory_probe(values[0], values[1], backend)))
     return 0
 
 

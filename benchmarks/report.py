@@ -42,6 +42,9 @@ SMC_TARGET = 4.0  # SMC controller step / rnea
 LOOP_TARGET = 4.0  # closed-loop step / (rnea + aba)
 #: Closed-loop step / (rnea + aba), new over old: at most 5 % slower than before.
 REGRESSION_TARGET = 1.05
+NATIVE_FLOOR_TARGET = 1.5  # closed-loop step (native) / C++ floor loop
+NATIVE_SPEEDUP_TARGET = 0.3  # closed-loop step (native) / closed-loop step (Python)
+NATIVE_TRIP_SHARE = 0.2  # paper trip on the native loop: wall <= 0.2 x its duration (0.8 s)
 #: pyperf metadata left out: ``mem_max_rss`` would be the harness' RSS, not a benchmark's.
 _DROPPED_METADATA = ("mem_max_rss", "name", "unit")
 
@@ -216,8 +219,29 @@ def evaluate_targets(data: dict[str, Any]) -> list[dict[str, Any]]:
         value = loop["median_us"] if loop else None
         text = f"closed-loop step ({trip:g} s trips) < h"
         out.append(_target(robot, "real_time", text, value, h_us, "us", smoke=smoke, strict=True))
+        # the native loop: both sides are interleaved ratios to the same rounds' floors, so
+        # their quotient is the ratio of the two, measured at the same times
+        nat, cxx = find(data, robot, "closed_loop_native"), find(data, robot, "cxx_floor")
+        if nat is not None:
+            for name, text, other, limit in (
+                ("native_over_cxx_floor", "closed-loop step (native) / C++ floor loop", cxx,
+                 NATIVE_FLOOR_TARGET),
+                ("native_over_python", "closed-loop step (native) / (Python)", loop,
+                 NATIVE_SPEEDUP_TARGET),
+            ):  # fmt: skip
+                a = nat["ratio"]["rnea+aba"]
+                b = other["ratio"]["rnea+aba"] if other is not None else None
+                value = a / b if a is not None and b else None
+                out.append(_target(robot, name, text, value, limit, "x", smoke=smoke))
     for row in data.get("results", []):
         o = row.get("once")
+        if row["scenario"] == "paper_trip_native" and o:
+            dur = o["duration_s"]
+            text = f"{dur:g} s paper trip on the native loop, median wall of {o['repeats']} runs"
+            limit = NATIVE_TRIP_SHARE * dur
+            out.append(_target(row["robot"], "paper_trip_native_wall", text, o["wall_s"], limit,
+                               "s", smoke=smoke))  # fmt: skip
+            continue
         if row["scenario"] != "paper_trip" or not o:
             continue
         robot, dur = row["robot"], o["duration_s"]

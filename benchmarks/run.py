@@ -169,7 +169,8 @@ def config_from_args(args: argparse.Namespace) -> BenchConfig:
         "seed": args.seed,
     }
     base.update({k: v for k, v in opts.items() if v is not None})
-    if args.scenarios and "paper_trip" in base["scenarios"] and args.exclude is None:
+    paper = {"paper_trip", "paper_trip_native"}
+    if args.scenarios and paper & set(base["scenarios"]) and args.exclude is None:
         base["exclude"] = ()  # asked for by name: --quick does not drop it
     return BenchConfig(**base)
 

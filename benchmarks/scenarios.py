@@ -12,12 +12,12 @@ A scenario is one small function ``build(robot, config)`` registered with
   in a fresh process).
 
 A scenario that cannot run here raises :class:`Unavailable` from ``build``; the run goes
-on without it and the report says why. A later native backend is one function each::
+on without it and the report says why (the native ones when the extension is not built).
 
-    @scenario("closed_loop_native", "closed-loop step (native)", kind="trip",
-              floor="rnea+aba", default=False)
-    def closed_loop_native(rs: RobotSetup, cfg: BenchConfig) -> Trip:
-        return closed_loop_trip(rs, cfg, backend="native")
+The native loop (:mod:`smcvel_pin.sim.native`) has three scenarios: ``cxx_floor``, the C++
+floor (rnea on the nominal model + aba on the true plant + Euler in the extension, nothing
+else, a trip of the same steps), ``closed_loop_native`` (simulate(backend="native")) and
+``paper_trip_native``; ``closed_loop`` and ``paper_trip`` are the Python loop's.
 """
 
 from __future__ import annotations
@@ -486,7 +486,42 @@ def closed_loop_trip(
 
 @scenario("closed_loop", "closed-loop step (simulate)", kind="trip", floor="rnea+aba")
 def closed_loop(rs: RobotSetup, cfg: BenchConfig) -> Trip:
-    return closed_loop_trip(rs, cfg)
+    return closed_loop_trip(rs, cfg, backend="python")
+
+
+def _native() -> Any:
+    from smcvel_pin.sim import native
+
+    if not native.available():
+        raise Unavailable(f"the native loop is off: {native.unavailable_reason()}")
+    return native
+
+
+@scenario("cxx_floor", "C++ floor loop (rnea+aba+Euler)", kind="trip", floor="rnea+aba")
+def cxx_floor(rs: RobotSetup, cfg: BenchConfig) -> Trip:
+    """The native loop's floor, in the extension: per step τ = rnea(nominal, q, q̇, a),
+    q̈ = aba(true, q, q̇, τ), semi-implicit Euler, nothing else; a trip of the same steps."""
+    native = _native()
+    nominal, true = native.native_model(rs.nominal.model), native.native_model(rs.true.model)
+    K = SimulationSettings(duration=cfg.trip_duration, step=cfg.step).n_steps
+    a, v0 = rs.ad.copy(), np.zeros(rs.nv)
+    floor_loop = native._native.floor_loop
+
+    def run() -> TripSample:
+        t0 = time.perf_counter_ns()
+        floor_loop(nominal, true, cfg.step, K, rs.q0, v0, a)
+        return TripSample(K, time.perf_counter_ns() - t0, [])
+
+    def warm() -> None:
+        floor_loop(nominal, true, cfg.step, min(K, 1000), rs.q0, v0, a)
+
+    return Trip(run, warm, {"trip_duration_s": cfg.trip_duration, "trip_steps": K})
+
+
+@scenario("closed_loop_native", "closed-loop step (native)", kind="trip", floor="rnea+aba")
+def closed_loop_native(rs: RobotSetup, cfg: BenchConfig) -> Trip:
+    _native()
+    return closed_loop_trip(rs, cfg, backend="native")
 
 
 # ====================================================================== the paper trip
@@ -524,6 +559,24 @@ def paper_trip(rs: RobotSetup, cfg: BenchConfig) -> Once:
     """The paper trip (SMC, perturbed plant, ``cfg.paper_trip_duration`` [s], default 4 s),
     ``cfg.paper_trip_repeats`` times, each between two floor measurements, its garbage
     collections counted; then once more in a fresh process for its peak memory."""
+    return paper_trip_once(rs, cfg, "python")
+
+
+@scenario(
+    "paper_trip_native",
+    "paper trip (native, whole)",
+    kind="once",
+    floor="rnea+aba",
+    robots=("dd3dof",),
+)
+def paper_trip_native(rs: RobotSetup, cfg: BenchConfig) -> Once:
+    """The paper trip as :func:`paper_trip`, on the native loop."""
+    _native()
+    return paper_trip_once(rs, cfg, "native")
+
+
+def paper_trip_once(rs: RobotSetup, cfg: BenchConfig, backend: str) -> Once:
+    """The paper trip of :func:`paper_trip` on ``backend`` ("python" or "native")."""
     ctrl = SlidingModeCompensatedController(rs.nominal)
     plant = Plant(rs.true)
     settings = SimulationSettings(duration=cfg.paper_trip_duration, step=cfg.step)
@@ -532,8 +585,8 @@ def paper_trip(rs: RobotSetup, cfg: BenchConfig) -> Once:
         runs: list[dict[str, Any]] = []
         for i in range(cfg.paper_trip_repeats):
             log(
-                f"paper trip {i + 1}/{cfg.paper_trip_repeats}: {settings.duration:g} s "
-                f"at h = {settings.step:g} s..."
+                f"paper trip ({backend}) {i + 1}/{cfg.paper_trip_repeats}: "
+                f"{settings.duration:g} s at h = {settings.step:g} s..."
             )
             r0, a0 = floors()
             gc.collect()
@@ -541,7 +594,7 @@ def paper_trip(rs: RobotSetup, cfg: BenchConfig) -> Once:
             with GcWatch() as watch:
                 t0 = time.perf_counter()
                 try:
-                    res = simulate(plant, ctrl, rs.reference, settings, q0=rs.q0)
+                    res = simulate(plant, ctrl, rs.reference, settings, q0=rs.q0, backend=backend)
                     steps, l2 = res.metrics.steps, res.metrics.L2
                 except SimulationDivergedError as exc:
                     completed = False
@@ -564,7 +617,8 @@ def paper_trip(rs: RobotSetup, cfg: BenchConfig) -> Once:
             "duration_s": settings.duration,
             "step_s": settings.step,
             "runs": runs,
-            "memory": memory_in_subprocess(settings.step, settings.duration),
+            "memory": memory_in_subprocess(settings.step, settings.duration, backend=backend),
+            "backend": backend,
         }
 
     return Once(run)
@@ -582,6 +636,7 @@ __all__ = [
     "TripSample",
     "Unavailable",
     "closed_loop_trip",
+    "paper_trip_once",
     "controller_compute",
     "controller_step",
     "default_scenarios",

@@ -82,7 +82,10 @@ def test_quick_run_writes_pyperf_json(quick: tuple[Path, str]) -> None:
     path, _ = quick
     suite = pyperf.BenchmarkSuite.load(str(path))  # pyperf's own format
     names = set(suite.get_benchmark_names())
-    assert names == {f"dd3dof/{s}" for s in default_scenarios() if s != "paper_trip"}
+    paper = ("paper_trip", "paper_trip_native")
+    native = ("cxx_floor", "closed_loop_native")  # skipped when the extension is off
+    expected = {f"dd3dof/{s}" for s in default_scenarios() if s not in paper}
+    assert names - {f"dd3dof/{s}" for s in native} == expected - {f"dd3dof/{s}" for s in native}
     smc = suite.get_benchmark("dd3dof/smc_step")
     assert smc.get_unit() == "second" and smc.get_nrun() == BenchConfig.quick_config().rounds
     assert finite_positive(smc.get_metadata()["ratio_rnea"])

@@ -1,0 +1,484 @@
+"""The native closed loop: :func:`~smcvel_pin.sim.loop.simulate` in C++ on Pinocchio.
+
+``simulate(..., backend="auto" | "native" | "python")`` picks the loop. The native one
+(the compiled extension ``smcvel_pin._native``, sources in ``cpp/``) runs the hot loop of
+each chunk of steps in C++: sensors, controller (its law and one RNEA on the nominal
+model), drive, motor (the exact current update), ABA on the true plant and the
+integrator (semi-implicit Euler or RK4), with the controller period, the log rows at the
+log rate and the per-step records. The rest stays in Python and is *the same code* as the
+Python path: the validation before the run, the reference tabulated at every step of a
+chunk (eq. 58 needs every step), the sensors' noise samples, the checks on the records
+(``_first_bad``: non-finite values, the speed limit), the metrics and the log. So a native
+run ends with the same typed error, time, joint and partial log as a Python run, its log
+has the same columns and memory, and Ctrl-C stops it between two chunks.
+
+What runs natively (:func:`supports` says why not otherwise): the plant
+(:class:`~smcvel_pin.sim.plant.Plant`: every drive, voltage limit, joint friction and
+integrator), every :class:`~smcvel_pin.sim.sensing.Sensing`, any reference (Python
+tabulates it), and the built-in controllers by exact type: inverse dynamics (also the
+oracle, on the true model), SMC (both laws, every φ, β on the error or the velocity),
+PI + gravity, boundary-layer SMC, super-twisting, time-delay estimation and the constant
+command. A subclass or a user's own controller runs on the Python path, which stays the
+readable reference. Each C++ law mirrors its Python ``step()`` operation for operation, with
+the constants the Python controller precomputed in ``reset()``; with no FMA contraction and
+Pinocchio's rnea/aba bit-identical to Python's, a native run gives the Python path's numbers
+bit for bit (``tests/native``).
+
+The extension is built by ``pip install`` (scikit-build-core, nanobind, header-only
+Pinocchio). Without a C++ compiler the install still succeeds: :func:`available` is then
+False, :func:`unavailable_reason` says why, and ``backend="auto"`` runs the Python loop.
+``SMCVEL_NATIVE=0`` in the environment turns the native loop off at run time.
+"""
+
+from __future__ import annotations
+
+import importlib
+import importlib.util
+import os
+from typing import Any
+
+import numpy as np
+
+from ..control import (
+    BoundaryLayerSlidingModeController,
+    ConstantCommand,
+    Controller,
+    InverseDynamicsVelocityController,
+    PIGravityController,
+    SlidingModeCompensatedController,
+    SuperTwistingController,
+    TimeDelayEstimationController,
+)
+from ..exceptions import NativeUnavailableError
+from .loop import _LogPart, _Run
+from .plant import Plant
+from .references import Reference
+from .sensing import Sensing, noise_samples
+from .settings import SimulationSettings
+
+#: What ``simulate(..., backend=...)`` accepts.
+BACKENDS = ("auto", "native", "python")
+
+#: Joint type codes shared with cpp/smcvel_native.hpp (enum JointType), by Pinocchio shortname.
+JOINT_TYPE_CODES = {
+    "JointModelRX": 0,
+    "JointModelRY": 1,
+    "JointModelRZ": 2,
+    "JointModelRevoluteUnaligned": 3,
+    "JointModelPX": 4,
+    "JointModelPY": 5,
+    "JointModelPZ": 6,
+    "JointModelPrismaticUnaligned": 7,
+}
+_UNIT_AXIS = {0: (1.0, 0.0, 0.0), 1: (0.0, 1.0, 0.0), 2: (0.0, 0.0, 1.0)}
+_UNALIGNED = (3, 7)
+
+#: Switching-function codes shared with cpp/switching.hpp (enum Switching).
+SWITCHING_CODES = {"eq56": 0, "sat": 1, "sign": 2, "tanh": 3}
+
+#: The built-in controllers that run natively: C++ name and signal names, in the order of
+#: each Python controller's ``signals()`` (cpp/controllers.hpp).
+NATIVE_CONTROLLERS: dict[type[Controller], tuple[str, tuple[str, ...]]] = {
+    InverseDynamicsVelocityController: ("id", ("xi", "v", "tau")),
+    SlidingModeCompensatedController: (
+        "smc",
+        ("xi", "zeta", "s", "s1", "v", "du_sl", "u_sl", "a", "tau"),
+    ),
+    PIGravityController: ("pi", ("xi", "g", "tau")),
+    BoundaryLayerSlidingModeController: ("bl-smc", ("xi", "s", "sat", "a", "tau")),
+    SuperTwistingController: ("st-smc", ("xi", "s", "v", "w", "u_st", "a", "tau")),
+    TimeDelayEstimationController: ("tde", ("xi", "a_hat", "n_hat", "v", "tau")),
+    ConstantCommand: ("constant", ()),
+}
+
+#: The log columns a native chunk fills before the signals (cpp/closed_loop.hpp).
+_LOG_NAMES = ("q", "v", "current", "command", "voltage", "torque")
+
+
+def _load() -> tuple[Any, str | None]:
+    if os.environ.get("SMCVEL_NATIVE", "").strip().lower() in ("0", "off", "false", "no"):
+        return None, "turned off by SMCVEL_NATIVE=0 in the environment"
+    name = f"{__package__.rpartition('.')[0]}._native"
+    if importlib.util.find_spec(name) is None:
+        return None, (
+            "the extension smcvel_pin._native was not built (no C++ compiler at install "
+            "time, or SMCVEL_NATIVE=OFF): install a C++ compiler and reinstall "
+            "(pip install -e .) to turn it on"
+        )
+    try:
+        return importlib.import_module(name), None
+    except ImportError as exc:  # built, but it does not load here
+        return None, f"the extension smcvel_pin._native does not load: {exc}"
+
+
+_native, _REASON = _load()
+
+
+def available() -> bool:
+    """True when the native loop is built and loads (see :func:`unavailable_reason`)."""
+    return _native is not None
+
+
+def unavailable_reason() -> str | None:
+    """Why the native loop is off, or None when it is on."""
+    return _REASON
+
+
+def build_info() -> dict[str, Any] | None:
+    """Versions and compiler flags of the native module (None when it is off)."""
+    return None if _native is None else dict(_native.build_info())
+
+
+def describe() -> str:
+    """One line for ``smcvel-pin info``: the native loop on (with its build) or off (why)."""
+    if _native is None:
+        return f"native closed loop: off ({_REASON}); simulate() runs its Python loop"
+    info = build_info() or {}
+    flags = " ".join(str(info.get("cxx_flags", "")).split())
+    return (
+        f"native closed loop: on (Pinocchio {info.get('pinocchio_version')} header-only, "
+        f"Eigen {info.get('eigen_version')}, nanobind {info.get('nanobind_version')}, "
+        f"g++ {str(info.get('compiler', '')).split()[0]}, {flags})"
+    )
+
+
+# ---------------------------------------------------------------------------- the model
+def model_arrays(model: Any) -> dict[str, np.ndarray]:
+    """The numbers of a fixed-base ``pinocchio.Model`` that rnea, aba and g(q) depend on.
+
+    One row per joint 1..njoints-1: parent, joint type code, axis, joint placement
+    (rotation, translation), body inertia (mass, lever = centre of mass in the joint frame,
+    3x3 rotational inertia at the centre of mass); then the armature (nv) and gravity (6:
+    linear, angular). The keys are the arguments of ``smcvel_pin._native.Model``, which
+    rebuilds the model with the same numbers (rnea and aba then equal Python's bit for bit).
+
+    Raises:
+        NativeUnavailableError: a joint type the native module does not rebuild.
+    """
+    n = model.njoints - 1
+    parents = np.empty(n, dtype=np.int64)
+    types = np.empty(n, dtype=np.int64)
+    axes = np.empty((n, 3))
+    rotations = np.empty((n, 3, 3))
+    translations = np.empty((n, 3))
+    masses = np.empty(n)
+    levers = np.empty((n, 3))
+    inertias = np.empty((n, 3, 3))
+    for i in range(1, model.njoints):
+        joint = model.joints[i]
+        name = joint.shortname()
+        code = JOINT_TYPE_CODES.get(name)
+        if code is None:
+            raise NativeUnavailableError(
+                f"joint {i} ({model.names[i]!r}) is a {name}: the native loop rebuilds "
+                "revolute and prismatic joints (aligned or not) only"
+            )
+        k = i - 1
+        parents[k] = model.parents[i]
+        types[k] = code
+        axes[k] = joint.extract().axis if code in _UNALIGNED else _UNIT_AXIS[code % 4]
+        placement = model.jointPlacements[i]
+        rotations[k] = placement.rotation
+        translations[k] = placement.translation
+        inertia = model.inertias[i]
+        masses[k] = inertia.mass
+        levers[k] = inertia.lever
+        inertias[k] = inertia.inertia
+    return {
+        "parents": parents,
+        "joint_types": types,
+        "axes": axes,
+        "rotations": rotations,
+        "translations": translations,
+        "masses": masses,
+        "levers": levers,
+        "inertias": inertias,
+        "armature": np.array(model.armature, dtype=float),
+        "gravity": np.concatenate([model.gravity.linear, model.gravity.angular]),
+    }
+
+
+def native_model(model: Any) -> Any:
+    """``smcvel_pin._native.Model`` rebuilt from a ``pinocchio.Model``."""
+    if _native is None:
+        raise NativeUnavailableError(f"the native loop is off: {_REASON}")
+    return _native.Model(**model_arrays(model))
+
+
+# ---------------------------------------------------------------------------- selection
+def supports(
+    plant: Any,
+    controller: Any,
+    reference: Any = None,
+    sensing: Any = None,
+    settings: Any = None,
+) -> str | None:
+    """None when this run can go native, else the reason (naming the part) it cannot.
+
+    Every reference (tabulated by Python), every :class:`~smcvel_pin.sim.sensing.Sensing`
+    and every :class:`~smcvel_pin.sim.settings.SimulationSettings` runs natively; the plant
+    must be a :class:`~smcvel_pin.sim.plant.Plant` and the controller one of the built-in
+    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law.
+    """
+    if _native is None:
+        return f"the native loop is off: {_REASON}"
+    if type(plant) is not Plant:
+        return f"the plant is a {type(plant).__name__}: only smcvel_pin.sim.Plant runs natively"
+    kind = NATIVE_CONTROLLERS.get(type(controller))
+    if kind is None:
+        return (
+            f"the controller is a {type(controller).__name__}: it has no native form (the "
+            "built-in ones are " + ", ".join(c.__name__ for c in NATIVE_CONTROLLERS) + "; a "
+            "subclass or a user's controller runs on the Python path)"
+        )
+    replaced = [m for m in ("step", "compute", "signals") if m in vars(controller)]
+    if replaced:
+        return f"the controller's {replaced[0]}() was replaced on the instance"
+    for what, value, kind_ in (
+        ("reference", reference, Reference),
+        ("sensing", sensing, Sensing),
+        ("settings", settings, SimulationSettings),
+    ):
+        if value is not None and not isinstance(value, kind_):
+            return f"the {what} is a {type(value).__name__}, not a {kind_.__name__}"
+    models = [plant.robot.model]
+    robot = getattr(controller, "robot", None)
+    if robot is not None:
+        models.append(robot.model)
+    for model in models:
+        try:
+            for i in range(1, model.njoints):
+                name = model.joints[i].shortname()
+                if name not in JOINT_TYPE_CODES:
+                    raise NativeUnavailableError(
+                        f"joint {i} ({model.names[i]!r}) of model {model.name!r} is a {name}"
+                    )
+        except NativeUnavailableError as exc:
+            return f"{exc}: the native loop rebuilds revolute and prismatic joints only"
+    return None
+
+
+# ---------------------------------------------------------------------------- the specs
+def plant_spec(plant: Plant) -> dict[str, Any]:
+    """The plant's constants as :meth:`Plant.configure` precomputed them, and its state."""
+    n = plant.n
+    torque = np.array(plant._torque_coeffs, dtype=float).reshape(n, 3)
+    if plant.motor is None:
+        drive, exact, lawson, limit = np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 4)), None
+    else:
+        drive = np.array(plant._drive_coeffs, dtype=float).reshape(n, 2)
+        exact = np.array(plant._exact, dtype=float).reshape(n, 4)
+        lawson = np.array(plant._lawson, dtype=float).reshape(n, 4)
+        limit = plant._limit
+    return {
+        "h": plant.h,
+        "motor": plant.motor is not None,
+        "rk4": plant.integrator == "rk4",
+        "drive": drive,
+        "voltage_limit": limit,
+        "exact": exact,
+        "lawson": lawson,
+        "torque": torque,
+        "q0": np.array(plant.q, dtype=float),
+        "v0": np.array(plant.v, dtype=float),
+        "i0": np.array(plant.i, dtype=float),
+    }
+
+
+def controller_spec(controller: Controller) -> dict[str, Any]:
+    """The controller's C++ name, the per-joint constants its ``reset()`` precomputed (one
+    row per joint, without the reference indices), its scalars and initial state, and the
+    model it evaluates (None for the model-free ones). ``reset()`` must have been called."""
+    kind, _ = NATIVE_CONTROLLERS[type(controller)]
+    n = controller.nv
+    params: list[float] = []
+    state: list[float] = []
+    c: Any = controller
+    if kind == "id":  # (Kv, Ki, q0, jv, ja, jp)
+        joint = [row[:3] for row in c._joint]
+    elif kind == "smc":  # (Kv, Ki − ks1, ks1 C, C, α, β, γ, δ, q0, jv, ja, jp)
+        joint = [(*row[:9], c._ki[j], c._ks1[j]) for j, row in enumerate(c._joint)]
+        params = [
+            c._half_period,
+            1.0 if c.smc.beta_on == "error" else 0.0,
+            float(SWITCHING_CODES[c.smc.switching]),
+        ]
+    elif kind == "pi":  # (Kp, Ki, q0, jv, jp)
+        joint = [row[:3] for row in c._joint]
+    elif kind == "bl-smc":  # (λ, κ, k, 1/Φ, q0, jv, ja, jp)
+        joint = [row[:5] for row in c._joint]
+    elif kind == "st-smc":  # (Kv, Ki, C, k1, Tc k2, q0, jv, ja, jp)
+        joint = [row[:6] for row in c._joint]
+    elif kind == "tde":  # (M̄, Kv, Ki, q0, jv, ja, jp)
+        joint = [row[:4] for row in c._joint]
+        params = [c._inv_period]
+        state = list(c._v_prev)
+    else:  # constant
+        joint = [(x,) for x in c.command]
+    table = np.array(joint, dtype=float).reshape(n, -1)
+    robot = getattr(controller, "robot", None) if kind not in ("tde", "constant") else None
+    return {
+        "controller": kind,
+        "joint": np.ascontiguousarray(table),
+        "params": np.array(params, dtype=float),
+        "state": np.array(state, dtype=float),
+        "robot": robot,
+    }
+
+
+# ---------------------------------------------------------------------------- the run
+class NativeRun(_Run):
+    """A :func:`simulate` run whose chunks of steps run in C++ (see the module docstring).
+
+    Everything but the hot loop is the Python path's (:class:`~smcvel_pin.sim.loop._Run`):
+    the reference table and noise samples of a chunk, the checks, the metrics and the log.
+    The state (plant, controller, sensors, Pinocchio's data) lives in C++ between chunks.
+    """
+
+    backend = "native"
+
+    def __init__(
+        self,
+        plant: Plant,
+        controller: Controller,
+        reference: Reference,
+        settings: SimulationSettings,
+        q_init: np.ndarray,
+        chunk: int,
+        sensing: Sensing,
+    ) -> None:
+        self.pending: tuple[np.ndarray, np.ndarray] | None = None  # a chunk's log rows
+        super().__init__(plant, controller, reference, settings, q_init, chunk, sensing)
+        if _native is None:
+            raise NativeUnavailableError(f"the native loop is off: {_REASON}")
+        self.signal_names = NATIVE_CONTROLLERS[type(controller)][1]
+        spec = controller_spec(controller)
+        robot = spec.pop("robot")
+        truth = native_model(plant.robot.model)
+        if robot is None:
+            nominal = None
+        elif robot.model is plant.robot.model:  # the oracle: the same model, its own data
+            nominal = truth
+        else:
+            nominal = native_model(robot.model)
+        sensor = self.sensor
+        self.native = _native.Run(
+            truth,
+            nominal,
+            **plant_spec(plant),
+            control_every=settings.control_every,
+            log_every=settings.log_every,
+            **spec,
+            sensed=sensor is not None,
+            resolution=sensing.encoder_resolution,
+            difference=sensing.velocity == "difference",
+            period=0.0 if sensor is None else sensor.period,
+            delay=sensing.delay,
+        )
+        self.columns = int(self.native.log_columns)
+        self._rec = np.empty(4 * self.chunk * self.n)
+        self._us = np.empty(self.chunk * self.n)
+        self._no_noise = np.zeros((0, 2 * self.n))
+
+    def chunk_steps(self, k0: int, k1: int) -> None:
+        """Steps k0 .. k1-1 in C++, then the Python path's checks and metrics (``fold``).
+
+        The chunk's head is :meth:`_Run.chunk_steps`' (the reference at every step, one
+        row per control instant, the noise samples, the reference at the log instants),
+        with arrays where the Python loop wants lists.
+        """
+        n, N, D = self.n, self.settings.control_every, self.settings.log_every
+        B = k1 - k0
+        tab = self.reference_table(k0, k1)
+        self.psi_last = tab[-1, 2]
+        first_ctrl = -(-k0 // N) * N
+        ctrl_idx = np.arange(first_ctrl - k0, B, N)
+        # one row per control instant (N = 1: every row but the last, a view)
+        ref_rows = tab[:B] if N == 1 else tab[ctrl_idx]
+        ref_rows = np.ascontiguousarray(ref_rows.reshape(-1, 3 * n))
+        noise = self._no_noise
+        if self.sensing.noisy:
+            noise = noise_samples(self.sensing, self.rng, len(ctrl_idx), n)
+        first_log = -(-k0 // D) * D
+        self.row_ref.append(tab[np.arange(first_log - k0, B, D)])
+        rows = len(range(first_log, k1, D))
+        # q, q̇ after each step, V, ī over it; the command of each control step. The
+        # buffers are reused chunk after chunk: what is kept of them is copied
+        rec = self._rec[: 4 * B * n].reshape(4, B, n)
+        us = self._us[: len(ctrl_idx) * n].reshape(-1, n)
+        log_t, log = np.empty(rows), np.empty((rows, self.columns, n))
+        self.native.chunk(k0, k1, ref_rows, noise, rec, us, log_t, log)
+        if rows:
+            self.pending = (log_t, log)
+        qs, vs, Vs, cs = rec
+        self.fold(k0, tab, vs, Vs, cs, qs, us, ctrl_idx)
+
+    def final_row(self) -> None:
+        """The log row at t = T, when T is a log instant (as :meth:`_Run.final_row`)."""
+        s = self.settings
+        K, N, D = s.n_steps, s.control_every, s.log_every
+        if K % D:
+            return
+        tab = self.reference_table(K, K)
+        control = K % N == 0
+        noise = np.zeros(0)
+        if control and self.sensing.noisy:
+            noise = noise_samples(self.sensing, self.rng, 1, self.n)[0]
+        log_t, log = np.empty(1), np.empty((1, self.columns, self.n))
+        self.native.final_row(
+            K, control, np.ascontiguousarray(tab[0].reshape(-1)), noise, log_t, log
+        )
+        self.pending = (log_t, log)
+        self.row_ref.append(tab)
+
+    def compact(self) -> None:
+        """The chunk's log rows as a log part (as the Python path's rows become one)."""
+        if self.pending is not None:
+            t, log = self.pending
+            self.pending = None
+            fields = {name: log[:, k] for k, name in enumerate(_LOG_NAMES)}
+            signals = {
+                name: log[:, len(_LOG_NAMES) + k] for k, name in enumerate(self.signal_names)
+            }
+            # as _log_signals: a signal that is NaN in every row of the chunk is left out
+            kept = {k: a for k, a in signals.items() if not np.all(np.isnan(a))}
+            self.parts.append(_LogPart(t, fields, kept))
+
+    def drop_rows(self, cutoff: float) -> None:
+        """Keep only the chunk's log rows before ``cutoff`` [s] (a failure's instant)."""
+        if self.pending is not None:
+            t, log = self.pending
+            keep = t < cutoff
+            self.pending = (t[keep], log[keep]) if keep.any() else None
+
+    def close(self) -> None:
+        """Leave the plant (and the controller's last signals) as the Python loop would."""
+        state = self.native.state()
+        plant = self.plant
+        plant._set_state(state["q"].tolist(), state["v"].tolist())
+        for name in ("i", "voltage", "mean_current", "torque"):  # lists updated in place
+            getattr(plant, name)[:] = state[name].tolist()
+        self.u = state["command"].tolist()
+        if self.signal_names and not np.all(np.isnan(state["signals"])):
+            sig = state["signals"]
+            self.controller._signals = {  # type: ignore[attr-defined]
+                name: sig[k].tolist() for k, name in enumerate(self.signal_names)
+            }
+
+
+__all__ = [
+    "BACKENDS",
+    "JOINT_TYPE_CODES",
+    "NATIVE_CONTROLLERS",
+    "NativeRun",
+    "SWITCHING_CODES",
+    "available",
+    "build_info",
+    "controller_spec",
+    "describe",
+    "model_arrays",
+    "native_model",
+    "plant_spec",
+    "supports",
+    "unavailable_reason",
+]

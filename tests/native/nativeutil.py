@@ -1,0 +1,75 @@
+"""Helpers of the native-loop tests: run one set-up on both backends and compare."""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Callable
+from dataclasses import asdict
+from typing import Any
+
+import numpy as np
+import pytest
+
+from smcvel_pin.exceptions import SimulationStoppedError
+from smcvel_pin.sim import LOG_FIELDS, SimulationResult, native, simulate
+
+#: CI sets SMCVEL_REQUIRE_NATIVE=1: there a missing extension fails the tests, not skips them
+REQUIRED = os.environ.get("SMCVEL_REQUIRE_NATIVE", "") == "1"
+
+needs_native = pytest.mark.skipif(
+    not native.available() and not REQUIRED,
+    reason=f"the native loop is off: {native.unavailable_reason()}",
+)
+
+Setup = Callable[[], tuple[Any, Any, Any]]  # () -> (plant, controller, reference)
+
+
+def run(setup: Setup, backend: str, settings: Any, **kw: Any) -> SimulationResult | Exception:
+    """One run on ``backend`` with fresh objects; a stopped run gives its error."""
+    plant, controller, reference = setup()
+    try:
+        return simulate(plant, controller, reference, settings, backend=backend, **kw)
+    except SimulationStoppedError as exc:
+        return exc
+
+
+def assert_same_result(a: SimulationResult, b: SimulationResult) -> None:
+    """Bit for bit: every metric, every log column and signal, the metadata but the backend."""
+    np.testing.assert_equal(asdict(a.metrics), asdict(b.metrics))  # NaN == NaN here
+    assert a.completed == b.completed
+    for name in ("t", *LOG_FIELDS):
+        np.testing.assert_array_equal(getattr(a.log, name), getattr(b.log, name), err_msg=name)
+    assert list(a.log.signals) == list(b.log.signals)
+    for name, value in a.log.signals.items():
+        np.testing.assert_array_equal(value, b.log.signals[name], err_msg=name)
+    meta_a = {k: v for k, v in a.log.metadata.items() if k != "backend"}
+    meta_b = {k: v for k, v in b.log.metadata.items() if k != "backend"}
+    assert meta_a == meta_b
+    assert a.log.joint_names == b.log.joint_names
+
+
+def assert_same(py: SimulationResult | Exception, nat: SimulationResult | Exception) -> None:
+    """The Python and native outcomes agree bit for bit: the same result, or the same error
+    (type, time, step, joint, quantity, value, message) with the same partial result."""
+    if isinstance(py, Exception) or isinstance(nat, Exception):
+        assert type(py) is type(nat), (py, nat)
+        assert str(py) == str(nat)
+        for attr in ("time", "step", "joint", "joint_name", "quantity", "value"):
+            np.testing.assert_equal(getattr(py, attr, None), getattr(nat, attr, None), attr)
+        pr, nr = getattr(py, "result", None), getattr(nat, "result", None)
+        assert (pr is None) == (nr is None)
+        if pr is not None:
+            assert pr.backend == "python" and nr.backend == "native"
+            assert_same_result(pr, nr)
+        return
+    assert py.backend == "python" and nat.backend == "native"
+    assert py.log.metadata["backend"] == "python" and nat.log.metadata["backend"] == "native"
+    assert_same_result(py, nat)
+
+
+def compare(setup: Setup, settings: Any, **kw: Any) -> tuple[Any, Any]:
+    """Run on both backends, assert they agree bit for bit, return (python, native)."""
+    py = run(setup, "python", settings, **kw)
+    nat = run(setup, "native", settings, **kw)
+    assert_same(py, nat)
+    return py, nat
