@@ -2,6 +2,10 @@
 compared with the paper's sliding-mode compensated controller on the same true plant.
 
     python examples/custom_controller.py [--duration 4.0]
+
+With the default 4 s trip (the paper's) it prints L2_T = 0.3502 rad/s for the PI and
+0.002766 rad/s for the paper's controller (the `smcvel-pin paper` figure); over 0.5 s,
+0.2779 and 0.003366 rad/s.
 """
 
 from __future__ import annotations
@@ -40,11 +44,15 @@ class GravityPI(Controller):
 
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
-    parser.add_argument("--duration", type=float, default=4.0)
+    parser.add_argument("--duration", type=float, default=4.0, help="trip time T [s] (4)")
     args = parser.parse_args()
     arm = RobotModel.paper_arm()
     true = arm.perturbed(inertia_scale=1.5, payload=3.0)
     settings = SimulationSettings(duration=args.duration)
+    print(
+        f"paper arm, inertia x1.5 and 3 kg payload behind DC motors; "
+        f"T = {settings.duration:g} s, h = {settings.step:g} s"
+    )
     for name, ctrl in [
         ("gravity + PI", GravityPI(arm, kp=400.0, ki=4000.0)),
         ("paper SMC", SlidingModeCompensatedController.paper(arm)),

@@ -1,14 +1,100 @@
-"""Input checks shared by every module: clear errors that name the value and what is allowed."""
+"""Input checks shared by every module: clear errors that name the value and what is allowed.
+
+:func:`known_keywords` is the one mechanism for misspelt keyword arguments: the public
+dataclasses and functions are decorated with it, and ``SimulationSettings(delt=1)`` raises
+:class:`~smcvel_pin.exceptions.UnknownKeywordError` (a ``TypeError`` too) listing the
+valid names, instead of Python's bare ``TypeError``.
+"""
 
 from __future__ import annotations
 
+import dataclasses
+import difflib
+import functools
+import inspect
 import math
-from collections.abc import Iterable
-from typing import Any
+from collections.abc import Callable, Iterable
+from typing import Any, TypeVar
 
 import numpy as np
 
-from .exceptions import DimensionError, InvalidInputError, UnknownNameError
+from .exceptions import DimensionError, InvalidInputError, UnknownKeywordError, UnknownNameError
+
+_T = TypeVar("_T")
+
+
+def _keyword_names(fn: Callable[..., Any], skip_first: bool) -> tuple[str, ...] | None:
+    """The names ``fn`` takes by keyword, or None when it takes ``**kwargs``."""
+    params = list(inspect.signature(fn).parameters.values())
+    if skip_first and params:
+        params = params[1:]
+    if any(p.kind is inspect.Parameter.VAR_KEYWORD for p in params):
+        return None
+    kinds = (inspect.Parameter.POSITIONAL_OR_KEYWORD, inspect.Parameter.KEYWORD_ONLY)
+    return tuple(p.name for p in params if p.kind in kinds)
+
+
+def unknown_keyword(owner: str, name: str, valid: Iterable[str]) -> UnknownKeywordError:
+    """The error for a keyword ``name`` that ``owner`` does not take."""
+    names = list(valid)
+    close = difflib.get_close_matches(name, names, n=1)
+    hint = f" (did you mean {close[0]!r}?)" if close else ""
+    return UnknownKeywordError(
+        f"{owner} got an unknown keyword {name!r}{hint}; valid names: {', '.join(names)}"
+    )
+
+
+def check_keywords(owner: str, given: Iterable[str], valid: Iterable[str]) -> None:
+    """Raise :class:`UnknownKeywordError` for the first of ``given`` not in ``valid``."""
+    allowed = tuple(valid)
+    for name in given:
+        if name not in allowed:
+            raise unknown_keyword(owner, name, allowed)
+
+
+def known_keywords(obj: _T) -> _T:
+    """Decorate a class (its ``__init__``) or a function so that a keyword argument it does
+    not take raises :class:`UnknownKeywordError` listing the valid names.
+
+    Only the names are checked, before the call (a set lookup per keyword); everything else
+    (missing arguments, too many positional ones) is Python's own ``TypeError``.
+    """
+    if isinstance(obj, type):
+        cls = obj
+        init = cls.__init__  # type: ignore[misc]
+        if dataclasses.is_dataclass(cls):
+            valid = tuple(f.name for f in dataclasses.fields(cls) if f.init)
+        else:
+            found = _keyword_names(init, skip_first=True)
+            if found is None:
+                return obj
+            valid = found
+        allowed = frozenset(valid)
+        owner = cls.__name__
+
+        @functools.wraps(init)
+        def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
+            if not allowed.issuperset(kwargs):
+                check_keywords(owner, kwargs, valid)
+            init(self, *args, **kwargs)
+
+        cls.__init__ = __init__  # type: ignore[misc]
+        return obj
+    fn: Callable[..., Any] = obj  # type: ignore[assignment]
+    names = _keyword_names(fn, skip_first=False)
+    if names is None:
+        return obj
+    fn_allowed = frozenset(names)
+    fn_valid = tuple(n for n in names if n not in ("self", "cls"))
+    fn_owner = f"{fn.__qualname__}()"
+
+    @functools.wraps(fn)
+    def wrapper(*args: Any, **kwargs: Any) -> Any:
+        if not fn_allowed.issuperset(kwargs):
+            check_keywords(fn_owner, kwargs, fn_valid)
+        return fn(*args, **kwargs)
+
+    return wrapper  # type: ignore[return-value]
 
 
 def element_view(arr: np.ndarray) -> Any:
@@ -17,11 +103,28 @@ def element_view(arr: np.ndarray) -> Any:
     return memoryview(arr)  # type: ignore[arg-type]
 
 
+def has_bool(value: Any) -> bool:
+    """True when ``value`` is a boolean or holds booleans (an array of dtype bool, or a list
+    or tuple with one): numpy would silently read them as 0 and 1."""
+    if isinstance(value, bool | np.bool_):
+        return True
+    if isinstance(value, np.ndarray):
+        if value.dtype == np.bool_:
+            return True
+        return value.dtype == object and any(has_bool(x) for x in value.ravel())
+    if isinstance(value, list | tuple):
+        return any(has_bool(x) for x in value)
+    return False
+
+
 def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     """Return ``value`` as a finite float64 vector of ``size`` entries.
 
-    ``owner`` completes the message, e.g. "the model has nq = 3".
+    ``owner`` completes the message, e.g. "the model has nq = 3". Booleans are refused, as
+    :func:`scalar` refuses them.
     """
+    if not (isinstance(value, np.ndarray) and value.dtype == np.float64) and has_bool(value):
+        raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -93,6 +196,17 @@ def scalar(
     if maximum is not None and not x <= maximum:
         raise InvalidInputError(f"{name} = {x}{suffix} is not allowed: it must be <= {maximum}")
     return x
+
+
+def seed(value: Any, name: str = "seed") -> int | None:
+    """A seed of random numbers: None or an integer >= 0 (not a boolean, not a float)."""
+    if value is None:
+        return None
+    if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 0:
+        raise InvalidInputError(
+            f"{name} = {value!r} is not allowed: it must be an integer >= 0 (or None)"
+        )
+    return int(value)
 
 
 def choice(value: Any, name: str, allowed: Iterable[str]) -> str:

@@ -90,6 +90,12 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
     g.add_argument("--integrator", choices=INTEGRATORS, default="euler", help="(euler)")
     g.add_argument("--log-rate", type=positive, default=1000.0, help="log rows per second (1000)")
     g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise (0)")
+    g.add_argument(
+        "--backend",
+        choices=("auto", "native", "python"),
+        default="auto",
+        help="simulation loop: C++ (native), Python, or native when built (auto)",
+    )
     f = p.add_argument_group("non-idealities (default: none, as in the paper)")
     f.add_argument(
         "--viscous", type=nonnegative, default=0.0, help="joint viscous friction [N m s/rad]"
@@ -155,6 +161,7 @@ def experiment(args: argparse.Namespace) -> Any:
             velocity_noise=args.velocity_noise,
             delay=args.delay,
         ),
+        backend=args.backend,
     )
 
 
@@ -196,6 +203,8 @@ def cmd_compare(args: argparse.Namespace) -> int:
     )
 
     check_output_dir(args.out, "--out")
+    if args.study is not None:
+        return _compare_study(args)
     config = experiment(args)
     tuning = Tuning(bound=args.bound, layer_bandwidth=args.layer_bandwidth)
     t0 = time.perf_counter()
@@ -216,6 +225,31 @@ def cmd_compare(args: argparse.Namespace) -> int:
         f"wrote {args.out}/: " + ", ".join(sorted(written))
     )
     return 1 if any(r.diverged is not None for r in runs.values()) else 0
+
+
+def _compare_study(args: argparse.Namespace) -> int:
+    """``compare --study FILE``: the comparison's controllers over a robustness study's
+    plants (the study's own controllers are replaced; its settings are kept)."""
+    import dataclasses
+
+    from .studies import ControllerSpec, load_study, report_study, run_study
+
+    study = load_study(args.study)
+    options = {
+        k: v
+        for k, v in (("bound", args.bound), ("layer_bandwidth", args.layer_bandwidth))
+        if v is not None
+    }
+    specs = tuple(
+        ControllerSpec(name, options=options if name not in ("id", "smc") else {})
+        for name in args.controllers
+    )
+    study = dataclasses.replace(study, controllers=specs, name=f"{study.name}-compare")
+    run = run_study(study, args.out, workers=args.workers, progress=not args.quiet)
+    print(run.text())
+    rep = report_study(args.out, figures=not args.no_figures, worst=False)
+    print(rep.text())
+    return 0
 
 
 #: Values a sweep runs when none are given.
@@ -255,10 +289,31 @@ def cmd_sweep(args: argparse.Namespace) -> int:
     return 0
 
 
+def _with_design(study: Any, path: Path) -> Any:
+    """The study with the gains of a design file (``smcvel-pin design``) in place of the
+    options of its "smc" controllers (the design for the study's control period)."""
+    import dataclasses
+
+    from .design import load_design
+    from .studies import ControllerSpec
+
+    s = study.settings
+    design = load_design(path, s.controller_period if s.controller_period else s.step)
+    specs = tuple(
+        ControllerSpec(c.label, c.type, design.options()) if c.type == "smc" else c
+        for c in study.controllers
+    )
+    if specs == study.controllers or all(c.type != "smc" for c in specs):
+        raise SmcvelError(f"--gains {path}: the study has no smc controller to take them")
+    return dataclasses.replace(study, controllers=specs)
+
+
 def cmd_study_run(args: argparse.Namespace) -> int:
     from .studies import load_study, run_study
 
     study = load_study(args.file)
+    if args.gains is not None:
+        study = _with_design(study, args.gains)
     out = args.out if args.out is not None else Path("results/studies") / study.name
     check_output_dir(out, "--out")
     try:
@@ -288,7 +343,8 @@ def cmd_study_run(args: argparse.Namespace) -> int:
 def cmd_study_report(args: argparse.Namespace) -> int:
     from .studies import report_study
 
-    check_output_dir(args.dir / "report", "the report folder")
+    if args.dir.is_dir():  # (a missing or wrong folder: report_study says what it is)
+        check_output_dir(args.dir / "report", "the report folder")
     rep = report_study(
         args.dir,
         controller=args.controller,
@@ -317,6 +373,9 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
         "--out", type=Path, default=None, help="output folder (default: results/studies/<name>)"
     )
     r.add_argument("--backend", choices=("dask", "processes", "serial"), default="dask")
+    r.add_argument(
+        "--gains", type=Path, default=None, help="a design.json: its gains for the smc controllers"
+    )
     r.add_argument(
         "--workers",
         type=positive_int,
@@ -479,9 +538,11 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
 
 def cmd_info(args: argparse.Namespace) -> int:
     from .model.robots import load_robot
+    from .sim import native
 
     print(load_robot(args.robot).summary())
     print("robots: " + ", ".join(robot_names()) + " (or a .urdf file)")
+    print(native.describe())
     return 0
 
 
@@ -566,7 +627,9 @@ def build_parser() -> argparse.ArgumentParser:
     p.add_argument("--out", type=Path, default=PAPER_OUT, help="output folder")
     p.add_argument("--no-figures", action="store_true", help="skip the PNG figures")
     p.add_argument("--no-html", action="store_true", help="skip the HTML animations")
-    p.add_argument("--csv", action="store_true", help="also write the logs as CSV")
+    p.add_argument(
+        "--csv", action="store_true", help="also write the logs as CSV (+ .meta.json each)"
+    )
     p.add_argument("--quiet", action="store_true", help="no progress bar")
     p.set_defaults(func=cmd_paper)
 
@@ -600,6 +663,15 @@ def build_parser() -> argparse.ArgumentParser:
         help="bl-smc in-layer bandwidth [rad/s] (min(R/(3L), 1/(5 Tc)))",
     )
     c.add_argument("--out", type=Path, default=COMPARE_OUT, help="output folder")
+    c.add_argument(
+        "--study",
+        default=None,
+        help="run the same controllers over a robustness study's plants (a .toml or a "
+        "shipped study's name) instead of the paper's single plant",
+    )
+    c.add_argument(
+        "--workers", type=positive_int, default=None, help="with --study: worker processes"
+    )
     c.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
     c.set_defaults(func=cmd_compare)

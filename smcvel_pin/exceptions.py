@@ -2,7 +2,8 @@
 
 Every error raised on purpose by smcvel-pin derives from :class:`SmcvelError`, so a
 caller can catch them all at once. Input errors also derive from :class:`ValueError`
-(or :class:`LookupError` / :class:`FileNotFoundError`), so generic handlers keep working.
+(or :class:`LookupError`, :class:`TypeError` for a misspelt keyword, :class:`OSError` for an
+output that cannot be written, :class:`FileNotFoundError`), so generic handlers keep working.
 Messages name the offending value and what is allowed, e.g.
 ``q has 2 entries, the model has nq = 3``.
 """
@@ -32,6 +33,26 @@ class UnknownNameError(InvalidInputError, LookupError):
     """A name (robot, law, switching function, drive, integrator...) is not a known one."""
 
 
+class UnknownKeywordError(UnknownNameError, TypeError):
+    """A keyword argument that the function or class does not take (a misspelt ``delt=``);
+    the message lists the valid names. Also a :class:`TypeError`, what Python raises."""
+
+
+class ModelError(InvalidInputError):
+    """A robot model is not physical (a link's mass or inertia) or not supported (a floating
+    base, a joint with more than one degree of freedom); the message names the link or joint."""
+
+
+class OutputPathError(InvalidInputError, OSError):
+    """A file or folder to write cannot be written: a folder where a file name is expected,
+    a file where a folder is, a read-only folder (raised before any work starts), or the
+    system refused a write (disk full...). Also an :class:`OSError`."""
+
+
+class LogTooLargeError(InvalidInputError):
+    """A run's log would not fit in the memory available; the message gives the estimate."""
+
+
 class LogFormatError(SmcvelError, ValueError):
     """A saved simulation log could not be read back."""
 
@@ -45,14 +66,67 @@ class SchedulerUnavailableError(StudyError):
     """A Dask scheduler address did not answer (or is not a scheduler address)."""
 
 
-class SimulationDivergedError(SmcvelError, RuntimeError):
-    """The closed loop blew up: a state became non-finite or ran away.
+class NativeUnavailableError(SmcvelError):
+    """``backend="native"`` was asked for a run the native loop cannot take: the extension
+    is not built (no C++ compiler at install time) or a part of the run (a user's controller,
+    a plant subclass...) has no native form; the message names the part and the reason."""
+
+
+class SimulationStoppedError(SmcvelError, RuntimeError):
+    """A run stopped before its end; the base of the errors below, which carry when and what
+    had been recorded.
+
+    Attributes:
+        time: simulated time of the failure in [s].
+        step: index of the integration step there (time = step × h).
+        result: what had been recorded up to the failure (a ``SimulationResult``), so the
+            run can still be inspected and plotted; None when it failed before the first step.
+    """
+
+    def __init__(self, message: str, *, time: float, step: int, result: Any = None) -> None:
+        super().__init__(message)
+        self.time = time
+        self.step = step
+        self.result = result
+
+    def __reduce__(self) -> tuple[Any, ...]:
+        # keyword-only attributes: pickled as state (a sweep's worker processes send them)
+        return (_rebuild, (type(self), self.args, self.__dict__))
+
+
+def _rebuild(cls: type[BaseException], args: tuple[Any, ...], state: dict[str, Any]) -> Any:
+    error = cls.__new__(cls)
+    error.args = args
+    error.__dict__.update(state)
+    return error
+
+
+class ControllerFailedError(SimulationStoppedError):
+    """The controller raised an exception (chained as ``__cause__``) or returned a command of
+    the wrong size during a run."""
+
+
+class CommandSizeError(ControllerFailedError, DimensionError):
+    """The controller returned a command of the wrong size (or raised a
+    :class:`DimensionError`) during a run; also a :class:`DimensionError`."""
+
+
+class ReferenceFailedError(SimulationStoppedError):
+    """The reference raised an exception (chained as ``__cause__``), gave a table of the
+    wrong shape or a value that is not finite (NaN, inf) during a run."""
+
+
+class SimulationDivergedError(SimulationStoppedError):
+    """The closed loop blew up: a state became non-finite or ran away (beyond the limits of
+    ``SimulationSettings``: max_speed, max_position, max_current, max_voltage).
 
     Attributes:
         time: simulated time of the first bad step in [s].
+        step: index of that step.
         joint: index of the first offending joint (0-based).
         joint_name: that joint's name in the model.
-        quantity: which state went bad ("velocity", "position", "current").
+        quantity: which record went bad ("velocity", "position", "current", "voltage",
+            "command").
         value: the offending value.
         result: what had been recorded up to the failure (a ``SimulationResult``), so the
             run can still be inspected and plotted.
@@ -68,24 +142,32 @@ class SimulationDivergedError(SmcvelError, RuntimeError):
         quantity: str,
         value: float,
         result: Any = None,
+        step: int = -1,
     ) -> None:
-        super().__init__(message)
-        self.time = time
+        super().__init__(message, time=time, step=step, result=result)
         self.joint = joint
         self.joint_name = joint_name
         self.quantity = quantity
         self.value = value
-        self.result = result
 
 
 __all__ = [
+    "CommandSizeError",
+    "ControllerFailedError",
     "DimensionError",
     "InvalidInputError",
     "LogFormatError",
+    "LogTooLargeError",
+    "ModelError",
     "ModelNotFoundError",
+    "NativeUnavailableError",
+    "OutputPathError",
+    "ReferenceFailedError",
     "SchedulerUnavailableError",
     "SimulationDivergedError",
+    "SimulationStoppedError",
     "SmcvelError",
     "StudyError",
+    "UnknownKeywordError",
     "UnknownNameError",
 ]

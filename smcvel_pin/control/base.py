@@ -55,6 +55,8 @@ def check_gain(value: Any, name: str, *, strict: bool = False) -> float | tuple[
     """
     if np.ndim(value) == 0:
         return val.scalar(value, name, minimum=0.0, strict=strict)
+    if val.has_bool(value):
+        raise InvalidInputError(f"{name} must be numbers, got booleans: {value!r}")
     try:
         arr = np.asarray(value, dtype=float)
     except (TypeError, ValueError) as exc:
@@ -174,6 +176,7 @@ class FloatController(Controller):
         return np.array(self.step(float(t), qa.tolist(), va.tolist(), qa, va, row))
 
 
+@val.known_keywords
 class ConstantCommand(FloatController):
     """A constant command (open loop); zero by default. Useful for tests and free motion."""
 

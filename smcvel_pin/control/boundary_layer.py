@@ -64,6 +64,7 @@ from .inverse_dynamics import PAPER_VELOCITY_GAINS, ModelBasedController, Veloci
 Gain = float | Sequence[float]
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class BoundaryLayerGains:
     """Settings of the boundary-layer law: one value for all joints, or one per joint.
@@ -138,6 +139,7 @@ class BoundaryLayerGains:
         return {k: plain(v) for k, v in asdict(self).items()}
 
 
+@val.known_keywords
 class BoundaryLayerSlidingModeController(ModelBasedController):
     """τ = RNEA_nominal(q, q̇, q̈_d + λ q̃̇ + κ s + k sat(s/Φ)) (see the module docstring).
 

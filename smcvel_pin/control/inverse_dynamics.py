@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 import pinocchio as pin
 
+from .._validation import known_keywords
 from ..exceptions import InvalidInputError
 from ..model.robot import RobotModel
 from .base import Array, FloatController, Floats, check_gain, gain_vector, plain
@@ -28,6 +29,7 @@ from .base import Array, FloatController, Floats, check_gain, gain_vector, plain
 Gain = float | Sequence[float]
 
 
+@known_keywords
 @dataclass(frozen=True)
 class VelocityGains:
     """Gains of eq. (5): one value for all joints, or one per joint.
@@ -100,6 +102,7 @@ class ModelBasedController(FloatController):
         return {k: np.array(v) for k, v in self._signals.items()}
 
 
+@known_keywords
 class InverseDynamicsVelocityController(ModelBasedController):
     """Eqs. (4)-(6) on the nominal model: τ = RNEA(q, q̇, q̈_d + Kv q̃̇ + Ki ξ).
 

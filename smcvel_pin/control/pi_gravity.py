@@ -46,6 +46,7 @@ from .inverse_dynamics import PAPER_VELOCITY_GAINS, ModelBasedController, Veloci
 Gain = float | Sequence[float]
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class PIGravityGains:
     """Torque-space gains of the PI loop: one value for all joints, or one per joint.
@@ -103,6 +104,7 @@ def reference_inertia(robot: RobotModel, q: Any = None) -> list[float]:
     return diag
 
 
+@val.known_keywords
 class PIGravityController(ModelBasedController):
     """τ = ĝ(q) + Kp q̃̇ + Ki ξ on the nominal model (see the module docstring).
 

@@ -33,7 +33,7 @@ from dataclasses import asdict, dataclass, fields, replace
 from typing import Any
 
 from .. import _validation as val
-from ..exceptions import InvalidInputError, UnknownNameError
+from ..exceptions import InvalidInputError, UnknownKeywordError
 from ..model.robot import RobotModel
 from .base import Array, Floats, check_gain, gain_vector, plain
 from .inverse_dynamics import PAPER_VELOCITY_GAINS, ModelBasedController, VelocityGains
@@ -47,6 +47,7 @@ LAWS = ("paper", "reduced")
 BETA_ON = ("error", "velocity")
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class SlidingModeGains:
     """Settings of the compensation, eqs. (35), (46), (47) and (56). Gains take one value
@@ -95,12 +96,13 @@ def _replace(smc: SlidingModeGains, changes: dict[str, Any]) -> SlidingModeGains
     known = [f.name for f in fields(SlidingModeGains)]
     unknown = sorted(set(changes) - set(known))
     if unknown:
-        raise UnknownNameError(
+        raise UnknownKeywordError(
             f"unknown sliding-mode setting(s) {', '.join(unknown)}; known: {', '.join(known)}"
         )
     return replace(smc, **changes)
 
 
+@val.known_keywords
 class SlidingModeCompensatedController(ModelBasedController):
     """Eq. (30): the inverse-dynamics velocity controller plus the sliding-mode term u_sl.
 

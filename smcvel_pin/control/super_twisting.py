@@ -48,6 +48,7 @@ from .inverse_dynamics import PAPER_VELOCITY_GAINS, ModelBasedController, Veloci
 Gain = float | Sequence[float]
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class SuperTwistingGains:
     """Settings of the super-twisting term: one value for all joints, or one per joint.
@@ -77,6 +78,7 @@ class SuperTwistingGains:
         return {k: plain(v) for k, v in asdict(self).items()}
 
 
+@val.known_keywords
 class SuperTwistingController(ModelBasedController):
     """Eq. (30) with u_sl replaced by the super-twisting u_st (see the module docstring).
 

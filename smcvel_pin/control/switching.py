@@ -62,13 +62,28 @@ def switching_function(name: str) -> Callable[[float, float], float]:
     return SWITCHING_FUNCTIONS[val.choice(name, "switching function", SWITCHING_FUNCTIONS)]
 
 
+@val.known_keywords
 def phi(s: Any, delta: Any = 1e-3, name: str = "eq56") -> np.ndarray:
     """φ(s; δ) elementwise on arrays (δ > 0 broadcasts against s)."""
     fn = switching_function(name)
-    d = np.asarray(delta, dtype=float)
-    if not np.all(d > 0.0):
+    arrays = []
+    for label, value in (("s", s), ("delta", delta)):
+        try:
+            if val.has_bool(value):
+                raise ValueError
+            arrays.append(np.asarray(value, dtype=float))
+        except (TypeError, ValueError) as exc:
+            raise val.InvalidInputError(f"{label} must be numbers, got {value!r}") from exc
+    x, d = arrays
+    if not np.all(d > 0.0):  # False for NaN too
         raise val.InvalidInputError(f"delta = {delta!r} is not allowed: it must be > 0")
-    out: np.ndarray = np.vectorize(fn, otypes=[float])(np.asarray(s, dtype=float), d)
+    try:
+        np.broadcast_shapes(x.shape, d.shape)
+    except ValueError as exc:
+        raise val.DimensionError(
+            f"delta has shape {d.shape}, which does not broadcast against s of shape {x.shape}"
+        ) from exc
+    out: np.ndarray = np.vectorize(fn, otypes=[float])(x, d)
     return out
 
 

@@ -57,6 +57,7 @@ from .inverse_dynamics import PAPER_VELOCITY_GAINS, VelocityGains
 Gain = float | Sequence[float]
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class TimeDelayGains:
     """The constant diagonal inertia M̄ of the TDE law.
@@ -115,6 +116,7 @@ def tde_spectral_radius(robot: RobotModel, mbar: Gain, configurations: Any = Non
     )
 
 
+@val.known_keywords
 class TimeDelayEstimationController(FloatController):
     """τ_k = τ_{k−1} − M̄ q̈_{k−1} + M̄ (q̈_d + Kv q̃̇ + Ki ξ) (see the module docstring).
 

@@ -43,7 +43,7 @@ from typing import IO, Any
 import numpy as np
 
 from .. import _validation as val
-from .._io import atomic_write_with, write_json
+from .._io import atomic_write_with, check_output_dir, write_json
 from ..control import (
     BoundaryLayerGains,
     BoundaryLayerSlidingModeController,
@@ -80,6 +80,7 @@ DESCRIPTIONS = {
 Factory = Callable[[], Controller]
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class Tuning:
     """The free choices of the tuning rule (the rest follows from the experiment).
@@ -109,6 +110,7 @@ class Tuning:
             )
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class BaselineGains:
     """The gains :func:`tuned_gains` gives each baseline, and the numbers behind them.
@@ -237,6 +239,7 @@ def controller_factories(
     return {name: every[name] for name in names}
 
 
+@val.known_keywords
 def run_comparison(
     config: PaperExperiment | None = None,
     *,
@@ -276,6 +279,7 @@ def _run(
             q0=q0,
             sensing=config.sensing,
             progress=progress,
+            backend=config.backend,
         )
         return Run(name, result)
     except SimulationDivergedError as exc:
@@ -382,6 +386,7 @@ def comparison_figure(runs: Mapping[str, Run]) -> Any:
     return fig
 
 
+@val.known_keywords
 def write_comparison(
     config: PaperExperiment,
     runs: Mapping[str, Run],
@@ -393,7 +398,7 @@ def write_comparison(
 ) -> dict[str, Path]:
     """Write ``summary.json``, ``table.txt``, ``compare_errors.png`` and ``<name>.npz``
     into ``out``; returns file name -> path."""
-    out = Path(out)
+    out = check_output_dir(out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
     summary = summarize_comparison(config, runs, tuning)

@@ -30,7 +30,12 @@ from ..control import (
     SlidingModeGains,
     VelocityGains,
 )
-from ..exceptions import InvalidInputError, SimulationDivergedError, UnknownNameError
+from ..exceptions import (
+    InvalidInputError,
+    SimulationDivergedError,
+    UnknownKeywordError,
+    UnknownNameError,
+)
 from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
@@ -49,6 +54,7 @@ from ..sim import (
 CONTROLLERS = ("id", "smc")
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class PaperExperiment:
     """The paper experiment; the defaults are the paper's (Sec. VIII-A).
@@ -67,6 +73,8 @@ class PaperExperiment:
         smc: the sliding-mode settings (C, α, β, γ, δ, φ, law).
         settings: step, duration, controller period, integrator, log rate, seed.
         sensing: encoders, noise and delay before the controllers (exact by default).
+        backend: the simulation loop, "auto" (native when built, default), "native" or
+            "python" (see :func:`~smcvel_pin.sim.loop.simulate`).
     """
 
     robot: str = "dd3dof"
@@ -80,8 +88,10 @@ class PaperExperiment:
     smc: SlidingModeGains = PAPER_SLIDING_MODE_GAINS
     settings: SimulationSettings = field(default_factory=SimulationSettings)
     sensing: Sensing = field(default_factory=Sensing)
+    backend: str = "auto"
 
     def __post_init__(self) -> None:
+        val.choice(self.backend, "backend", ("auto", "native", "python"))
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
         val.scalar(self.viscous, "viscous", minimum=0.0, unit="N m s/rad")
@@ -113,7 +123,7 @@ class PaperExperiment:
         known = [f.name for f in dataclasses.fields(self)]
         for name in [*top, *nested]:
             if name not in known:
-                raise UnknownNameError(
+                raise UnknownKeywordError(
                     f"unknown experiment setting {name!r}; known: {', '.join(known)}"
                 )
         for head, sub in nested.items():
@@ -121,7 +131,7 @@ class PaperExperiment:
             inner_known = [f.name for f in dataclasses.fields(inner)]
             for name in sub:
                 if name not in inner_known:
-                    raise UnknownNameError(
+                    raise UnknownKeywordError(
                         f"unknown setting {head}.{name}; known: "
                         + ", ".join(f"{head}.{k}" for k in inner_known)
                     )
@@ -166,6 +176,7 @@ class PaperExperiment:
             "smc": self.smc.as_dict(),
             "settings": self.settings.as_dict(),
             "sensing": self.sensing.as_dict(),
+            "backend": self.backend,
         }
 
 
@@ -195,9 +206,11 @@ class Run:
             }
         )
         out["controller"] = self.result.log.metadata.get("controller", {})
+        out["backend"] = self.result.backend
         return out
 
 
+@val.known_keywords
 def run_controller(
     config: PaperExperiment,
     name: str,
@@ -217,6 +230,7 @@ def run_controller(
             q0=q0,
             sensing=config.sensing,
             progress=progress,
+            backend=config.backend,
         )
         return Run(name, result)
     except SimulationDivergedError as exc:
@@ -224,6 +238,7 @@ def run_controller(
         return Run(name, exc.result, exc)
 
 
+@val.known_keywords
 def run_paper_experiment(
     config: PaperExperiment | None = None,
     *,

@@ -9,13 +9,17 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
-from .._io import write_json
+from .._io import check_output_dir, write_json
+from .._validation import known_keywords
+from ..sim.log import csv_metadata_path
 from .paper import CONTROLLERS, PaperExperiment, Run
 from .sweep import SweepRow
 
 
 def machine_info() -> dict[str, Any]:
-    """Versions and machine, for summaries: smcvel-pin, pinocchio, numpy, Python."""
+    """Versions and machine, for summaries: smcvel-pin (the running code's
+    ``smcvel_pin.__version__``), pinocchio, numpy, Python, the platform and processor."""
+    from .. import __version__
 
     def version(dist: str) -> str | None:
         try:
@@ -24,7 +28,7 @@ def machine_info() -> dict[str, Any]:
             return None
 
     return {
-        "smcvel_pin": version("smcvel-pin"),
+        "smcvel_pin": __version__,
         "pinocchio": version("pin"),
         "numpy": version("numpy"),
         "python": platform.python_version(),
@@ -72,6 +76,7 @@ def format_table(summary: dict[str, Any], names: Sequence[str] = CONTROLLERS) ->
     return "\n".join(lines)
 
 
+@known_keywords
 def write_outputs(
     config: PaperExperiment,
     runs: dict[str, Run],
@@ -81,14 +86,17 @@ def write_outputs(
     html: bool = True,
     csv: bool = False,
 ) -> dict[str, Path]:
-    """Write ``summary.json``, ``<name>.npz`` logs (and CSV), figures and HTML into ``out``."""
-    out = Path(out)
+    """Write ``summary.json``, ``<name>.npz`` logs (and ``<name>.csv`` with its side file
+    ``<name>.meta.json``), the figures of :func:`~smcvel_pin.viz.plots.paper_figures` and
+    the HTML replays into ``out``."""
+    out = check_output_dir(out)
     out.mkdir(parents=True, exist_ok=True)
     written: dict[str, Path] = {}
     for name, run in runs.items():
         written[f"{name}.npz"] = run.result.log.save_npz(out / f"{name}.npz")
         if csv:
             written[f"{name}.csv"] = run.result.log.save_csv(out / f"{name}.csv")
+            written[f"{name}.meta.json"] = csv_metadata_path(out / f"{name}.csv")
     if figures:
         from ..viz.plots import paper_figures
 

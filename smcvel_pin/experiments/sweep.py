@@ -54,6 +54,7 @@ def sweep_parameter(name: str) -> str:
     )
 
 
+@val.known_keywords
 def sweep(
     parameter: str,
     values: Sequence[float],

@@ -66,6 +66,7 @@ def _field_value(value: Any, name: str, minimum: float, strict: bool, unit: str)
     )
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class MotorParameters:
     """PMDC motor data, one value for every joint or one per joint.
@@ -137,6 +138,7 @@ class MotorArrays:
         return int(self.resistance.shape[0])
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class Drive:
     """How the controller's command reaches the motor.

@@ -14,6 +14,7 @@ from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING
 
+from .._validation import known_keywords
 from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
 
 if TYPE_CHECKING:
@@ -94,6 +95,7 @@ def paper_arm_urdf() -> Path:
     )
 
 
+@known_keywords
 def load_robot(name: str | Path) -> RobotModel:
     """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
     ("ur5", "panda", ...; see :func:`example_robot_names`) or the path of a .urdf file."""

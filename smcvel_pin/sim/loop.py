@@ -9,10 +9,16 @@ in between (zero-order hold). The plant is advanced by semi-implicit Euler (defa
 RK4 (see :mod:`smcvel_pin.sim.plant`). The run starts at rest unless told otherwise.
 
 Metrics (:mod:`smcvel_pin.sim.metrics`) are accumulated from every step; the log keeps
-rows at ``log_rate`` (default 1 kHz), so a 4 s trip at 100 kHz stays small. A run that
-diverges (a non-finite state, a speed beyond ``max_speed``) stops with
-:class:`~smcvel_pin.exceptions.SimulationDivergedError`, which says when and at which
-joint and carries the result recorded up to there.
+rows at ``log_rate`` (default 1 kHz), so a 4 s trip at 100 kHz stays small; a trip whose
+log would not fit in the memory available is refused before it starts
+(:class:`~smcvel_pin.exceptions.LogTooLargeError`, with the estimate). A run that diverges
+(a non-finite state or command; a speed, position, current or voltage beyond the limits of
+:class:`~smcvel_pin.sim.settings.SimulationSettings`) stops with
+:class:`~smcvel_pin.exceptions.SimulationDivergedError`; an exception raised by the
+controller or the reference, or a reference value that is not finite, with
+:class:`~smcvel_pin.exceptions.ControllerFailedError` or
+:class:`~smcvel_pin.exceptions.ReferenceFailedError` (the original exception chained).
+Each says when (time and step) and carries the result recorded up to there.
 
 The loop works on Python floats (see :mod:`smcvel_pin.sim.plant`); per-step records go
 into flat lists that are turned into arrays, checked and folded into the metrics once per
@@ -23,16 +29,27 @@ grows with the log's arrays only. The chunk size changes nothing in the results.
 from __future__ import annotations
 
 import gc
+import os
 import struct
 import time
 from collections.abc import Callable
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
 from .. import _validation as val
 from ..control.base import Controller, FloatController
-from ..exceptions import DimensionError, SimulationDivergedError
+from ..exceptions import (
+    CommandSizeError,
+    ControllerFailedError,
+    DimensionError,
+    LogTooLargeError,
+    NativeUnavailableError,
+    ReferenceFailedError,
+    SimulationDivergedError,
+    SimulationStoppedError,
+    SmcvelError,
+)
 from .log import LOG_FIELDS, SimulationLog, SimulationResult
 from .metrics import MetricAccumulator
 from .plant import Plant
@@ -44,6 +61,7 @@ ProgressCallback = Callable[[float], None]
 StepFunction = Callable[[float, list[float], list[float], Any, Any, list[float]], list[float]]
 
 
+@val.known_keywords
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -55,6 +73,7 @@ def simulate(
     sensing: Sensing | None = None,
     progress: ProgressCallback | None = None,
     chunk: int = 4096,
+    backend: str = "auto",
 ) -> SimulationResult:
     """Run the closed loop from t = 0 and return its log and metrics.
 
@@ -68,11 +87,24 @@ def simulate(
             (:class:`~smcvel_pin.sim.sensing.Sensing`); default: exact measurements.
         progress: called with the fraction done, about once per chunk.
         chunk: steps per chunk (records are checked and folded into metrics per chunk).
+        backend: "native" runs the loop in C++ (:mod:`smcvel_pin.sim.native`), "python"
+            in Python, "auto" (default) natively when every part of the run has a native
+            form and the extension is built; ``result.backend`` says which ran. Both give
+            the same results (bit for bit where tested) and the same errors.
 
     Raises:
-        SimulationDivergedError: a state went non-finite or a speed exceeded
-            ``settings.max_speed``; ``error.result`` holds what was recorded until then.
+        SimulationDivergedError: a state or the command went non-finite, or a speed,
+            position, current or voltage went beyond the limits of ``settings``.
+        ControllerFailedError: the controller raised (the exception is chained) or returned
+            a command of the wrong size.
+        ReferenceFailedError: the reference raised, or gave a value that is not finite.
+            These three carry ``time`` [s], ``step`` and ``result``, what was recorded
+            until then.
+        LogTooLargeError: the log would not fit in the memory available (before any step).
+        NativeUnavailableError: ``backend="native"`` for a run with no native form (the
+            message names the part), or the extension is not built.
     """
+    val.choice(backend, "backend", ("auto", "native", "python"))
     settings = settings if settings is not None else SimulationSettings()
     sensing = sensing if sensing is not None else Sensing()
     for name, value, kind in (
@@ -83,8 +115,9 @@ def simulate(
         ("sensing", sensing, Sensing),
     ):
         if not isinstance(value, kind):
+            hint = f" (build one: {kind.__name__}(**values))" if isinstance(value, dict) else ""
             raise val.InvalidInputError(
-                f"{name} must be a {kind.__name__}, got {type(value).__name__}"
+                f"{name} must be a {kind.__name__}, got {type(value).__name__}{hint}"
             )
     if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
         raise val.InvalidInputError(f"chunk = {chunk!r} is not allowed: it must be an integer >= 1")
@@ -95,10 +128,31 @@ def simulate(
     owner = f"the plant has nv = {n}"
     q_init = val.vector(np.zeros(n) if q0 is None else q0, n, "q0", owner)
     v_init = val.vector(np.zeros(n) if v0 is None else v0, n, "v0", owner)
+    check_log_fits(settings, n)
     plant.reset(q_init, v_init)
     plant.configure(settings.step, settings.integrator)
-    controller.reset(0.0, q_init, v_init, settings.control_every * settings.step)
-    run = _Run(plant, controller, reference, settings, q_init, int(chunk), sensing)
+    try:
+        controller.reset(0.0, q_init, v_init, settings.control_every * settings.step)
+    except SmcvelError:
+        raise
+    except Exception as exc:
+        name = type(controller).__name__
+        raise ControllerFailedError(
+            f"the controller {name} raised {type(exc).__name__} in reset(), before the first "
+            f"step: {exc}",
+            time=0.0,
+            step=0,
+        ) from exc
+    run_class = _Run
+    if backend != "python":
+        from . import native
+
+        reason = native.supports(plant, controller, reference, sensing, settings)
+        if reason is None:
+            run_class = native.NativeRun
+        elif backend == "native":
+            raise NativeUnavailableError(f"backend='native' cannot run this simulation: {reason}")
+    run = run_class(plant, controller, reference, settings, q_init, int(chunk), sensing)
     # The loop allocates many short-lived lists and makes no reference cycles: the cyclic
     # garbage collector would only spend time scanning them (about 7 % of a 4 s trip).
     gc_was_enabled = gc.isenabled()
@@ -115,6 +169,7 @@ def simulate(
         run.final_row()
     finally:
         controller.record = False
+        run.close()
         if gc_was_enabled:
             gc.enable()
     return run.result(completed=True)
@@ -143,6 +198,9 @@ def step_function(controller: Controller) -> StepFunction:
 
 class _Run:
     """The state of one :func:`simulate` call, advanced chunk by chunk."""
+
+    #: which loop runs the steps ("native" in :class:`~smcvel_pin.sim.native.NativeRun`)
+    backend = "python"
 
     def __init__(
         self,
@@ -175,7 +233,7 @@ class _Run:
         self.signals: dict[str, Any] = {}
         self.psi_last: np.ndarray | None = None
         self.wall0 = time.perf_counter()
-        self.acc.add_errors(reference.table(np.zeros(1))[:, 0] - np.array([plant.v]))
+        self.acc.add_errors(self.reference_table(0, 0, first=True)[:, 0] - np.array([plant.v]))
 
     def compact(self) -> None:
         """Turn the current chunk's log rows into arrays (memory: a few times less)."""
@@ -193,9 +251,19 @@ class _Run:
             self.settings,
             self.sensing,
             self.q_init,
+            self.backend,
         )
         wall = time.perf_counter() - self.wall0
-        return SimulationResult(log, self.acc.result(), self.settings, wall, completed)
+        return SimulationResult(
+            log, self.acc.result(), self.settings, wall, completed, backend=self.backend
+        )
+
+    def drop_rows(self, cutoff: float) -> None:
+        """Forget the current chunk's log rows at or after ``cutoff`` [s] (a failure)."""
+        self.rows[:] = [r for r in self.rows if r[0] < cutoff]
+
+    def close(self) -> None:
+        """Called when the run ends, however it ends (the native run syncs its state)."""
 
     def control(self, k: int, ci: int, ref_row: list[float], record: bool) -> list[float]:
         """The controller's step at step k, the chunk's ci-th control step (its signals
@@ -204,12 +272,25 @@ class _Run:
         q, v, qa, va = plant.q, plant.v, plant.qa, plant.va
         if self.sensor is not None:
             q, v, qa, va = self.sensor.measure(q, v, None if self.noise is None else self.noise[ci])
-        if not record:
-            return self.step(t, q, v, qa, va, ref_row)
-        ctrl.record = True
-        u = self.step(t, q, v, qa, va, ref_row)
-        ctrl.record = False
-        self.signals = ctrl.signals()
+        try:
+            if not record:
+                u = self.step(t, q, v, qa, va, ref_row)
+            else:
+                ctrl.record = True
+                u = self.step(t, q, v, qa, va, ref_row)
+                ctrl.record = False
+                self.signals = ctrl.signals()
+        except Exception as exc:
+            ctrl.record = False
+            name = type(ctrl).__name__
+            kind = CommandSizeError if isinstance(exc, DimensionError) else ControllerFailedError
+            raise _Crash(kind, f"the controller {name} raised {type(exc).__name__}: {exc}") from exc
+        try:
+            size = len(u)
+        except TypeError:
+            size = -1
+        if size != self.n:
+            raise _Crash(CommandSizeError, _bad_command(type(ctrl).__name__, u, self.n))
         return u
 
     def chunk_steps(self, k0: int, k1: int) -> None:
@@ -218,7 +299,7 @@ class _Run:
         h = self.settings.step
         N, D = self.settings.control_every, self.settings.log_every
         B = k1 - k0
-        tab = self.reference.table(np.arange(k0, k1 + 1) * h, psi0=self.psi_last)
+        tab = self.reference_table(k0, k1)
         self.psi_last = tab[-1, 2]
         first_ctrl = -(-k0 // N) * N
         ctrl_idx = np.arange(first_ctrl - k0, B, N)
@@ -236,30 +317,51 @@ class _Run:
         rec_vi: list[float] = []
         rec_u: list[float] = []
         next_ctrl, next_log, ci = first_ctrl, first_log, 0
-        for k in range(k0, k1):
-            if k == next_ctrl:
-                # the signals are logged at the log instants of this control period
-                u = control(k, ci, ref_rows[ci], next_log < k + N)
-                ci += 1
-                next_ctrl += N
-                rec_u.extend(u)
-            if k == next_log:
-                before = (k * h, q[:], v[:], cur[:], u)
-                plant_step(u)
-                rows.append((*before, V[:], tau[:], self.signals))
-                next_log += D
-            else:
-                plant_step(u)
-            rec_v.extend(v)
-            rec_vi.extend(V)
-            rec_vi.extend(mean)
+        k = k0
+        try:
+            for k in range(k0, k1):
+                if k == next_ctrl:
+                    # the signals are logged at the log instants of this control period
+                    u = control(k, ci, ref_rows[ci], next_log < k + N)
+                    ci += 1
+                    next_ctrl += N
+                    rec_u.extend(u)
+                if k == next_log:
+                    before = (k * h, q[:], v[:], cur[:], u)
+                    plant_step(u)
+                    rows.append((*before, V[:], tau[:], self.signals))
+                    next_log += D
+                else:
+                    plant_step(u)
+                rec_v.extend(v)
+                rec_vi.extend(V)
+                rec_vi.extend(mean)
+                rec_vi.extend(q)
+        except Exception as exc:
+            crash = exc if isinstance(exc, _Crash) else self.plant_crash(exc, u)
+            self.crash(k0, k, tab, rec_v, rec_vi, rec_u, ctrl_idx, crash)
         self.u = u
         # ---- check the chunk, then fold it into the metrics
         vs = _floats(rec_v).reshape(B, n)
-        vi = _floats(rec_vi).reshape(B, 2, n)
-        Vs, cs = vi[:, 0], vi[:, 1]
+        vi = _floats(rec_vi).reshape(B, 3, n)
+        Vs, cs, qs = vi[:, 0], vi[:, 1], vi[:, 2]
         us = _floats(rec_u).reshape(-1, n)
-        bad = _first_bad(vs, cs, Vs, us, ctrl_idx, self.settings.max_speed)
+        self.fold(k0, tab, vs, Vs, cs, qs, us, ctrl_idx)
+
+    def fold(
+        self,
+        k0: int,
+        tab: np.ndarray,
+        vs: np.ndarray,
+        Vs: np.ndarray,
+        cs: np.ndarray,
+        qs: np.ndarray,
+        us: np.ndarray,
+        ctrl_idx: np.ndarray,
+    ) -> None:
+        """Check a chunk's records (raise at the first bad one), then fold them into the
+        metrics and the chunk's log rows into the log (both backends)."""
+        bad = _first_bad(vs, cs, Vs, us, ctrl_idx, self.settings, qs)
         if bad is not None:
             self.fail(k0, tab, vs, Vs, cs, us, ctrl_idx, bad)
         self.acc.add_errors(tab[1:, 0] - vs)
@@ -280,26 +382,152 @@ class _Run:
     ) -> None:
         """Keep what was good in the chunk and raise SimulationDivergedError."""
         m, instant, j, quantity, value = bad  # m: steps of this chunk that were fine
-        h, max_speed = self.settings.step, self.settings.max_speed
-        self.acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
-        self.acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
-        self.acc.add_steps(Vs[:m], cs[:m])
+        h = self.settings.step
+        self.keep(m, tab, vs, Vs, cs, us, ctrl_idx)
         t_bad = (k0 + instant) * h
-        self.rows[:] = [r for r in self.rows if r[0] < t_bad - 0.5 * h]
+        self.drop_rows(t_bad - 0.5 * h)
         result = self.result(completed=False)
         joint_name = self.plant.robot.joint_names[j]
+        unit, limit = _LIMITS[quantity]
+        bound = getattr(self.settings, limit) if limit else None
+        beyond = (
+            f", beyond the limit {bound:g} {unit}"
+            if bound is not None and np.isfinite(value)
+            else " (not finite)"
+        )
         raise SimulationDivergedError(
-            f"the simulation diverged at t = {t_bad:.6g} s: {quantity} of joint {j} "
-            f"({joint_name}) is {value:.6g}"
-            + (f" (limit {max_speed:g} rad/s)" if quantity == "velocity" else "")
-            + f"; {len(result.log)} log rows up to there are in error.result",
+            f"the simulation diverged at t = {t_bad:.6g} s (step {k0 + instant}): the "
+            f"{quantity} of joint {joint_name!r} is {value:.6g}{' ' + unit if unit else ''}"
+            f"{beyond}; {_rows(len(result.log))} kept up to there",
             time=t_bad,
             joint=j,
             joint_name=joint_name,
             quantity=quantity,
             value=value,
             result=result,
+            step=k0 + instant,
         )
+
+    def keep(
+        self,
+        m: int,
+        tab: np.ndarray,
+        vs: np.ndarray,
+        Vs: np.ndarray,
+        cs: np.ndarray,
+        us: np.ndarray,
+        ctrl_idx: np.ndarray,
+    ) -> None:
+        """Fold the first m steps of the chunk into the metrics."""
+        self.acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
+        self.acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
+        self.acc.add_steps(Vs[:m], cs[:m])
+
+    def reference_table(self, k0: int, k1: int, *, first: bool = False) -> np.ndarray:
+        """The reference's (q̇_d, q̈_d, ψ_d) at steps k0 .. k1, checked: an exception, a
+        table of the wrong shape or a value that is not finite raises ReferenceFailedError
+        (after running the steps whose reference was good)."""
+        n, h = self.n, self.settings.step
+        times = np.arange(k0, k1 + 1) * h
+        name = type(self.reference).__name__
+        psi0 = None if first else self.psi_last
+        try:
+            tab = np.asarray(self.reference.table(times, psi0=psi0), dtype=np.float64)
+        except Exception as exc:
+            # find the first step it fails at (bisection on the rows), run the steps before
+            good, bad = -1, k1 - k0  # table(k0 .. k0 + good) works, up to k0 + bad it fails
+            while bad - good > 1:
+                mid = (good + bad) // 2
+                try:
+                    self.reference.table(times[: mid + 1], psi0=psi0)
+                    good = mid
+                except Exception:
+                    bad = mid
+            if good >= 1:
+                self.chunk_steps(k0, k0 + good)
+            self.stop(
+                ReferenceFailedError,
+                k0 + good + 1,
+                f"the reference {name} raised {type(exc).__name__}: {exc}",
+                exc,
+                first,
+            )
+        if tab.shape != (len(times), 3, n):
+            self.stop(
+                ReferenceFailedError,
+                k0,
+                f"the reference {name} gave a table of shape {tab.shape}, expected "
+                f"({len(times)}, 3, {n}): (q̇_d, q̈_d, ψ_d) for {n} joints",
+                None,
+                first,
+            )
+        ok = np.isfinite(tab)
+        if not ok.all():
+            r, part, j = (int(x) for x in np.argwhere(~ok)[0])
+            if r >= 2:
+                self.chunk_steps(k0, k0 + r - 1)  # the steps whose reference was good
+            what = ("velocity q̇_d", "acceleration q̈_d", "integral ψ_d")[part]
+            self.stop(
+                ReferenceFailedError,
+                k0 + r,
+                f"the reference {name} gave a value that is not finite: its {what} of joint "
+                f"{self.plant.robot.joint_names[j]!r} is {tab[r, part, j]}",
+                None,
+                first,
+            )
+        return tab
+
+    def stop(
+        self,
+        kind: type[SimulationStoppedError],
+        k: int,
+        what: str,
+        cause: BaseException | None,
+        before_start: bool = False,
+    ) -> NoReturn:
+        """Raise ``kind`` at step k with what was recorded (the log rows before step k)."""
+        h = self.settings.step
+        t = k * h
+        self.drop_rows(t - 0.5 * h)
+        result = None if before_start else self.result(completed=False)
+        kept = "" if result is None else f"; {_rows(len(result.log))} kept up to there"
+        raise kind(
+            f"{what} (at t = {t:.6g} s, step {k}){kept}", time=t, step=k, result=result
+        ) from cause
+
+    def plant_crash(self, exc: Exception, u: Any) -> _Crash:
+        """What an exception from the plant's step means: a command that is not numbers
+        is the controller's fault; anything else the plant's."""
+        try:
+            [float(x) for x in u]
+        except (TypeError, ValueError):
+            name = type(self.controller).__name__
+            return _Crash(ControllerFailedError, _bad_command(name, u, self.n))
+        crash = _Crash(
+            SimulationStoppedError, f"the plant's step raised {type(exc).__name__}: {exc}"
+        )
+        crash.__cause__ = exc
+        return crash
+
+    def crash(
+        self,
+        k0: int,
+        k: int,
+        tab: np.ndarray,
+        rec_v: list[float],
+        rec_vi: list[float],
+        rec_u: list[float],
+        ctrl_idx: np.ndarray,
+        crash: _Crash,
+    ) -> NoReturn:
+        """Keep the chunk's steps before step k, then raise the crash's error at step k."""
+        n, m = self.n, k - k0
+        vs = _floats(rec_v[: m * n]).reshape(m, n)
+        vi = _floats(rec_vi[: 3 * m * n]).reshape(m, 3, n)
+        count = int(np.searchsorted(ctrl_idx, m, side="left"))
+        us = np.array(rec_u[: count * n], dtype=np.float64).reshape(-1, n)
+        self.keep(m, tab, vs, vi[:, 0], vi[:, 1], us, ctrl_idx)
+        self.stop(crash.kind, k, crash.message, crash.__cause__)
 
     def final_row(self) -> None:
         """The log row at t = T, when T is a log instant (the command there is not applied)."""
@@ -308,11 +536,14 @@ class _Run:
         if K % D:
             return
         plant = self.plant
-        tab = self.reference.table(np.array([K * h]), psi0=self.psi_last)
+        tab = self.reference_table(K, K)
         if K % N == 0:
             if self.sensing.noisy:
                 self.noise = noise_samples(self.sensing, self.rng, 1, self.n).tolist()
-            self.u = self.control(K, 0, tab[0].reshape(-1).tolist(), True)
+            try:
+                self.u = self.control(K, 0, tab[0].reshape(-1).tolist(), True)
+            except _Crash as crash:
+                self.stop(crash.kind, K, crash.message, crash.__cause__)
         V_end, tau_end = plant.outputs(self.u)
         self.rows.append(
             (K * h, plant.q[:], plant.v[:], plant.i[:], self.u, V_end, tau_end, self.signals)
@@ -326,38 +557,130 @@ def _floats(values: list[float]) -> np.ndarray:
     return np.frombuffer(struct.pack(f"{len(values)}d", *values), np.float64)
 
 
+#: The records checked for divergence: (unit, the SimulationSettings limit or None).
+_LIMITS = {
+    "command": ("", None),
+    "voltage": ("V", "max_voltage"),
+    "current": ("A", "max_current"),
+    "velocity": ("rad/s", "max_speed"),
+    "position": ("rad", "max_position"),
+}
+
+
 def _first_bad(
     vs: np.ndarray,
     cs: np.ndarray,
     Vs: np.ndarray,
     us: np.ndarray,
     ctrl_idx: np.ndarray,
-    max_speed: float,
+    settings: SimulationSettings,
+    qs: np.ndarray,
 ) -> tuple[int, int, int, str, float] | None:
     """The first bad record of a chunk, or None.
 
+    Args:
+        vs, cs, Vs, qs: velocity, mean current, voltage and position after each step, (B, n).
+        us: the commands issued in the chunk, (C, n), at the steps ``ctrl_idx`` (C,).
+        settings: the limits, ``max_speed``, ``max_position``, ``max_current``,
+            ``max_voltage`` (a NaN is beyond any of them).
+
     Returns (good steps m, offset of the bad instant in steps, joint, quantity, value). A bad
-    command is reported at the instant it was issued; a bad state after the step that made it.
+    command is reported at the instant it was issued; a bad state after the step that made it;
+    at one instant the cause comes first (command, voltage, current, velocity, position).
     """
-    ok_v = np.abs(vs) <= max_speed  # False for NaN too
-    ok_c = np.isfinite(cs) & np.isfinite(Vs)
     ok_u = np.isfinite(us)
-    if ok_v.all() and ok_c.all() and ok_u.all():
+    checks = (
+        ("voltage", Vs, settings.max_voltage),
+        ("current", cs, settings.max_current),
+        ("velocity", vs, settings.max_speed),
+        ("position", qs, settings.max_position),
+    )
+    oks = [np.abs(arr) <= limit for _, arr, limit in checks]  # False for NaN too
+    if ok_u.all() and all(ok.all() for ok in oks):
         return None
     found = []  # (instant, priority, m, joint, quantity, value)
     if not ok_u.all():
         r, j = np.argwhere(~ok_u)[0]
         c = int(ctrl_idx[r])
         found.append((c, 0, c, int(j), "command", float(us[r, j])))
-    for prio, (name, ok, arr) in enumerate((("current", ok_c, cs), ("velocity", ok_v, vs)), 1):
+    for prio, ((name, arr, _), ok) in enumerate(zip(checks, oks), 1):
         if not ok.all():
             r, j = np.argwhere(~ok)[0]
-            value = (
-                float(arr[r, j]) if name == "velocity" or np.isfinite(cs[r, j]) else float(cs[r, j])
-            )
-            found.append((int(r) + 1, prio, int(r), int(j), name, value))
+            found.append((int(r) + 1, prio, int(r), int(j), name, float(arr[r, j])))
     instant, _, m, j, name, value = min(found)
     return m, instant, j, name, value
+
+
+class _Crash(Exception):
+    """User code failed inside the loop: which error to raise and what to say (the
+    original exception is the ``__cause__``)."""
+
+    def __init__(self, kind: type[SimulationStoppedError], message: str) -> None:
+        super().__init__(message)
+        self.kind, self.message = kind, message
+
+
+def _rows(m: int) -> str:
+    return f"{m} log row was" if m == 1 else f"{m} log rows were"
+
+
+def _bad_command(name: str, u: Any, n: int) -> str:
+    shown = repr(u) if len(repr(u)) < 80 else repr(u)[:77] + "..."
+    return f"the controller {name} returned {shown}, expected a list of {n} numbers (one per joint)"
+
+
+def available_memory() -> int | None:
+    """Bytes of memory available to a new allocation (MemAvailable on Linux; psutil's
+    figure where it is installed; else the free physical pages), or None if unknown."""
+    try:
+        with open("/proc/meminfo", encoding="ascii") as f:
+            for line in f:
+                if line.startswith("MemAvailable:"):
+                    return int(line.split()[1]) * 1024
+    except (OSError, ValueError, IndexError):
+        pass
+    try:
+        import psutil
+
+        return int(psutil.virtual_memory().available)
+    except Exception:
+        pass
+    try:
+        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
+    except (ValueError, OSError, AttributeError):
+        return None
+
+
+def log_bytes(settings: SimulationSettings, n: int, signals: int = 10) -> int:
+    """An estimate of the memory a run's log takes at its peak [bytes]: rows × (t, the
+    fields of LOG_FIELDS and ``signals`` controller signals per joint, the reference kept
+    per row) × 8 bytes, twice (the chunks' arrays and the log they are joined into)."""
+    rows = settings.n_steps // settings.log_every + 1
+    values = 1 + (len(LOG_FIELDS) + signals + 3) * n
+    return 2 * rows * values * 8
+
+
+def check_log_fits(settings: SimulationSettings, n: int) -> None:
+    """Refuse a trip whose log would not fit in the memory available, before any step
+    (counting 10 controller signals per joint: the SMC logs 9)."""
+    need = log_bytes(settings, n)
+    free = available_memory()
+    if free is None or need <= free:
+        return
+    rows = settings.n_steps // settings.log_every + 1
+    raise LogTooLargeError(
+        f"the log of this run would need about {_size(need)} ({rows:,} rows at log_rate = "
+        f"{settings.log_rate:g} Hz over duration = {settings.duration:g} s, {n} joints), "
+        f"more than the {_size(free)} of memory available; lower log_rate or duration"
+    )
+
+
+def _size(b: float) -> str:
+    for unit in ("bytes", "kB", "MB", "GB", "TB"):
+        if b < 1000 or unit == "TB":
+            return f"{b:.3g} {unit}" if unit != "bytes" else f"{int(b)} bytes"
+        b /= 1000
+    return f"{b:.3g} PB"  # pragma: no cover
 
 
 class _LogPart:
@@ -407,6 +730,7 @@ def _build_log(
     settings: SimulationSettings,
     sensing: Sensing,
     q0: np.ndarray,
+    backend: str = "python",
 ) -> SimulationLog:
     n = plant.n
     m = sum(len(p.t) for p in parts)
@@ -442,6 +766,7 @@ def _build_log(
             "voltage_limit": plant.drive.voltage_limit,
             "motor": plant.motor_parameters.as_dict() if plant.drive.uses_motor else None,
             "perturbation": None if perturbation is None else perturbation.as_dict(),
+            "backend": backend,
         },
     )
 

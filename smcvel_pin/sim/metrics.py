@@ -65,6 +65,14 @@ class Metrics:
         """JSON-friendly dict (tuples become lists)."""
         return {k: (list(v) if isinstance(v, tuple) else v) for k, v in asdict(self).items()}
 
+    def __repr__(self) -> str:
+        return (
+            f"Metrics(L2={self.L2:.4g} rad/s, max_abs_error={self.max_abs_error:.4g} rad/s, "
+            f"chattering={self.chattering:.4g}, peak_voltage={self.peak_voltage:.4g} V, "
+            f"peak_current={self.peak_current:.4g} A, duration={self.duration:.4g} s, "
+            f"steps={self.steps})"
+        )
+
 
 class MetricAccumulator:
     """Running sums for :class:`Metrics`, fed chunk by chunk (O(n) memory)."""

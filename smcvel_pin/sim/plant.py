@@ -43,6 +43,7 @@ from ..model.robot import RobotModel
 INTEGRATORS = ("euler", "rk4")
 
 
+@val.known_keywords
 class Plant:
     """The true plant with its state; advance it with :meth:`step`.
 
@@ -291,12 +292,14 @@ class Plant:
 
         qn, vn = rk(q, v, v2, v3, v4), rk(v, a1, a2, a3, a4)
         if self.motor is not None:
+            # the mean current over the step from the stage currents, i_k first: c is
+            # self.i, so this comes before i is advanced
+            self.mean_current[:] = [
+                (w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)
+            ]
             self.i[:] = [
                 e * x + h / 6.0 * (e * k1 + 2.0 * e2 * (k2 + k3) + k4)
                 for e, e2, x, k1, k2, k3, k4 in zip(E, E2, c, g1, g2, g3, g4)
-            ]
-            self.mean_current[:] = [
-                (w + 2.0 * x + 2.0 * y + z) / 6.0 for w, x, y, z in zip(c, c2, c3, c4)
             ]
         self.voltage[:] = V1
         self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]

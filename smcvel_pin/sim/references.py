@@ -124,6 +124,12 @@ class Reference(ABC):
             raise InvalidInputError("table times must be strictly increasing")
         out = np.empty((len(t), 3, self.nv))
         vel, acc = self.velocity_and_acceleration(t)
+        for what, arr in (("velocity", vel), ("acceleration", acc)):
+            if np.shape(arr) != (len(t), self.nv):
+                raise DimensionError(
+                    f"{type(self).__name__}.{what} gave shape {np.shape(arr)} at {len(t)} "
+                    f"instant(s), expected ({len(t)}, {self.nv}): one value per instant and joint"
+                )
         out[:, 0], out[:, 1] = vel, acc
         if not len(t):
             return out
@@ -145,6 +151,12 @@ class Reference(ABC):
     def describe(self) -> dict[str, Any]:
         """A JSON-friendly description, for summaries."""
         return {"type": type(self).__name__, "nv": self.nv}
+
+    def __repr__(self) -> str:
+        items = ", ".join(f"{k}={v!r}" for k, v in self.describe().items() if k != "type")
+        if len(items) > 200:
+            items = items[:197] + "..."
+        return f"{type(self).__name__}({items})"
 
 
 class PaperReference(Reference):
@@ -194,6 +206,7 @@ class PaperReference(Reference):
         return {"type": "PaperReference", "nv": 3, "section": "VIII-A"}
 
 
+@val.known_keywords
 class SinusoidReference(Reference):
     """One velocity sinusoid per joint, starting at rest:
 
@@ -205,6 +218,9 @@ class SinusoidReference(Reference):
     """
 
     def __init__(self, amplitude: Any, omega: Any) -> None:
+        for name, value in (("amplitude", amplitude), ("omega", omega)):
+            if val.has_bool(value):
+                raise InvalidInputError(f"{name} must be numbers, got booleans: {value!r}")
         a = np.atleast_1d(np.asarray(amplitude, dtype=float))
         super().__init__(int(a.shape[0]))
         self.amplitude = val.vector(a, self.nv, "amplitude", f"the reference has nv = {self.nv}")
@@ -214,6 +230,7 @@ class SinusoidReference(Reference):
         self.omega = w
 
     @classmethod
+    @val.known_keywords
     def for_robot(
         cls, robot: Any, *, speed_fraction: float = 0.3, max_speed: float = 2.0
     ) -> tuple[SinusoidReference, np.ndarray]:
@@ -258,6 +275,7 @@ class SinusoidReference(Reference):
         }
 
 
+@val.known_keywords
 class CallableReference(Reference):
     """A reference from a function of time.
 
@@ -315,6 +333,7 @@ class CallableReference(Reference):
         return super().integral(t)
 
 
+@val.known_keywords
 class SampledReference(Reference):
     """Velocity samples q̇_d(t_k), interpolated by a cubic spline.
 

@@ -32,6 +32,7 @@ from .. import _validation as val
 VELOCITY_SOURCES = ("measured", "difference")
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class Sensing:
     """The sensors between the plant and the controller; the defaults measure exactly.

@@ -1,5 +1,11 @@
 """How a closed-loop run is stepped: integration step, trip time, control period,
-integrator, log rate and the divergence limit."""
+integrator, log rate, seed and the divergence limits.
+
+The limits (speed, position, current, voltage) only catch a run that has blown up: their
+defaults are far above what a sane run reaches. The paper's experiment peaks at 5.2e4 V and
+8.9e3 A (the compensated run, torque drive, default motor), 5 rad/s and 2.9 rad; the
+defaults are 1e4 rad/s, 1e6 rad, 1e6 A and 1e7 V, two orders of magnitude above.
+"""
 
 from __future__ import annotations
 
@@ -24,6 +30,7 @@ def _multiple(value: float, step: float, name: str) -> int:
     return int(k)
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class SimulationSettings:
     """How to run the closed loop.
@@ -35,6 +42,11 @@ class SimulationSettings:
         integrator: "euler" (semi-implicit) or "rk4".
         log_rate: rows per second in the log [Hz]; 1/log_rate must be a multiple of h.
         max_speed: a joint speed beyond this [rad/s] counts as divergence.
+        max_position: a joint position beyond ± this [rad] counts as divergence (1e6 rad:
+            float64 still resolves 1e-10 rad there, and the speed limit takes 100 s to get
+            there).
+        max_current: an armature current beyond ± this [A] counts as divergence.
+        max_voltage: an armature voltage beyond ± this [V] counts as divergence.
         seed: seed of the run's random numbers (the sensors' noise), an integer >= 0.
     """
 
@@ -45,6 +57,9 @@ class SimulationSettings:
     log_rate: float = 1000.0
     max_speed: float = 1e4
     seed: int = 0
+    max_position: float = 1e6
+    max_current: float = 1e6
+    max_voltage: float = 1e7
 
     def __post_init__(self) -> None:
         h = val.scalar(self.step, "step", minimum=0.0, strict=True, unit="s")
@@ -64,8 +79,14 @@ class SimulationSettings:
                 f"log_rate = {rate:g} Hz is not allowed: at most 1/h = {1.0 / h:g} Hz"
             )
         _multiple(1.0 / rate, h, "the log period 1/log_rate")
-        ms = val.scalar(self.max_speed, "max_speed", minimum=0.0, strict=True, unit="rad/s")
-        object.__setattr__(self, "max_speed", ms)
+        for name, unit in (
+            ("max_speed", "rad/s"),
+            ("max_position", "rad"),
+            ("max_current", "A"),
+            ("max_voltage", "V"),
+        ):
+            limit = val.scalar(getattr(self, name), name, minimum=0.0, strict=True, unit=unit)
+            object.__setattr__(self, name, limit)
         seed = self.seed
         if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
             raise val.InvalidInputError(

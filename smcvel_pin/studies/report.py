@@ -21,6 +21,7 @@ from typing import Any
 import numpy as np
 
 from .._io import write_json
+from .._validation import known_keywords
 from ..exceptions import StudyError
 from .parameters import PARAMETERS
 from .runner import prepare, simulate_point
@@ -186,6 +187,7 @@ def _cells(
     return values, failed
 
 
+@known_keywords
 def report_study(
     out: str | Path,
     *,

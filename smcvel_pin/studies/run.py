@@ -21,6 +21,7 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
+from .._validation import known_keywords
 from ..exceptions import StudyError
 from .backends import make_backend
 from .runner import execute_point, prepare
@@ -108,6 +109,7 @@ def _positive(value: Any, name: str, *, integer: bool) -> None:
         )
 
 
+@known_keywords
 def run_study(
     study: Study | str | Path | Mapping[str, Any],
     out: str | Path,

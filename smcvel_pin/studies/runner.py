@@ -15,7 +15,6 @@ also a miscalibrated amplifier, as a real one would be.
 from __future__ import annotations
 
 import functools
-import inspect
 import json
 import math
 import os
@@ -38,6 +37,7 @@ from ..sim import (
     SimulationResult,
     SimulationSettings,
     SinusoidReference,
+    native,
     simulate,
 )
 from ..sim.log import SimulationLog
@@ -133,19 +133,23 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
         for c in study.controllers
     }
     backend = study.settings.backend
-    if backend is not None and "backend" not in inspect.signature(simulate).parameters:
+    if backend is not None and backend not in native.BACKENDS:
         raise StudyError(
-            f"[settings] backend = {backend!r}: this smcvel-pin's simulate() has no backends "
-            "yet (leave it unset)"
+            f"[settings] backend = {backend!r} is not known; known: {', '.join(native.BACKENDS)}"
         )
     prepared = Prepared(study, nominal, reference, q0, RunPlan(study, n), factories)
     if check:  # the first plant, its sensors and every controller build
         for k in range(len(study.controllers)):
-            _, _, controller = _objects(prepared, prepared.plan.point(k))
+            plant, _, controller = _objects(prepared, prepared.plan.point(k))
             if controller.nv != n:
                 raise StudyError(
                     f"controller {study.labels[k]!r} has nv = {controller.nv}, the robot has "
                     f"nv = {n}"
+                )
+            reason = native.supports(plant, controller) if backend == "native" else None
+            if reason is not None:
+                raise StudyError(
+                    f"[settings] backend = 'native': controller {study.labels[k]!r}: {reason}"
                 )
     return prepared
 

@@ -31,6 +31,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from .._validation import known_keywords
 from ..exceptions import SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
 from ..sim.sensing import VELOCITY_SOURCES
@@ -89,6 +90,7 @@ def _wrap(where: str, build: Any, *args: Any, **kw: Any) -> Any:
         raise StudyError(f"{where}: {exc}") from exc
 
 
+@known_keywords
 @dataclass(frozen=True)
 class StudySettings:
     """How each run is stepped (see :class:`~smcvel_pin.sim.SimulationSettings`).

@@ -1,6 +1,7 @@
 """Figures, live meshcat views and offline HTML replays of simulation runs.
 
-- :mod:`~smcvel_pin.viz.plots`: the paper's figures (matplotlib, without pyplot);
+- :mod:`~smcvel_pin.viz.plots`: the paper's figures and :func:`signals_figure` of any logged
+  signal (matplotlib, without pyplot);
 - :mod:`~smcvel_pin.viz.meshcat`: :class:`ArmViewer`, a live view served on 127.0.0.1, and
   :func:`replay_log`;
 - :mod:`~smcvel_pin.viz.html`: :func:`export_html`, a self-contained offline replay.
@@ -21,6 +22,7 @@ _HOMES = {
     "export_log_html": "html",
     "read_html_commands": "html",
     "paper_figures": "plots",
+    "signals_figure": "plots",
 }
 
 __all__ = sorted(_HOMES)

@@ -38,7 +38,7 @@ from pinocchio.visualize import MeshcatVisualizer
 from pinocchio.visualize.meshcat_visualizer import DaeMeshGeometry
 
 from .. import _validation as val
-from .._io import atomic_open
+from .._io import atomic_open, check_output_file
 from ..exceptions import DimensionError, InvalidInputError
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
@@ -123,7 +123,12 @@ def log_trajectory(
 ) -> tuple[RobotModel, np.ndarray, np.ndarray, np.ndarray | None]:
     """(robot, t, q, q_ref) of a ``SimulationLog`` (or any object with t, q, and optionally
     q_ref and robot_name). ``robot``: a RobotModel, a name or .urdf path for ``load_robot``,
-    or None: the log's robot_name ("dd3dof" when it names none)."""
+    or None: the log's robot_name ("dd3dof" when it names none). A path is read with
+    ``SimulationLog.load`` (a file that is not a log raises LogFormatError)."""
+    if isinstance(log, str | os.PathLike):
+        from ..sim.log import SimulationLog
+
+        log = SimulationLog.load(Path(log))
     t, q, q_ref = (getattr(log, name, None) for name in ("t", "q", "q_ref"))
     if t is None or q is None:
         raise InvalidInputError(
@@ -385,12 +390,10 @@ def _encode(commands: list[dict[str, Any]]) -> str:
 
 
 def _target(path: str | os.PathLike[str]) -> Path:
-    out = Path(os.fspath(path))
-    if out.is_dir():
-        raise InvalidInputError(f"path {str(out)!r} is a folder, not a file name")
-    return out
+    return check_output_file(path, "HTML file")
 
 
+@val.known_keywords
 def export_html(
     robot: RobotModel,
     t: Any,
@@ -444,11 +447,12 @@ def export_html(
         "DATA": _encode([_polish(c) for c in commands]),
     }
     text = re.sub("@(TITLE|CAPTION|VIEWER|DATA)@", lambda m: parts[m[1]], _HTML)
-    with atomic_open(out, "w") as f:
+    with atomic_open(out, "w", what="HTML file") as f:
         f.write(text)
     return out
 
 
+@val.known_keywords
 def export_log_html(
     log: Any,
     path: str | os.PathLike[str],

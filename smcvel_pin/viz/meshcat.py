@@ -371,6 +371,7 @@ class ArmViewer:
         return f"ArmViewer(robot={self.robot.name!r}, {'closed' if self._closed else self.url})"
 
 
+@val.known_keywords
 def replay_log(
     log: Any,
     *,

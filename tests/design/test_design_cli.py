@@ -69,3 +69,18 @@ def test_zero_tube_is_refused_by_the_parser(capsys):
     with pytest.raises(SystemExit):
         main(["design", "--payload", "0:10", "--tube-velocity", "0"])
     assert "must be > 0" in capsys.readouterr().err
+
+
+def test_a_study_takes_the_design(design_file, tmp_path):
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nname = "g"\nsamples = 1\n[settings]\nstep = 1e-4\nduration = 0.02\n'
+        "controller_period = 1e-4\n[controllers.smc]\n[controllers.id]\n"
+    )
+    out = tmp_path / "out"
+    argv = ["study", "run", str(study), "--gains", str(design_file), "--backend", "serial"]
+    assert main([*argv, "--out", str(out), "--quiet"]) == 0
+    meta = json.loads((out / "study.json").read_text())
+    smc = meta["study"]["controllers"]["smc"]
+    assert smc["delta"] == load_design(design_file, 1e-4).smc.delta
+    assert meta["study"]["controllers"]["id"] == {"type": "id"}

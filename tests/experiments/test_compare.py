@@ -160,3 +160,20 @@ def test_summary_states_the_oracle_as_an_upper_bound() -> None:
     runs = run_comparison(SHORT.replace(**{"settings.duration": 0.01}), controllers=["oracle"])
     s = summarize_comparison(SHORT, runs)
     assert "upper bound" in s["controllers"]["oracle"]["description"]
+
+
+def test_compare_runs_its_controllers_over_a_study(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    from smcvel_pin import cli
+
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nname = "c"\nsamples = 2\nseed = 1\n[settings]\nstep = 1e-4\nduration = 0.02\n'
+        '[controllers.id]\n[uncertainty.random]\npayload = { dist = "uniform", low = 0, high = 5 }\n'
+    )
+    out = tmp_path / "out"
+    argv = ["compare", "--study", str(study), "--controllers", "id", "smc", "tde"]
+    assert cli.main([*argv, "--out", str(out), "--quiet", "--workers", "1", "--no-figures"]) == 0
+    text = capsys.readouterr().out
+    for name in ("id", "smc", "tde"):
+        assert f"\n{name} " in text
+    assert "L2_T(id) / L2_T(smc) over 2 plants" in text

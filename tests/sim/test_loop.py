@@ -166,7 +166,7 @@ def test_divergence_is_caught_with_time_joint_and_the_log(arm: RobotModel) -> No
 
 def test_a_non_finite_command_is_caught(arm: RobotModel) -> None:
     s = SimulationSettings(step=1e-4, duration=0.5)
-    with pytest.raises(SimulationDivergedError, match="command of joint 1") as info:
+    with pytest.raises(SimulationDivergedError, match="command of joint 'joint2'") as info:
         simulate(ideal(arm), Runaway(3, 1.0, nan_at=0.25), PaperReference(), s)
     assert info.value.time == pytest.approx(0.25)
     assert info.value.result.log.t[-1] == pytest.approx(0.249)

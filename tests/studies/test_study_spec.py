@@ -140,7 +140,7 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ),
         ("[study]\nsamples = 0\n[controllers.smc]\n", r"samples = 0 is not allowed"),
         ("[controllers.smc]\n[settings]\nduration = 0.01\nstep = 3e-3\n", r"whole multiple"),
-        ("[controllers.smc]\n[settings]\nbackend = 'native'\n", r"backend = 'native'"),
+        ("[controllers.smc]\n[settings]\nbackend = 'gpu'\n", r"backend = 'gpu' is not known"),
         ("[controllers.smc]\n[motor]\nresistance = -1\n", r"\[motor\]: resistance = -1"),
         ("[controllers.smc]\n[drive]\nkind = 'hydraulic'\n", r"unknown drive 'hydraulic'"),
         ("[study]\nrobot = 'dd3dof'\n", r"no \[controllers\]"),

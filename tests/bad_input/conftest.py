@@ -1,0 +1,24 @@
+"""Fixtures of the bad-input battery (helpers are in badutil.py)."""
+
+from __future__ import annotations
+
+import pytest
+
+from smcvel_pin import (
+    PaperReference,
+    Plant,
+    RobotModel,
+    SimulationLog,
+    SimulationSettings,
+    SlidingModeCompensatedController,
+    simulate,
+)
+
+
+@pytest.fixture(scope="session")
+def small_log() -> SimulationLog:
+    """The log of a 10 ms run of the paper's SMC (11 rows, 3 joints)."""
+    arm = RobotModel.paper_arm()
+    ctrl = SlidingModeCompensatedController.paper(arm)
+    result = simulate(Plant(arm), ctrl, PaperReference(), SimulationSettings(duration=0.01))
+    return result.log

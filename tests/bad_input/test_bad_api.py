@@ -1,0 +1,164 @@
+"""Family 5 of the bad-input battery: API slips (a misspelt keyword, a seed that is not an
+integer, settings given as a dict, φ with δ <= 0, booleans given as numbers)."""
+
+from __future__ import annotations
+
+import dataclasses
+from collections.abc import Callable
+from typing import Any
+
+import numpy as np
+import pytest
+
+from smcvel_pin import (
+    ConstantCommand,
+    Drive,
+    InvalidInputError,
+    MotorParameters,
+    PaperExperiment,
+    PaperReference,
+    Plant,
+    RobotModel,
+    Sensing,
+    SimulationSettings,
+    SinusoidReference,
+    SlidingModeCompensatedController,
+    SlidingModeGains,
+    StudySettings,
+    UnknownKeywordError,
+    VelocityGains,
+    load_robot,
+    phi,
+    run_paper_experiment,
+    simulate,
+)
+
+
+def _simulate(**kw: Any) -> Any:
+    arm = RobotModel.paper_arm()
+    ctrl = ConstantCommand(3)
+    return simulate(Plant(arm), ctrl, PaperReference(), SimulationSettings(duration=1e-4), **kw)
+
+
+KEYWORD_CASES: dict[str, tuple[Callable[[], Any], str, str]] = {
+    "settings": (lambda: SimulationSettings(delt=1e-5), "SimulationSettings", "duration"),
+    "settings replaced": (
+        lambda: dataclasses.replace(SimulationSettings(), stpe=1e-4),
+        "SimulationSettings",
+        "'step'",
+    ),
+    "sliding-mode gains": (lambda: SlidingModeGains(detla=0.1), "SlidingModeGains", "'delta'"),
+    "velocity gains": (lambda: VelocityGains(kp=1.0), "VelocityGains", "kv, ki"),
+    "experiment": (lambda: PaperExperiment(payloda=1.0), "PaperExperiment", "'payload'"),
+    "experiment replaced": (
+        lambda: PaperExperiment().replace(**{"smc.delt": 1.0}),
+        "unknown setting smc.delt",
+        "known: smc.c",
+    ),
+    "sensing": (lambda: Sensing(nosie=0.1), "Sensing", "position_noise"),
+    "motor": (lambda: MotorParameters(resistence=1.0), "MotorParameters", "'resistance'"),
+    "drive": (lambda: Drive(limit=3.0), "Drive", "voltage_limit"),
+    "study settings": (lambda: StudySettings(durations=1.0), "StudySettings", "'duration'"),
+    "simulate": (lambda: _simulate(q_0=[0, 0, 0]), "simulate()", "'q0'"),
+    "perturbed": (
+        lambda: RobotModel.paper_arm().perturbed(paylod=3.0),
+        "RobotModel.perturbed()",
+        "'payload'",
+    ),
+    "controller": (
+        lambda: SlidingModeCompensatedController.paper(RobotModel.paper_arm(), dleta=1.0),
+        "unknown sliding-mode setting(s) dleta",
+        "known: c, alpha, beta, gamma, delta",
+    ),
+    "run_paper_experiment": (
+        lambda: run_paper_experiment(confg=None),
+        "run_paper_experiment()",
+        "'config'",
+    ),
+    "load_robot": (lambda: load_robot("dd3dof", tool="x"), "load_robot()", "name"),
+}
+
+
+@pytest.mark.parametrize("case", list(KEYWORD_CASES))
+def test_a_misspelt_keyword_lists_the_valid_names(case: str) -> None:
+    call, owner, valid = KEYWORD_CASES[case]
+    with pytest.raises(UnknownKeywordError) as info:
+        call()
+    message = str(info.value)
+    assert owner in message and valid in message, message
+    assert isinstance(info.value, TypeError)  # what Python itself would raise
+
+
+@pytest.mark.parametrize("seed", [1.5, "3", True, -1, None])
+def test_a_seed_that_is_not_an_integer(seed: Any) -> None:
+    with pytest.raises(InvalidInputError, match=f"seed = {seed!r} is not allowed: it must be an"):
+        SimulationSettings(seed=seed)
+
+
+def test_a_perturbation_seed_that_is_not_an_integer() -> None:
+    with pytest.raises(InvalidInputError, match="seed = 1.5 is not allowed: it must be an integer"):
+        RobotModel.paper_arm().randomly_perturbed(0.1, seed=1.5)
+
+
+def test_settings_given_as_a_dict() -> None:
+    with pytest.raises(InvalidInputError, match=r"settings must be a SimulationSettings, got dict"):
+        _simulate_with(settings={"duration": 0.01})
+    with pytest.raises(InvalidInputError, match="settings must be a SimulationSettings, got"):
+        PaperExperiment(settings={"duration": 0.01})  # type: ignore[arg-type]
+
+
+def _simulate_with(settings: Any) -> Any:
+    arm = RobotModel.paper_arm()
+    return simulate(Plant(arm), ConstantCommand(3), PaperReference(), settings)
+
+
+@pytest.mark.parametrize(
+    ("delta", "what"),
+    [
+        (0.0, "delta = 0.0 is not allowed: it must be > 0"),
+        (-1.0, "delta = -1.0 is not allowed"),
+        (float("nan"), "delta = nan is not allowed"),
+        ([1e-3, 0.0, 1e-3], "delta = [0.001, 0.0, 0.001] is not allowed"),
+        ("wide", "delta must be numbers, got 'wide'"),
+    ],
+)
+def test_phi_with_delta_not_positive(delta: Any, what: str) -> None:
+    with pytest.raises(InvalidInputError) as info:
+        phi(np.array([0.1, -0.2, 0.3]), delta)
+    assert what in str(info.value)
+
+
+def test_phi_with_s_not_numbers_or_shapes_that_disagree() -> None:
+    with pytest.raises(InvalidInputError, match="s must be numbers, got 'x'"):
+        phi("x", 1e-3)
+    with pytest.raises(InvalidInputError, match="delta has shape"):
+        phi(np.zeros(3), np.ones(2))
+
+
+BOOLEAN_CASES: dict[str, tuple[Callable[[], Any], str]] = {
+    "a configuration": (lambda: RobotModel.paper_arm().gravity([True, False, True]), "q must"),
+    "a numpy bool array": (
+        lambda: RobotModel.paper_arm().mass_matrix(np.array([True, False, True])),
+        "q must",
+    ),
+    "an initial state": (lambda: _simulate(q0=[True, False, False]), "q0 must"),
+    "a gain vector": (lambda: VelocityGains(kv=[True, True, True]), "kv must"),
+    "a reference amplitude": (lambda: SinusoidReference([True, False], 1.0), "amplitude must"),
+    "a payload offset": (
+        lambda: RobotModel.paper_arm().perturbed(payload_offset=[False, False, True]),
+        "payload_offset must",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", list(BOOLEAN_CASES))
+def test_booleans_are_refused_as_vectors(case: str) -> None:
+    call, what = BOOLEAN_CASES[case]
+    with pytest.raises(InvalidInputError) as info:
+        call()
+    assert what in str(info.value) and "boolean" in str(info.value)
+
+
+def test_booleans_are_refused_as_scalars_too() -> None:
+    with pytest.raises(InvalidInputError, match="alpha must be a number, got True"):
+        SlidingModeGains(alpha=True)

@@ -1,0 +1,54 @@
+"""The example scripts run as a user runs them (short trips), print what their docstrings
+say, and write what they promise."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pandas as pd
+
+EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
+
+
+def run(script: str, *args: str) -> str:
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / script), *args],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    return done.stdout
+
+
+def l2_values(text: str) -> list[float]:
+    return [float(x) for x in re.findall(r"L2_T = ([0-9.e+-]+) rad/s", text)]
+
+
+def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
+    out = run("custom_controller.py", "--duration", "0.02")
+    assert out.splitlines()[0].endswith("T = 0.02 s, h = 1e-05 s")
+    pi, smc = l2_values(out)
+    assert "gravity + PI" in out and "paper SMC" in out and pi > 10 * smc
+
+
+def test_ur5_tracking_writes_logs_and_replays(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    out = run("ur5_tracking.py", "--duration", "0.02", "--out", str(tmp_path))
+    ident, smc = l2_values(out)
+    assert smc < ident and "2000 steps" in out
+    for name in ("id", "smc"):
+        assert (tmp_path / f"{name}.npz").is_file() and (tmp_path / f"{name}.html").is_file()
+
+
+def test_inspect_run_prints_short_summaries_and_writes_csv_and_figure(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    out = run("inspect_run.py", "--duration", "0.02", "--out", str(tmp_path))
+    lines = out.splitlines()
+    assert lines[0].startswith("SimulationResult(robot='dd3dof'") and len(lines[0]) < 300
+    assert lines[1].startswith("SimulationLog(robot='dd3dof', nv=3, rows=21")
+    assert "sliding variable s" in out and "[rad/s]" in out
+    table = pd.read_csv(tmp_path / "smc.csv")
+    assert table.shape == (21, 55) and (tmp_path / "smc.meta.json").is_file()
+    assert (tmp_path / "signals.png").read_bytes()[:4] == b"\x89PNG"
