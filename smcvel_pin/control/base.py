@@ -32,7 +32,7 @@ controller can skip building them otherwise) and ``describe()`` (settings for su
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -191,13 +191,42 @@ class ConstantCommand(FloatController):
         return {"type": "ConstantCommand", "command": list(self.command)}
 
 
+#: The per-step function the loop calls: (t, q, v, qa, va, ref) -> command.
+StepFunction = Callable[[float, Floats, Floats, Array, Array, Floats], Floats]
+
+
+def step_function(controller: Controller) -> StepFunction:
+    """What the loop calls every control period: a float controller's ``step``, or an
+    adapter that calls ``compute`` with numpy arrays."""
+    if isinstance(controller, FloatController):
+        return controller.step
+    n, name = controller.nv, type(controller).__name__
+
+    def adapter(
+        t: float, q: list[float], v: list[float], qa: Any, va: Any, ref: list[float]
+    ) -> list[float]:
+        from ..sim.references import ReferenceSample
+
+        r = np.array(ref)
+        sample = ReferenceSample(r[:n], r[n : 2 * n], r[2 * n :])
+        out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
+        if out.shape != (n,):
+            raise DimensionError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
+        result: list[float] = out.tolist()
+        return result
+
+    return adapter
+
+
 __all__ = [
     "Array",
     "ConstantCommand",
     "Controller",
     "FloatController",
     "Floats",
+    "StepFunction",
     "check_gain",
     "gain_vector",
     "plain",
+    "step_function",
 ]

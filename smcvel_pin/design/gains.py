@@ -188,7 +188,7 @@ def design_gains(
                 f"at Tc = {T:g} s the boundary layer needs delta >= {delta:.4g} rad/s for gain "
                 f"margin {req.gain_margin:g} and phase margin {req.phase_margin:g} deg, more "
                 f"than max_delta = {limit:g} ({delta / limit:.3g} times); "
-                + _period_hint(_longest_period(lambda t, g=g: _meets(bounds, t, g, req, limit), T))
+                + _period_hint(_longest_period(_meets_at(bounds, g, req, limit), T))
             )
             continue
         score = _step_score(g, delta)
@@ -258,6 +258,11 @@ def _period_hint(period: float) -> str:
         "no controller period would: the motor's current lag alone costs that phase "
         "(lower the phase margin or widen max_delta)"
     )
+
+
+def _meets_at(bounds: Any, g: _Gains, req: Requirements, delta: float) -> Callable[[float], bool]:
+    """Whether the gains meet the requirements at a period [s], with this δ."""
+    return lambda period: _meets(bounds, period, g, req, delta)
 
 
 def _longest_period(ok: Callable[[float], bool], T: float) -> float:

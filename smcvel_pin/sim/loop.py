@@ -29,8 +29,6 @@ grows with the log's arrays only. The chunk size changes nothing in the results.
 from __future__ import annotations
 
 import gc
-import os
-import struct
 import time
 from collections.abc import Callable
 from typing import Any, NoReturn
@@ -38,27 +36,26 @@ from typing import Any, NoReturn
 import numpy as np
 
 from .. import _validation as val
-from ..control.base import Controller, FloatController
+from ..control.base import Controller, step_function
 from ..exceptions import (
     CommandSizeError,
     ControllerFailedError,
     DimensionError,
-    LogTooLargeError,
     NativeUnavailableError,
     ReferenceFailedError,
-    SimulationDivergedError,
     SimulationStoppedError,
     SmcvelError,
 )
-from .log import LOG_FIELDS, SimulationLog, SimulationResult
+from .checks import _bad_command, _Crash, _first_bad, _rows, check_inputs, check_log_fits, diverged
+from .log import SimulationResult
 from .metrics import MetricAccumulator
 from .plant import Plant
-from .references import Reference, ReferenceSample
+from .records import _build_log, _floats, _LogPart
+from .references import Reference
 from .sensing import Sensing, Sensor, noise_samples
 from .settings import SimulationSettings
 
 ProgressCallback = Callable[[float], None]
-StepFunction = Callable[[float, list[float], list[float], Any, Any, list[float]], list[float]]
 
 
 @val.known_keywords
@@ -107,28 +104,8 @@ def simulate(
     val.choice(backend, "backend", ("auto", "native", "python"))
     settings = settings if settings is not None else SimulationSettings()
     sensing = sensing if sensing is not None else Sensing()
-    for name, value, kind in (
-        ("plant", plant, Plant),
-        ("controller", controller, Controller),
-        ("reference", reference, Reference),
-        ("settings", settings, SimulationSettings),
-        ("sensing", sensing, Sensing),
-    ):
-        if not isinstance(value, kind):
-            hint = f" (build one: {kind.__name__}(**values))" if isinstance(value, dict) else ""
-            raise val.InvalidInputError(
-                f"{name} must be a {kind.__name__}, got {type(value).__name__}{hint}"
-            )
-    if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
-        raise val.InvalidInputError(f"chunk = {chunk!r} is not allowed: it must be an integer >= 1")
-    n = plant.n
-    for what, size in (("controller", controller.nv), ("reference", reference.nv)):
-        if size != n:
-            raise DimensionError(f"the {what} has nv = {size}, the plant has nv = {n}")
-    owner = f"the plant has nv = {n}"
-    q_init = val.vector(np.zeros(n) if q0 is None else q0, n, "q0", owner)
-    v_init = val.vector(np.zeros(n) if v0 is None else v0, n, "v0", owner)
-    check_log_fits(settings, n)
+    q_init, v_init = check_inputs(plant, controller, reference, settings, sensing, chunk, q0, v0)
+    check_log_fits(settings, plant.n)
     plant.reset(q_init, v_init)
     plant.configure(settings.step, settings.integrator)
     try:
@@ -173,27 +150,6 @@ def simulate(
         if gc_was_enabled:
             gc.enable()
     return run.result(completed=True)
-
-
-def step_function(controller: Controller) -> StepFunction:
-    """What the loop calls every control period: a float controller's ``step``, or an
-    adapter that calls ``compute`` with numpy arrays."""
-    if isinstance(controller, FloatController):
-        return controller.step
-    n, name = controller.nv, type(controller).__name__
-
-    def adapter(
-        t: float, q: list[float], v: list[float], qa: Any, va: Any, ref: list[float]
-    ) -> list[float]:
-        r = np.array(ref)
-        sample = ReferenceSample(r[:n], r[n : 2 * n], r[2 * n :])
-        out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
-        if out.shape != (n,):
-            raise DimensionError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
-        result: list[float] = out.tolist()
-        return result
-
-    return adapter
 
 
 class _Run:
@@ -381,32 +337,13 @@ class _Run:
         bad: tuple[int, int, int, str, float],
     ) -> None:
         """Keep what was good in the chunk and raise SimulationDivergedError."""
-        m, instant, j, quantity, value = bad  # m: steps of this chunk that were fine
+        m, instant = bad[:2]  # m: steps of this chunk that were fine
         h = self.settings.step
         self.keep(m, tab, vs, Vs, cs, us, ctrl_idx)
         t_bad = (k0 + instant) * h
         self.drop_rows(t_bad - 0.5 * h)
         result = self.result(completed=False)
-        joint_name = self.plant.robot.joint_names[j]
-        unit, limit = _LIMITS[quantity]
-        bound = getattr(self.settings, limit) if limit else None
-        beyond = (
-            f", beyond the limit {bound:g} {unit}"
-            if bound is not None and np.isfinite(value)
-            else " (not finite)"
-        )
-        raise SimulationDivergedError(
-            f"the simulation diverged at t = {t_bad:.6g} s (step {k0 + instant}): the "
-            f"{quantity} of joint {joint_name!r} is {value:.6g}{' ' + unit if unit else ''}"
-            f"{beyond}; {_rows(len(result.log))} kept up to there",
-            time=t_bad,
-            joint=j,
-            joint_name=joint_name,
-            quantity=quantity,
-            value=value,
-            result=result,
-            step=k0 + instant,
-        )
+        raise diverged(self.plant, self.settings, bad, k0, t_bad, result)
 
     def keep(
         self,
@@ -551,224 +488,4 @@ class _Run:
         self.row_ref.append(tab)
 
 
-def _floats(values: list[float]) -> np.ndarray:
-    """A list of floats as a (read-only) float64 array: packing them with struct is about
-    three times faster than np.fromiter or np.array on lists of thousands of floats."""
-    return np.frombuffer(struct.pack(f"{len(values)}d", *values), np.float64)
-
-
-#: The records checked for divergence: (unit, the SimulationSettings limit or None).
-_LIMITS = {
-    "command": ("", None),
-    "voltage": ("V", "max_voltage"),
-    "current": ("A", "max_current"),
-    "velocity": ("rad/s", "max_speed"),
-    "position": ("rad", "max_position"),
-}
-
-
-def _first_bad(
-    vs: np.ndarray,
-    cs: np.ndarray,
-    Vs: np.ndarray,
-    us: np.ndarray,
-    ctrl_idx: np.ndarray,
-    settings: SimulationSettings,
-    qs: np.ndarray,
-) -> tuple[int, int, int, str, float] | None:
-    """The first bad record of a chunk, or None.
-
-    Args:
-        vs, cs, Vs, qs: velocity, mean current, voltage and position after each step, (B, n).
-        us: the commands issued in the chunk, (C, n), at the steps ``ctrl_idx`` (C,).
-        settings: the limits, ``max_speed``, ``max_position``, ``max_current``,
-            ``max_voltage`` (a NaN is beyond any of them).
-
-    Returns (good steps m, offset of the bad instant in steps, joint, quantity, value). A bad
-    command is reported at the instant it was issued; a bad state after the step that made it;
-    at one instant the cause comes first (command, voltage, current, velocity, position).
-    """
-    ok_u = np.isfinite(us)
-    checks = (
-        ("voltage", Vs, settings.max_voltage),
-        ("current", cs, settings.max_current),
-        ("velocity", vs, settings.max_speed),
-        ("position", qs, settings.max_position),
-    )
-    oks = [np.abs(arr) <= limit for _, arr, limit in checks]  # False for NaN too
-    if ok_u.all() and all(ok.all() for ok in oks):
-        return None
-    found = []  # (instant, priority, m, joint, quantity, value)
-    if not ok_u.all():
-        r, j = np.argwhere(~ok_u)[0]
-        c = int(ctrl_idx[r])
-        found.append((c, 0, c, int(j), "command", float(us[r, j])))
-    for prio, ((name, arr, _), ok) in enumerate(zip(checks, oks), 1):
-        if not ok.all():
-            r, j = np.argwhere(~ok)[0]
-            found.append((int(r) + 1, prio, int(r), int(j), name, float(arr[r, j])))
-    instant, _, m, j, name, value = min(found)
-    return m, instant, j, name, value
-
-
-class _Crash(Exception):
-    """User code failed inside the loop: which error to raise and what to say (the
-    original exception is the ``__cause__``)."""
-
-    def __init__(self, kind: type[SimulationStoppedError], message: str) -> None:
-        super().__init__(message)
-        self.kind, self.message = kind, message
-
-
-def _rows(m: int) -> str:
-    return f"{m} log row was" if m == 1 else f"{m} log rows were"
-
-
-def _bad_command(name: str, u: Any, n: int) -> str:
-    shown = repr(u) if len(repr(u)) < 80 else repr(u)[:77] + "..."
-    return f"the controller {name} returned {shown}, expected a list of {n} numbers (one per joint)"
-
-
-def available_memory() -> int | None:
-    """Bytes of memory available to a new allocation (MemAvailable on Linux; psutil's
-    figure where it is installed; else the free physical pages), or None if unknown."""
-    try:
-        with open("/proc/meminfo", encoding="ascii") as f:
-            for line in f:
-                if line.startswith("MemAvailable:"):
-                    return int(line.split()[1]) * 1024
-    except (OSError, ValueError, IndexError):
-        pass
-    try:
-        import psutil
-
-        return int(psutil.virtual_memory().available)
-    except Exception:
-        pass
-    try:
-        return int(os.sysconf("SC_AVPHYS_PAGES") * os.sysconf("SC_PAGE_SIZE"))
-    except (ValueError, OSError, AttributeError):
-        return None
-
-
-def log_bytes(settings: SimulationSettings, n: int, signals: int = 10) -> int:
-    """An estimate of the memory a run's log takes at its peak [bytes]: rows × (t, the
-    fields of LOG_FIELDS and ``signals`` controller signals per joint, the reference kept
-    per row) × 8 bytes, twice (the chunks' arrays and the log they are joined into)."""
-    rows = settings.n_steps // settings.log_every + 1
-    values = 1 + (len(LOG_FIELDS) + signals + 3) * n
-    return 2 * rows * values * 8
-
-
-def check_log_fits(settings: SimulationSettings, n: int) -> None:
-    """Refuse a trip whose log would not fit in the memory available, before any step
-    (counting 10 controller signals per joint: the SMC logs 9)."""
-    need = log_bytes(settings, n)
-    free = available_memory()
-    if free is None or need <= free:
-        return
-    rows = settings.n_steps // settings.log_every + 1
-    raise LogTooLargeError(
-        f"the log of this run would need about {_size(need)} ({rows:,} rows at log_rate = "
-        f"{settings.log_rate:g} Hz over duration = {settings.duration:g} s, {n} joints), "
-        f"more than the {_size(free)} of memory available; lower log_rate or duration"
-    )
-
-
-def _size(b: float) -> str:
-    for unit in ("bytes", "kB", "MB", "GB", "TB"):
-        if b < 1000 or unit == "TB":
-            return f"{b:.3g} {unit}" if unit != "bytes" else f"{int(b)} bytes"
-        b /= 1000
-    return f"{b:.3g} PB"  # pragma: no cover
-
-
-class _LogPart:
-    """Log rows of one chunk as arrays: t (m,), the per-joint fields and signals (m, n)."""
-
-    def __init__(
-        self, t: np.ndarray, fields: dict[str, np.ndarray], signals: dict[str, np.ndarray]
-    ):
-        self.t, self.fields, self.signals = t, fields, signals
-
-    @classmethod
-    def of(cls, rows: list[tuple[Any, ...]], n: int) -> _LogPart:
-        m = len(rows)
-
-        def col(k: int) -> np.ndarray:
-            return np.array([r[k] for r in rows], dtype=np.float64).reshape(m, n)
-
-        # row: (t, q, q̇, i, command, V, τ, the controller's signals)
-        names = ("q", "v", "current", "command", "voltage", "torque")
-        fields = {name: col(k) for k, name in enumerate(names, start=1)}
-        t = np.array([r[0] for r in rows], dtype=np.float64)
-        return cls(t, fields, _log_signals([r[7] for r in rows], n))
-
-
-def _log_signals(dicts: list[dict[str, Any]], n: int) -> dict[str, np.ndarray]:
-    """The controller's signals at the log rows as (m, n) arrays; only per-joint signals
-    (n values) are kept, NaN where a row lacks one."""
-    m = len(dicts)
-    nan = np.full(n, np.nan)
-
-    def per_joint(x: Any) -> np.ndarray:
-        arr = np.asarray(x, dtype=np.float64).reshape(-1)
-        return arr if arr.shape == (n,) else nan
-
-    names: list[str] = []
-    for d in dicts:
-        names.extend(k for k in d if k not in names)
-    out = {k: np.array([per_joint(d.get(k, nan)) for d in dicts]).reshape(m, n) for k in names}
-    return {k: a for k, a in out.items() if not np.all(np.isnan(a))}
-
-
-def _build_log(
-    parts: list[_LogPart],
-    row_ref: list[np.ndarray],
-    plant: Plant,
-    controller: Controller,
-    settings: SimulationSettings,
-    sensing: Sensing,
-    q0: np.ndarray,
-    backend: str = "python",
-) -> SimulationLog:
-    n = plant.n
-    m = sum(len(p.t) for p in parts)
-    refs = np.concatenate(row_ref, axis=0)[:m] if row_ref else np.zeros((0, 3, n))
-    names = ("q", "v", "current", "command", "voltage", "torque")
-    if parts:
-        t = np.concatenate([p.t for p in parts])
-        f = {k: np.concatenate([p.fields[k] for p in parts]) for k in names}
-    else:
-        t, f = np.zeros(0), {k: np.zeros((0, n)) for k in names}
-    # a signal missing from some chunks (a user controller's signals() may vary) is NaN there
-    signal_names: list[str] = []
-    for p in parts:
-        signal_names.extend(k for k in p.signals if k not in signal_names)
-    signals = {
-        k: np.concatenate([p.signals.get(k, np.full((len(p.t), n), np.nan)) for p in parts])
-        for k in signal_names
-    }
-    fields = {**f, "q_ref": q0[None, :] + refs[:, 2], "v_ref": refs[:, 0]}
-    fields["error"] = refs[:, 0] - f["v"]
-    perturbation = plant.robot.perturbation
-    return SimulationLog(
-        t=t,
-        **{k: fields[k] for k in LOG_FIELDS},
-        signals=signals,
-        joint_names=plant.robot.joint_names,
-        robot_name=plant.robot.name,
-        metadata={
-            "settings": settings.as_dict(),
-            "sensing": sensing.as_dict(),
-            "controller": controller.describe(),
-            "drive": plant.drive.kind,
-            "voltage_limit": plant.drive.voltage_limit,
-            "motor": plant.motor_parameters.as_dict() if plant.drive.uses_motor else None,
-            "perturbation": None if perturbation is None else perturbation.as_dict(),
-            "backend": backend,
-        },
-    )
-
-
-__all__ = ["simulate", "step_function"]
+__all__ = ["simulate"]

@@ -50,8 +50,9 @@ from ..control import (
     TimeDelayEstimationController,
 )
 from ..exceptions import NativeUnavailableError
-from .loop import _LogPart, _Run
+from .loop import _Run
 from .plant import Plant
+from .records import _LogPart
 from .references import Reference
 from .sensing import Sensing, noise_samples
 from .settings import SimulationSettings

@@ -126,7 +126,7 @@ def test_an_os_error_is_one_line(monkeypatch, capsys) -> None:  # type: ignore[n
     def refused(args: argparse.Namespace) -> int:
         raise PermissionError(13, "Permission denied", "/results/summary.json")
 
-    monkeypatch.setattr(cli, "cmd_info", refused)
+    monkeypatch.setattr(cli.tools, "cmd_info", refused)
     assert cli.main(["info"]) == 2
     err = capsys.readouterr().err
     assert err == "smcvel-pin: error: '/results/summary.json': Permission denied\n"
@@ -136,6 +136,6 @@ def test_ctrl_c_is_one_line(monkeypatch, capsys) -> None:  # type: ignore[no-unt
     def interrupted(args: argparse.Namespace) -> int:
         raise KeyboardInterrupt
 
-    monkeypatch.setattr(cli, "cmd_info", interrupted)
+    monkeypatch.setattr(cli.tools, "cmd_info", interrupted)
     assert cli.main(["info"]) == 130
     assert capsys.readouterr().err == "smcvel-pin: interrupted\n"

@@ -168,7 +168,8 @@ def test_compare_runs_its_controllers_over_a_study(tmp_path, capsys) -> None:  #
     study = tmp_path / "s.toml"
     study.write_text(
         '[study]\nname = "c"\nsamples = 2\nseed = 1\n[settings]\nstep = 1e-4\nduration = 0.02\n'
-        '[controllers.id]\n[uncertainty.random]\npayload = { dist = "uniform", low = 0, high = 5 }\n'
+        "[controllers.id]\n[uncertainty.random]\n"
+        'payload = { dist = "uniform", low = 0, high = 5 }\n'
     )
     out = tmp_path / "out"
     argv = ["compare", "--study", str(study), "--controllers", "id", "smc", "tde"]

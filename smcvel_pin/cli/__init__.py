@@ -1,0 +1,80 @@
+"""Command line: ``smcvel-pin paper | compare | sweep | study | design | viz | info``.
+
+Every argparse parser of the project is in this package (one module per group of
+subcommands: :mod:`.experiments`, :mod:`.studies`, :mod:`.tools`); the library takes typed
+arguments only.
+A user's error prints one line, ``smcvel-pin: error: ...``, and exits with status 2; a
+run that diverged exits with status 1.
+"""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from collections.abc import Sequence
+from typing import NoReturn
+
+from .. import __version__
+from ..exceptions import SmcvelError
+from . import experiments, studies, tools
+from .experiments import add_experiment_options, experiment
+
+
+class _Parser(argparse.ArgumentParser):
+    """argparse with the project's one-line errors: ``smcvel-pin: error: ...``, status 2,
+    for every subcommand (its subparsers are of this class too)."""
+
+    def error(self, message: str) -> NoReturn:
+        self.exit(2, f"{_error_line(message)} (see {self.prog} --help)\n")
+
+
+def _error_line(message: object) -> str:
+    """``smcvel-pin: error: <message>`` on one line."""
+    text = "; ".join(line.strip() for line in str(message).splitlines() if line.strip())
+    return f"smcvel-pin: error: {text}"
+
+
+def _os_error_text(exc: OSError) -> str:
+    if exc.filename is not None and exc.strerror:
+        return f"{str(exc.filename)!r}: {exc.strerror}"
+    return str(exc)
+
+
+def build_parser() -> argparse.ArgumentParser:
+    parser = _Parser(
+        prog="smcvel-pin",
+        description="Inverse-dynamics velocity control with sliding-mode compensation "
+        "(Barai, Dey, Rudra) on Pinocchio.",
+    )
+    parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
+    sub = parser.add_subparsers(dest="command", required=True)
+    defaults = argparse.ArgumentDefaultsHelpFormatter
+
+    experiments.add_parsers(sub, defaults)
+    studies.add_study_parser(sub, defaults)
+    studies.add_design_parser(sub, defaults)
+    tools.add_parsers(sub, defaults)
+    return parser
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    parser = build_parser()
+    args = parser.parse_args(argv)
+    try:
+        return int(args.func(args))
+    except SmcvelError as exc:
+        print(_error_line(exc), file=sys.stderr)
+        return 2
+    except OSError as exc:  # an output or input the OS refused: the user's to fix
+        print(_error_line(_os_error_text(exc)), file=sys.stderr)
+        return 2
+    except KeyboardInterrupt:
+        print("smcvel-pin: interrupted", file=sys.stderr)
+        return 130
+
+
+if __name__ == "__main__":  # pragma: no cover
+    sys.exit(main())
+
+
+__all__ = ["add_experiment_options", "build_parser", "experiment", "main"]

@@ -1,0 +1,262 @@
+"""``smcvel-pin study run | report`` and ``smcvel-pin design``: robustness studies and
+gain design."""
+
+from __future__ import annotations
+
+import argparse
+import math
+import os
+import sys
+from pathlib import Path
+from typing import Any
+
+from .._io import check_output_dir
+from ..exceptions import SmcvelError
+from .args import nonnegative, nonnegative_int, positive, positive_int
+
+
+def _with_design(study: Any, path: Path) -> Any:
+    """The study with the gains of a design file (``smcvel-pin design``) in place of the
+    options of its "smc" controllers (the design for the study's control period)."""
+    import dataclasses
+
+    from ..design import load_design
+    from ..studies import ControllerSpec
+
+    s = study.settings
+    design = load_design(path, s.controller_period if s.controller_period else s.step)
+    specs = tuple(
+        ControllerSpec(c.label, c.type, design.options()) if c.type == "smc" else c
+        for c in study.controllers
+    )
+    if specs == study.controllers or all(c.type != "smc" for c in specs):
+        raise SmcvelError(f"--gains {path}: the study has no smc controller to take them")
+    return dataclasses.replace(study, controllers=specs)
+
+
+def cmd_study_run(args: argparse.Namespace) -> int:
+    from ..studies import load_study, run_study
+
+    study = load_study(args.file)
+    if args.gains is not None:
+        study = _with_design(study, args.gains)
+    out = args.out if args.out is not None else Path("results/studies") / study.name
+    check_output_dir(out, "--out")
+    try:
+        result = run_study(
+            study,
+            out,
+            backend=args.backend,
+            workers=args.workers,
+            scheduler=args.scheduler,
+            logs=args.log_runs or (),
+            limit=args.limit,
+            progress=not args.quiet,
+            timeout=args.timeout,
+            flush_interval=args.flush_interval,
+        )
+    except KeyboardInterrupt:
+        print(
+            f"interrupted: the finished runs are saved in {out}/; run the same command "
+            "again to resume",
+            file=sys.stderr,
+        )
+        return 130
+    print(result.text())
+    return 0
+
+
+def cmd_study_report(args: argparse.Namespace) -> int:
+    from ..studies import report_study
+
+    if args.dir.is_dir():  # (a missing or wrong folder: report_study says what it is)
+        check_output_dir(args.dir / "report", "the report folder")
+    rep = report_study(
+        args.dir,
+        controller=args.controller,
+        baseline=args.baseline,
+        axes=args.axes,
+        figures=not args.no_figures,
+        worst=not args.no_worst,
+    )
+    print(rep.text())
+    print(f"wrote {args.dir}/report/: " + ", ".join(sorted(rep.files)))
+    return 0
+
+
+def add_study_parser(sub: Any, formatter: Any) -> None:
+    """``study run FILE`` and ``study report DIR``."""
+    st = sub.add_parser(
+        "study",
+        help="robustness studies: grids and Monte Carlo over the uncertainty, on Dask",
+        description="Run a study defined in a TOML file (see studies/ for examples) into a "
+        "resumable Parquet dataset, or report on one.",
+    )
+    ss = st.add_subparsers(dest="study_command", required=True)
+    r = ss.add_parser("run", help="run a study's missing runs", formatter_class=formatter)
+    r.add_argument("file", help="a study .toml file, or a shipped study's name")
+    r.add_argument(
+        "--out", type=Path, default=None, help="output folder (default: results/studies/<name>)"
+    )
+    r.add_argument("--backend", choices=("dask", "processes", "serial"), default="dask")
+    r.add_argument(
+        "--gains", type=Path, default=None, help="a design.json: its gains for the smc controllers"
+    )
+    r.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        help=f"local worker processes (default: the {os.cpu_count() or 1} cores)",
+    )
+    r.add_argument("--scheduler", default=None, help="an existing Dask scheduler, tcp://host:port")
+    r.add_argument("--timeout", type=positive, default=5.0, help="seconds to wait for a scheduler")
+    r.add_argument("--limit", type=positive_int, default=None, help="run at most N runs now")
+    r.add_argument("--log-runs", type=nonnegative_int, nargs="+", help="run indices to log")
+    r.add_argument(
+        "--flush-interval",
+        type=positive,
+        default=10.0,
+        help="seconds at most between two writes of finished rows",
+    )
+    r.add_argument("--quiet", action="store_true", help="no progress bar")
+    r.set_defaults(func=cmd_study_run)
+    p = ss.add_parser(
+        "report", help="statistics and figures of a study's results", formatter_class=formatter
+    )
+    p.add_argument("dir", type=Path, help="the study's output folder")
+    p.add_argument("--controller", default=None, help="the compensated controller (smc)")
+    p.add_argument("--baseline", default=None, help="what it is compared with (id)")
+    p.add_argument(
+        "--axes",
+        nargs=2,
+        default=None,
+        metavar=("X", "Y"),
+        help="two grid axes for the heatmaps (default: the first two)",
+    )
+    p.add_argument("--no-figures", action="store_true", help="no PNG figures")
+    p.add_argument("--no-worst", action="store_true", help="do not re-simulate the worst runs")
+    p.set_defaults(func=cmd_study_report)
+
+
+def _span(text: str) -> tuple[float, float]:
+    """An argparse type: "low:high" or one value (a range of zero width)."""
+    parts = text.split(":")
+    try:
+        values = [float(x) for x in parts]
+    except ValueError as exc:
+        raise argparse.ArgumentTypeError(
+            f"{text!r} is not a range: give low:high or one value"
+        ) from exc
+    if len(values) not in (1, 2) or not all(math.isfinite(x) for x in values):
+        raise argparse.ArgumentTypeError(f"{text!r} is not a range: give low:high or one value")
+    return values[0], values[-1]
+
+
+def _surface(text: str) -> Any:
+    return "auto" if text == "auto" else positive(text)
+
+
+def cmd_design(args: argparse.Namespace) -> int:
+    from ..design import Tube, design_study, design_text, run_design
+    from ..studies import StudySettings, load_study
+
+    check_output_dir(args.out, "--out")
+    ranges = {
+        "inertia_scale": args.inertia_scale,
+        "payload": args.payload,
+        "viscous": args.viscous,
+        "coulomb": args.coulomb,
+    }
+    if args.study is not None:
+        given = [k for k, v in ranges.items() if v is not None] + (
+            ["motor_spread"] if args.motor_spread else []
+        )
+        if given:
+            raise SmcvelError(f"--study sets the uncertainty: drop --{given[0].replace('_', '-')}")
+        study = load_study(args.study)
+    else:
+        settings = StudySettings(step=args.step, duration=args.duration)
+        study = design_study(
+            args.robot, motor_spread=args.motor_spread, settings=settings, **ranges
+        )
+    run = run_design(
+        study,
+        args.controller_period,
+        out=args.out,
+        tube=Tube(args.tube_velocity, args.tube_position, args.tube_acceleration),
+        plants=args.samples,
+        seed=args.seed,
+        figure=not args.no_figure,
+        margin=args.margin,
+        gain_margin=args.gain_margin,
+        phase_margin=args.phase_margin,
+        c=args.surface,
+        bandwidth=args.bandwidth,
+        max_delta=args.max_delta,
+    )
+    print(design_text(run))
+    if args.verify:
+        from ..design import verification_table, verify_designs
+
+        result = verify_designs(
+            run.designs,
+            study,
+            args.out / "verify",
+            plants=args.verify,
+            backend=args.backend,
+            workers=args.workers,
+            progress=not args.quiet,
+        )
+        print(verification_table(result))
+        print(f"wrote {args.out / 'verify'}/")
+    return 0
+
+
+def add_design_parser(sub: Any, formatter: Any) -> None:
+    """``design``: bounds, gains, boundary layer and margins for an uncertainty set."""
+    d = sub.add_parser(
+        "design",
+        help="design the sliding-mode gains and delta for an uncertainty set",
+        description="Estimate the uncertainty bounds of eq. 33 over a set of true plants "
+        "(ranges below, or a study file), design alpha, beta, gamma, C and the smallest "
+        "boundary layer delta whose sampled loop keeps the margins at each controller "
+        "period; print them and write design.json and design_loop.png. --verify N runs "
+        "studies of N plants comparing the design with the paper's gains.",
+        formatter_class=formatter,
+    )
+    u = d.add_argument_group("uncertainty set (ranges low:high, or a study file)")
+    u.add_argument("--robot", default="dd3dof", help="the arm")
+    u.add_argument("--study", default=None, help="a study .toml (its uncertainty and settings)")
+    u.add_argument("--inertia-scale", type=_span, default=None, help="link mass, inertia factor")
+    u.add_argument("--payload", type=_span, default=None, help="tool payload [kg]")
+    u.add_argument(
+        "--motor-spread", type=nonnegative, default=0.0, help="R, L, Km, Kb, Jm, B +- this share"
+    )
+    u.add_argument("--viscous", type=_span, default=None, help="joint viscous friction [N m s/rad]")
+    u.add_argument("--coulomb", type=_span, default=None, help="joint Coulomb friction [N m]")
+    u.add_argument("--step", type=positive, default=1e-5, help="integration step h [s]")
+    u.add_argument("--duration", type=positive, default=4.0, help="trip time T [s]")
+    t = d.add_argument_group("bounds (eq. 33)")
+    t.add_argument("--tube-velocity", type=positive, default=0.05, help="|e_j| bound [rad/s]")
+    t.add_argument("--tube-position", type=positive, default=0.01, help="|xi_j| bound [rad]")
+    t.add_argument("--tube-acceleration", type=nonnegative, default=3.0, help="[rad/s^2]")
+    t.add_argument("--samples", type=positive_int, default=48, help="plants sampled")
+    t.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sampling")
+    g = d.add_argument_group("gains")
+    g.add_argument(
+        "--controller-period", type=positive, nargs="+", default=[1e-5], help="Tc [s], one or more"
+    )
+    g.add_argument("--margin", type=positive, default=1.2, help="alpha, beta, gamma / bounds")
+    g.add_argument("--gain-margin", type=positive, default=2.0, help="loop gain margin (ratio)")
+    g.add_argument("--phase-margin", type=nonnegative, default=20.0, help="loop phase margin [deg]")
+    g.add_argument("--surface", type=_surface, default="auto", help="C [1/s] or auto")
+    g.add_argument("--bandwidth", type=positive, default=None, help="Kv = 2w, Ki = w^2, C = 2w")
+    g.add_argument("--max-delta", type=positive, default=None, help="widest delta [rad/s]")
+    o = d.add_argument_group("output and verification")
+    o.add_argument("--out", type=Path, default=Path("."), help="output folder")
+    o.add_argument("--no-figure", action="store_true", help="skip design_loop.png")
+    o.add_argument("--verify", type=positive_int, default=None, metavar="N", help="plants")
+    o.add_argument("--backend", choices=("dask", "processes", "serial"), default="processes")
+    o.add_argument("--workers", type=positive_int, default=None, help="worker processes")
+    o.add_argument("--quiet", action="store_true", help="no progress bar")
+    d.set_defaults(func=cmd_design)

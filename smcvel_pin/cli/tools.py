@@ -1,0 +1,90 @@
+"""``smcvel-pin info | viz``: a robot's description, replays of saved logs."""
+
+from __future__ import annotations
+
+import argparse
+import sys
+from pathlib import Path
+from typing import Any
+
+from .._io import check_output_file
+from ..model.robots import robot_names
+from .args import positive
+
+
+def cmd_info(args: argparse.Namespace) -> int:
+    from ..model.robots import load_robot
+    from ..sim import native
+
+    print(load_robot(args.robot).summary())
+    print("robots: " + ", ".join(robot_names()) + " (or a .urdf file)")
+    print(native.describe())
+    return 0
+
+
+def cmd_viz(args: argparse.Namespace) -> int:
+    from ..sim.log import SimulationLog
+
+    if args.html is not None:
+        check_output_file(args.html, "--html")
+    log = SimulationLog.load(args.log)
+    if args.html is not None:
+        from ..viz.html import export_log_html
+
+        path = export_log_html(
+            log, args.html, robot=args.robot, fps=args.fps, ghost=args.ghost, trail=args.trail
+        )
+        print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
+        if args.open:
+            import webbrowser
+
+            webbrowser.open(path.resolve().as_uri(), new=2)
+        return 0
+    from ..viz.meshcat import replay_log
+
+    try:
+        replay_log(
+            log,
+            robot=args.robot,
+            speed=args.speed,
+            fps=args.fps,
+            ghost=args.ghost,
+            trail=args.trail,
+            open_browser=args.open,
+            wait=args.wait,
+            hold=not args.once,
+            zmq_url=args.zmq_url,
+            say=lambda text: print(text, flush=True),
+        )
+    except KeyboardInterrupt:
+        print("stopped", file=sys.stderr)
+    return 0
+
+
+def add_parsers(sub: Any, defaults: Any) -> None:
+    """The ``info`` and ``viz`` subcommands."""
+    i = sub.add_parser("info", help="describe a robot model", formatter_class=defaults)
+    i.add_argument("robot", nargs="?", default="dd3dof", help="a robot name or a .urdf file")
+    i.set_defaults(func=cmd_info)
+
+    v = sub.add_parser(
+        "viz",
+        help="replay a saved log in meshcat, or export it as HTML",
+        description="Replay a log in a meshcat viewer served on 127.0.0.1 (held until Ctrl-C "
+        "unless --once), or write a self-contained offline HTML replay with --html.",
+        formatter_class=defaults,
+    )
+    v.add_argument("log", type=Path, help="simulation log (.npz or .csv) written by smcvel-pin")
+    v.add_argument(
+        "--robot", default=None, help="arm to draw: a robot name or a .urdf (default: the log's)"
+    )
+    v.add_argument("--html", type=Path, default=None, help="write an offline HTML replay and exit")
+    v.add_argument("--speed", type=positive, default=1.0, help="replay speed factor")
+    v.add_argument("--fps", type=positive, default=30.0, help="frames per second")
+    v.add_argument("--no-ghost", dest="ghost", action="store_false", help="no reference ghost")
+    v.add_argument("--no-trail", dest="trail", action="store_false", help="no tool trails")
+    v.add_argument("--open", action="store_true", help="open the page in the web browser")
+    v.add_argument("--wait", action="store_true", help="wait for a browser before replaying")
+    v.add_argument("--once", action="store_true", help="exit after the replay (default: hold)")
+    v.add_argument("--zmq-url", default=None, help="use a running meshcat server at this address")
+    v.set_defaults(func=cmd_viz)
