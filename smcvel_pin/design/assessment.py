@@ -165,37 +165,22 @@ def _meets(bounds: UncertaintyBounds, T: float, g: _Gains, req: Requirements, de
     the largest plant gain first, the poles before the margins, stopping at a failure."""
     pm_needed = req.phase_margin + bounds.loop_gain_phase
     only_poles = req.gain_margin <= 1.0 and pm_needed <= 0.0
+    gains: dict[str, Any] = {
+        "kv": g.kv,
+        "ki": g.ki,
+        "c": g.c,
+        "switching_gain": g.edge,
+        "delta": delta,
+        "law": g.law,
+        "delay": req.delay,
+    }
     for lam in sorted(set(bounds.loop_gain), reverse=True):
         for tau in sorted(set(bounds.time_constant)):
-            m = boundary_layer_margins(
-                lam,
-                tau,
-                T,
-                kv=g.kv,
-                ki=g.ki,
-                c=g.c,
-                switching_gain=g.edge,
-                delta=delta,
-                law=g.law,
-                delay=req.delay,
-                margins=False,
-            )
-            if not m.stable:
+            if not boundary_layer_margins(lam, tau, T, **gains, margins=False).stable:
                 return False
             if only_poles:
                 continue
-            m = boundary_layer_margins(
-                lam,
-                tau,
-                T,
-                kv=g.kv,
-                ki=g.ki,
-                c=g.c,
-                switching_gain=g.edge,
-                delta=delta,
-                law=g.law,
-                delay=req.delay,
-            )
+            m = boundary_layer_margins(lam, tau, T, **gains)
             if not m.meets(req.gain_margin, pm_needed):
                 return False
     return True

@@ -58,10 +58,10 @@ from ..control import (
     TimeDelayGains,
 )
 from ..control.base import check_gain
-from ..exceptions import InvalidInputError, SimulationDivergedError
+from ..exceptions import InvalidInputError
 from ..model.robot import RobotModel
-from ..sim import Plant, simulate
-from .paper import PaperExperiment, Run
+from ..sim import Plant
+from .paper import PaperExperiment, Run, run_controller
 
 #: Controllers of the comparison, in table order.
 COMPARE_CONTROLLERS = ("oracle", "id", "smc", "pi", "bl-smc", "st-smc", "tde")
@@ -257,34 +257,8 @@ def run_comparison(
     runs = {}
     for name, make in factories.items():
         cb = progress(name) if progress is not None else None
-        runs[name] = _run(config, name, nominal, make(), cb)
+        runs[name] = run_controller(config, name, nominal=nominal, controller=make(), progress=cb)
     return runs
-
-
-def _run(
-    config: PaperExperiment,
-    name: str,
-    nominal: RobotModel,
-    controller: Controller,
-    progress: Callable[[float], None] | None,
-) -> Run:
-    """One run on a fresh true plant, from the experiment's start pose at rest."""
-    reference, q0 = config.reference(nominal)
-    try:
-        result = simulate(
-            config.plant(nominal),
-            controller,
-            reference,
-            config.settings,
-            q0=q0,
-            sensing=config.sensing,
-            progress=progress,
-            backend=config.backend,
-        )
-        return Run(name, result)
-    except SimulationDivergedError as exc:
-        assert exc.result is not None
-        return Run(name, exc.result, exc)
 
 
 def summarize_comparison(

@@ -216,15 +216,18 @@ def run_controller(
     name: str,
     *,
     nominal: RobotModel | None = None,
+    controller: Controller | None = None,
     progress: Callable[[float], None] | None = None,
 ) -> Run:
-    """Run one controller of the experiment; a divergence is caught and recorded."""
+    """Run one controller of the experiment on a fresh true plant, from the start pose at
+    rest; a divergence is caught and recorded. ``controller`` runs instead of the
+    experiment's controller called ``name`` (the comparison's baselines)."""
     nominal = nominal if nominal is not None else config.nominal()
     reference, q0 = config.reference(nominal)
     try:
         result = simulate(
             config.plant(nominal),
-            config.controller(name, nominal),
+            config.controller(name, nominal) if controller is None else controller,
             reference,
             config.settings,
             q0=q0,

@@ -51,6 +51,7 @@ def test_shipped_studies_parse_and_prepare() -> None:
         prepare(study)  # robot, reference, controllers and the first plant all build
         sizes[study.name] = (study.n_runs, study.grid_shape)
     assert sizes == {
+        "montecarlo_100": (300, ()),
         "montecarlo_1000": (1000, ()),
         "paper_robustness": (60, (6, 5)),
         "ur5": (24, (4, 3)),
