@@ -30,7 +30,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _validation as val
-from .._io import atomic_open, write_json
+from .._io import atomic_open, check_output_file, write_json
 from ..exceptions import UnknownNameError
 from .metrics import Metrics
 from .settings import SimulationSettings
@@ -259,7 +259,10 @@ class SimulationLog:
 
     def save_csv(self, path: str | Path) -> Path:
         """A plain CSV table (one header line, one row per logged instant) and its side file
-        :func:`csv_metadata_path` (metadata and what each column is), each atomically."""
+        :func:`csv_metadata_path` (metadata and what each column is), each atomically; both
+        places are checked before either is written."""
+        check_output_file(path, "log file")
+        check_output_file(csv_metadata_path(path), "log metadata file")
         header = {
             "format": FORMAT,
             "table": Path(path).name,

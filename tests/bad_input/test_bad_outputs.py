@@ -133,3 +133,18 @@ def test_an_os_error_while_writing_names_the_file_and_leaves_nothing(tmp_path: P
     assert target.read_bytes() == b"old"
     assert [p.name for p in tmp_path.iterdir()] == ["run.bin"]
     assert issubclass(OutputPathError, OSError)
+
+
+def test_a_csv_log_into_a_folder_leaves_no_side_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
+    from smcvel_pin import ConstantCommand, PaperReference, Plant, RobotModel, SimulationSettings
+    from smcvel_pin import simulate as run
+    from smcvel_pin.exceptions import OutputPathError
+
+    arm = RobotModel.paper_arm()
+    log = run(
+        Plant(arm), ConstantCommand(3), PaperReference(), SimulationSettings(duration=1e-3)
+    ).log
+    (tmp_path / "run.csv").mkdir()
+    with pytest.raises(OutputPathError, match="run.csv"):
+        log.save(tmp_path / "run.csv")
+    assert not (tmp_path / "run.meta.json").exists()
