@@ -179,33 +179,28 @@ def _fmt(values: Sequence[float]) -> str:
 
 def command_figure(logs: Mapping[str, SimulationLog]) -> Figure:
     """The command u and the armature voltage V of each joint, per controller."""
-    first = next(iter(logs.values()))
-    fig, axes = _grid(first, 2, "Command and armature voltage", width=11.0)
-    for j in range(first.nv):
-        for name, log in logs.items():
-            style = STYLES.get(name, {})
-            axes[j, 0].plot(log.t, log.command[:, j], label=LABELS.get(name, name), **style)
-            axes[j, 1].plot(log.t, log.voltage[:, j], **style)
-        _ylabel(axes[j, 0], first, j, first.unit("command"))
-        _ylabel(axes[j, 1], first, j, "V", first=False)
-    axes[0, 0].set_title("command $u$", fontsize=10)
-    axes[0, 1].set_title("armature voltage $V$", fontsize=10)
-    _legend(fig, axes)
-    return fig
+    return _beside_voltage(logs, "command", "command $u$", "Command and armature voltage")
 
 
 def motor_figure(logs: Mapping[str, SimulationLog]) -> Figure:
     """Armature current i [A] and voltage V [V] of each joint's motor, per controller."""
+    return _beside_voltage(logs, "current", "armature current $i$", "Motor current and voltage")
+
+
+def _beside_voltage(
+    logs: Mapping[str, SimulationLog], field: str, title: str, suptitle: str
+) -> Figure:
+    """One log field (left column) beside the armature voltage (right), per joint."""
     first = next(iter(logs.values()))
-    fig, axes = _grid(first, 2, "Motor current and voltage", width=11.0)
+    fig, axes = _grid(first, 2, suptitle, width=11.0)
     for j in range(first.nv):
         for name, log in logs.items():
             style = STYLES.get(name, {})
-            axes[j, 0].plot(log.t, log.current[:, j], label=LABELS.get(name, name), **style)
+            axes[j, 0].plot(log.t, getattr(log, field)[:, j], label=LABELS.get(name, name), **style)
             axes[j, 1].plot(log.t, log.voltage[:, j], **style)
-        _ylabel(axes[j, 0], first, j, "A")
+        _ylabel(axes[j, 0], first, j, first.unit(field))
         _ylabel(axes[j, 1], first, j, "V", first=False)
-    axes[0, 0].set_title("armature current $i$", fontsize=10)
+    axes[0, 0].set_title(title, fontsize=10)
     axes[0, 1].set_title("armature voltage $V$", fontsize=10)
     _legend(fig, axes)
     return fig
