@@ -77,6 +77,7 @@ from .model import (
 )
 from .sim import (
     INTEGRATORS,
+    CachedReference,
     CallableReference,
     Metrics,
     PaperReference,
@@ -99,6 +100,7 @@ __version__ = "0.2.0"
 __all__ = [
     "BoundaryLayerGains",
     "BoundaryLayerSlidingModeController",
+    "CachedReference",
     "CallableReference",
     "CommandSizeError",
     "ConstantCommand",

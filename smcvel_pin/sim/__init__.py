@@ -6,6 +6,7 @@ from .loop import simulate
 from .metrics import Metrics, l2_norm
 from .plant import INTEGRATORS, Plant
 from .references import (
+    CachedReference,
     CallableReference,
     PaperReference,
     Reference,
@@ -17,6 +18,7 @@ from .sensing import Sensing
 from .settings import SimulationSettings
 
 __all__ = [
+    "CachedReference",
     "CallableReference",
     "INTEGRATORS",
     "LOG_FIELDS",

@@ -17,6 +17,7 @@ quadrature on each interval between requested times (subdivided to at most
 from __future__ import annotations
 
 from abc import ABC, abstractmethod
+from collections import OrderedDict
 from collections.abc import Callable
 from typing import Any, NamedTuple
 
@@ -394,7 +395,68 @@ class SampledReference(Reference):
         return {"type": "SampledReference", "nv": self.nv, "t0": self._t0}
 
 
+class CachedReference(Reference):
+    """Another reference whose tables are remembered, for many runs on one time grid.
+
+    A robustness study runs hundreds of trips through the same reference at the same
+    steps; tabulating it is then about a sixth of a native trip. This wrapper keeps the
+    last tables :meth:`table` gave (keyed by the exact times and ``psi0``, up to
+    ``max_bytes`` in all, the least recently used dropped first) and hands them out
+    read-only: the same values bit for bit, as the table is a function of those inputs.
+    Everything else is the wrapped reference's; a pickled copy starts empty.
+
+    Args:
+        reference: the reference to remember.
+        max_bytes: memory for the tables [bytes] (default 64 MB: a 4 s trip at
+            h = 1e-5 s of a 3-joint arm takes 29 MB).
+    """
+
+    def __init__(self, reference: Reference, max_bytes: int = 64_000_000) -> None:
+        if not isinstance(reference, Reference):
+            raise InvalidInputError(f"reference must be a Reference, got {reference!r}")
+        super().__init__(reference.nv)
+        self.reference = reference
+        self.max_bytes = int(val.scalar(max_bytes, "max_bytes", minimum=0.0, unit="bytes"))
+        self._tables: OrderedDict[tuple[bytes, bytes | None], np.ndarray] = OrderedDict()
+        self._bytes = 0
+
+    def velocity(self, t: Any) -> np.ndarray:
+        return self.reference.velocity(t)
+
+    def acceleration(self, t: Any) -> np.ndarray:
+        return self.reference.acceleration(t)
+
+    def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
+        return self.reference.velocity_and_acceleration(t)
+
+    def integral(self, t: Any) -> np.ndarray:
+        return self.reference.integral(t)
+
+    def table(self, t: Any, psi0: Any = None) -> np.ndarray:
+        times = _times(t)
+        key = (times.tobytes(), None if psi0 is None else np.asarray(psi0, float).tobytes())
+        tab = self._tables.get(key)
+        if tab is not None:
+            self._tables.move_to_end(key)
+            return tab
+        tab = np.asarray(self.reference.table(times, psi0=psi0), dtype=np.float64)
+        if tab.nbytes <= self.max_bytes:
+            tab.flags.writeable = False
+            self._tables[key] = tab
+            self._bytes += tab.nbytes
+            while self._bytes > self.max_bytes:
+                self._bytes -= self._tables.popitem(last=False)[1].nbytes
+        return tab
+
+    def __getstate__(self) -> dict[str, Any]:
+        return {**self.__dict__, "_tables": OrderedDict(), "_bytes": 0}
+
+    def describe(self) -> dict[str, Any]:
+        return self.reference.describe()
+
+
 __all__ = [
+    "CachedReference",
     "CallableReference",
     "PaperReference",
     "Reference",

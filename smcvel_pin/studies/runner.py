@@ -31,6 +31,7 @@ from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
 from ..sim import (
+    CachedReference,
     PaperReference,
     Plant,
     Reference,
@@ -128,6 +129,7 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
             "the joint friction"
         )
     reference, q0 = _reference(study, nominal)
+    reference = CachedReference(reference)  # every run of the study tabulates it alike
     factories = {
         c.label: registry.resolve(c.type, f"[controllers.{c.label}]").path
         for c in study.controllers

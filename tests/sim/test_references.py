@@ -140,3 +140,36 @@ def test_bad_references() -> None:
         CallableReference(sinusoid, 3, vectorized=True).velocity([0.0])
     with pytest.raises(InvalidInputError, match="nv = 0 is not allowed"):
         CallableReference(sinusoid, 0)
+
+
+def test_cached_reference_gives_the_same_tables_read_only_and_bounded(arm) -> None:  # type: ignore[no-untyped-def]
+    import pickle
+
+    from smcvel_pin.control import SlidingModeCompensatedController
+    from smcvel_pin.sim import CachedReference, Plant, SimulationSettings, simulate
+
+    inner = PaperReference()
+    ref = CachedReference(inner, max_bytes=3 * 101 * 3 * 3 * 8)  # room for three tables
+    grids = [np.arange(k, k + 101) * 1e-3 for k in range(0, 500, 100)]
+    for t in grids:  # each table equals the wrapped one's, bit for bit, also when remembered
+        for _ in range(2):
+            got = ref.table(t, psi0=np.ones(3))
+            np.testing.assert_array_equal(got, inner.table(t, psi0=np.ones(3)))
+            assert not got.flags.writeable
+    assert len(ref._tables) == 3 and ref._bytes <= ref.max_bytes  # the oldest were dropped
+    assert ref.table(grids[-1], psi0=np.ones(3)) is ref.table(grids[-1], psi0=np.ones(3))
+    assert ref.table(grids[-1]) is not ref.table(grids[-1], psi0=np.ones(3))  # psi0 in the key
+    copy = pickle.loads(pickle.dumps(ref))
+    assert copy._tables == {} and copy.describe() == inner.describe()
+    # a whole run through the cache (twice: then from memory) equals one without it
+    plant = Plant(arm.perturbed(1.5, payload=3.0))
+    controller = SlidingModeCompensatedController.paper(arm)
+    settings = SimulationSettings(duration=0.05)
+    cached = CachedReference(PaperReference())
+    base = simulate(plant, controller, PaperReference(), settings)
+    for _ in range(2):
+        again = simulate(plant, controller, cached, settings)
+        assert again.metrics == base.metrics
+        np.testing.assert_array_equal(again.log.v, base.log.v)
+    with pytest.raises(InvalidInputError, match="must be a Reference"):
+        CachedReference(lambda t: t)  # type: ignore[arg-type]
