@@ -74,6 +74,20 @@ class Metrics:
         )
 
 
+def _by_joint(samples: np.ndarray) -> np.ndarray:
+    """(m, n) samples as an (n, m) contiguous array: one row per joint. Reducing a row is
+    several times faster than reducing an (m, n) array down its columns (numpy's strided
+    path), which mattered: the metrics were a tenth of a native trip."""
+    return np.ascontiguousarray(np.asarray(samples, dtype=np.float64).T)
+
+
+def _variation(rows: np.ndarray, last: np.ndarray | None) -> np.ndarray:
+    """Σ |x_k − x_{k−1}| along each joint's row, from ``last`` (the previous sample, or
+    None at the start)."""
+    tv = np.sum(np.abs(np.diff(rows, axis=1)), axis=1)
+    return tv if last is None else tv + np.abs(rows[:, 0] - last)
+
+
 class MetricAccumulator:
     """Running sums for :class:`Metrics`, fed chunk by chunk (O(n) memory)."""
 
@@ -97,16 +111,15 @@ class MetricAccumulator:
     def add_errors(self, error: np.ndarray) -> None:
         """Velocity errors at step instants, shape (m, n)."""
         if len(error):
-            self._e2 += np.sum(error * error, axis=0)
-            self._emax = np.maximum(self._emax, np.max(np.abs(error), axis=0))
+            e = _by_joint(error)
+            self._e2 += np.sum(e * e, axis=1)
+            self._emax = np.maximum(self._emax, np.max(np.abs(e), axis=1))
 
     def add_commands(self, command: np.ndarray) -> None:
         """Commands at successive control instants, shape (m, n)."""
-        if not len(command):
-            return
-        seq = command if self._u_last is None else np.vstack([self._u_last, command])
-        self._tv_u += np.sum(np.abs(np.diff(seq, axis=0)), axis=0)
-        self._u_last = command[-1].copy()
+        if len(command):
+            self._tv_u += _variation(_by_joint(command), self._u_last)
+            self._u_last = command[-1].copy()
 
     def add_steps(self, voltage: np.ndarray, current: np.ndarray) -> None:
         """Voltage and mean current of successive integration steps, shape (m, n)."""
@@ -114,14 +127,14 @@ class MetricAccumulator:
         if not m:
             return
         self.steps += m
-        seq = voltage if self._V_last is None else np.vstack([self._V_last, voltage])
-        self._tv_V += np.sum(np.abs(np.diff(seq, axis=0)), axis=0)
+        V, c = _by_joint(voltage), _by_joint(current)
+        self._tv_V += _variation(V, self._V_last)
         self._V_last = voltage[-1].copy()
-        self._V2 += float(np.sum(voltage * voltage))
-        self._Vmax = max(self._Vmax, float(np.max(np.abs(voltage))))
-        self._i2 += float(np.sum(current * current))
-        self._imax = max(self._imax, float(np.max(np.abs(current))))
-        self._energy += float(np.sum(voltage * current)) * self.h
+        self._V2 += float(np.sum(V * V))
+        self._Vmax = max(self._Vmax, float(np.max(np.abs(V))))
+        self._i2 += float(np.sum(c * c))
+        self._imax = max(self._imax, float(np.max(np.abs(c))))
+        self._energy += float(np.sum(V * c)) * self.h
         self._power_samples += m * self.n
 
     def result(self) -> Metrics:
