@@ -17,6 +17,7 @@ from ..model.motor import DRIVE_KINDS, Drive
 from ..model.robots import robot_names
 from ..sim import INTEGRATORS, Sensing, SimulationSettings
 from ..sim.sensing import VELOCITY_SOURCES
+from ..sim.settings import INITIAL_CURRENTS
 from .args import _progress, nonnegative, nonnegative_int, positive, positive_int
 
 PAPER_OUT = Path("results/paper")
@@ -61,6 +62,13 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
     )
     g.add_argument("--duration", type=positive, default=4.0, help="trip time T [s] (4)")
     g.add_argument("--integrator", choices=INTEGRATORS, default="euler", help="(euler)")
+    g.add_argument(
+        "--initial-current",
+        choices=INITIAL_CURRENTS,
+        default="zero",
+        help="motor currents at t = 0: zero (the arm released at t = 0) or holding (held "
+        "still by its motors) (zero)",
+    )
     g.add_argument("--log-rate", type=positive, default=1000.0, help="log rows per second (1000)")
     g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise (0)")
     g.add_argument(
@@ -124,6 +132,7 @@ def experiment(args: argparse.Namespace) -> Any:
             duration=args.duration,
             controller_period=args.controller_period,
             integrator=args.integrator,
+            initial_current=args.initial_current,
             log_rate=args.log_rate,
             seed=args.seed,
         ),

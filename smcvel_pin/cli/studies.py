@@ -12,6 +12,7 @@ from typing import Any
 
 from .._io import check_output_dir
 from ..exceptions import SmcvelError
+from ..sim.settings import INITIAL_CURRENTS
 from .args import nonnegative, nonnegative_int, positive, positive_int
 
 
@@ -191,6 +192,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         gain_margin=args.gain_margin,
         phase_margin=args.phase_margin,
         c=args.surface,
+        switching=args.switching,
         bandwidth=args.bandwidth,
         max_delta=args.max_delta,
     )
@@ -206,6 +208,7 @@ def cmd_design(args: argparse.Namespace) -> int:
             backend=args.backend,
             workers=args.workers,
             progress=not args.quiet,
+            initial_current=args.initial_current,
         )
         print(verification_table(result))
         print(f"wrote {args.out / 'verify'}/")
@@ -250,6 +253,13 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     g.add_argument("--gain-margin", type=positive, default=2.0, help="loop gain margin (ratio)")
     g.add_argument("--phase-margin", type=nonnegative, default=20.0, help="loop phase margin [deg]")
     g.add_argument("--surface", type=_surface, default="auto", help="C [1/s] or auto")
+    g.add_argument(
+        "--switching",
+        choices=("sat", "eq56", "tanh"),
+        default="sat",
+        help="phi of the design: the saturation, for which the design is exact, or the "
+        "paper's eq. 56",
+    )
     g.add_argument("--bandwidth", type=positive, default=None, help="Kv = 2w, Ki = w^2, C = 2w")
     g.add_argument("--max-delta", type=positive, default=None, help="widest delta [rad/s]")
     o = d.add_argument_group("output and verification")
@@ -258,5 +268,12 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     o.add_argument("--verify", type=positive_int, default=None, metavar="N", help="plants")
     o.add_argument("--backend", choices=("dask", "processes", "serial"), default="processes")
     o.add_argument("--workers", type=positive_int, default=None, help="worker processes")
+    o.add_argument(
+        "--initial-current",
+        choices=INITIAL_CURRENTS,
+        default="holding",
+        help="motor currents at t = 0 in the verification's trips: holding (the arm held "
+        "still by its motors) or zero (released at t = 0)",
+    )
     o.add_argument("--quiet", action="store_true", help="no progress bar")
     d.set_defaults(func=cmd_design)

@@ -8,8 +8,10 @@ and the conditions of Theorem 1.
 - Eq. (34)/(51): α > α₁, β > β₁. Eq. (52) with the Lyapunov weight p that zeroes its cross
   term, p = λmax(C)(β − β₁) + γ − γ₁ (floored at 1e-12), checked with
   :func:`~smcvel_pin.control.check_gain_conditions`.
-- The ultimate bound of |s| for eq. (56): beyond δ b₁/(b − b₁) (b = α + β ē + γ ξ̄ and b₁
-  the bound at the tube's edge) the switching term outweighs the uncertainty.
+- The ultimate bound of |s|: beyond it the switching term b φ(s) (b = α + β ē + γ ξ̄, b₁
+  the bound at the tube's edge, r = b₁/b) outweighs the uncertainty: δ r for the
+  saturation, δ atanh(r) for tanh, δ r/(1 − r) for eq. (56), whose s/(|s| + δ) is only
+  1/2 at |s| = δ (with the margin m = 1.2: 0.83 δ, 1.2 δ and 5 δ).
 """
 
 from __future__ import annotations
@@ -59,9 +61,9 @@ class Assessment(NamedTuple):
         alpha_ok: α > α₁ (eq. 34/51); beta_ok: β > β₁ (eq. 34, 52).
         conditions: eq. (52) with p (:class:`~smcvel_pin.control.GainCondition`).
         p: the Lyapunov weight used in eq. (52).
-        layer_error_bound: |s| beyond which the switching term outweighs the bound,
-            δ (α₁ + β₁ ē + γ₁ ξ̄)/(α + β ē + γ ξ̄ − (α₁ + β₁ ē + γ₁ ξ̄)) for eq. (56)
-            [rad/s] (inf when the gains do not exceed the bound).
+        layer_error_bound: |s| beyond which the switching term outweighs the bound, for
+            the gains' φ (module docstring; eq. (56): δ b₁/(b − b₁)) [rad/s] (inf when
+            the gains do not exceed the bound).
     """
 
     corners: tuple[Corner, ...]
@@ -105,6 +107,7 @@ class _Gains(NamedTuple):
     edge: float  # ... and the largest switching gain at the tube's edge, α + β ē + γ ξ̄
     delta: float  # the narrowest layer
     law: str
+    switching: str = "eq56"
 
     @classmethod
     def of(cls, n: int, gains: VelocityGains, smc: SlidingModeGains, tube: Any) -> _Gains:
@@ -125,6 +128,7 @@ class _Gains(NamedTuple):
             edge,
             min(vec(smc.delta, "delta")),
             smc.law,
+            smc.switching,
         )
 
 
@@ -211,8 +215,22 @@ def _assess(
         beta_ok=bool(g.beta > b1),
         conditions=conditions,
         p=p,
-        layer_error_bound=delta * need / (have - need) if have > need else math.inf,
+        layer_error_bound=_layer_bound(g.switching, delta, need, have),
     )
+
+
+def _layer_bound(switching: str, delta: float, need: float, have: float) -> float:
+    """|s| beyond which have·|φ(s)| > need (module docstring); inf when have <= need."""
+    if have <= need:
+        return math.inf
+    r = need / have
+    if switching == "sign":
+        return 0.0
+    if switching == "sat":
+        return delta * r
+    if switching == "tanh":
+        return delta * math.atanh(r)
+    return delta * r / (1.0 - r)  # eq56
 
 
 def assess_gains(

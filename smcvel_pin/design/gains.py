@@ -25,6 +25,13 @@
 The design uses the reduced law (u_sl = Δu_sl): the printed law's hidden root (DESIGN.md
 fact 6) makes its loop unstable for any δ (:func:`~smcvel_pin.design.assess_gains` reports
 it for the paper's hand gains).
+
+The designed φ is the saturation by default, not eq. (56)'s s/(|s| + δ). Both steps above
+are exact for it: the reaching condition α > α₁ holds with the full α as soon as |s| ≥ δ,
+and inside the layer its slope is 1/δ throughout, the gain the loop was sized for. Eq. (56)
+gives only half of α at |s| = δ and a quarter of the slope there, so |s| settles within
+5 δ (with m = 1.2) instead of 0.83 δ, and the error is larger: over the paper's set, 2-3x
+in L2_T at each period (README, "Designing gains"). ``switching="eq56"`` keeps the paper's φ.
 """
 
 from __future__ import annotations
@@ -100,7 +107,7 @@ def design_gains(
     bandwidth: float | None = None,
     velocity_gains: VelocityGains = PAPER_VELOCITY_GAINS,
     c: float | str = 60.0,
-    switching: str = "eq56",
+    switching: str = "sat",
     delay: int | None = None,
     max_delta: float | None = None,
 ) -> GainDesign:
@@ -118,7 +125,8 @@ def design_gains(
         velocity_gains, c: Kv, Ki and C [1/s] when no bandwidth is given; c = "auto" tries
             C = 60·2^(k/2) 1/s, each with its smallest δ, and keeps the one whose layer
             loop answers a step of f with the least squared error (:func:`_step_score`).
-        switching: φ ("eq56", "sat", "tanh").
+        switching: φ: "sat" (the default, module docstring), "eq56" (the paper's) or
+            "tanh".
         delay: sensing delay [controller periods], an integer >= 0 (default: the set's
             largest, ``bounds.sensing_delay``).
         max_delta: the widest boundary layer allowed [rad/s], or None.
@@ -139,7 +147,9 @@ def design_gains(
         delay,
     )
     if switching == "sign":
-        raise InvalidInputError("switching 'sign' has no boundary layer to design; use eq56")
+        raise InvalidInputError(
+            "switching 'sign' has no boundary layer to design; use sat, eq56 or tanh"
+        )
     if bandwidth is not None:
         w = val.scalar(bandwidth, "bandwidth", minimum=0.0, strict=True, unit="rad/s")
         velocity_gains, c = VelocityGains.critically_damped(w), 2.0 * w

@@ -140,7 +140,8 @@ def design_text(run: DesignRun) -> str:
             f"  boundary-layer loop: stable for delta >= {d.delta_stable:.4g}; designed: "
             + _margins(a),
             f"  eq. 34: alpha > alpha1 {a.alpha_ok}, beta > beta1 {a.beta_ok}; eq. 52 with "
-            f"p = {a.p:.4g}: Q eigenvalues {eig[0]:.4g}, {eig[1]:.4g} ({pd})",
+            f"p = {a.p:.4g}: Q eigenvalues {eig[0]:.4g}, {eig[1]:.4g} ({pd}); |s| held "
+            f"within {a.layer_error_bound:.3g} rad/s (the switching term outweighs the bound)",
             "  paper's hand gains (delta = 0.001): " + _margins(p),
         ]
     if run.files:

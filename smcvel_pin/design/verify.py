@@ -11,6 +11,14 @@ C = 60, α = 750, β = 1650, γ = 7.5, δ = 0.001, eq. 46 as printed) and the de
   min(h, Tc) with the study's h;
 - at the paper's own plant (links ×1.5, 3 kg payload).
 
+Every trip starts held: the motors carry the currents that hold the true arm still at
+its start pose (``initial_current="holding"``). Released with zero current at t = 0 (the
+paper's experiment as reproduced), the arm sags under gravity until the current builds
+up, for L/R plus a controller period, whatever the controller: at Tc = 1e-3 s that sag
+alone, on the nominal plant with no uncertainty at all, gives the designed gains an L2_T
+of 0.0039 rad/s, the floor of their error over most of the set; it measures the start,
+not the compensation of the uncertainty. ``initial_current="zero"`` verifies that start.
+
 Reported per controller: the distribution of L2_T (eq. 58; median, 90th percentile, worst),
 of the chattering (total variation of the command per second) and of the peak voltage, and
 the divergences; per plant, the ratios that the goals are about:
@@ -175,6 +183,7 @@ def _study(
     plants: int,
     duration: float | None,
     plant: dict[str, Any] | None,
+    initial_current: str | None,
 ) -> Study:
     st = base.settings
     settings = StudySettings(
@@ -183,6 +192,7 @@ def _study(
         controller_period=period,
         integrator=st.integrator,
         max_speed=st.max_speed,
+        initial_current=st.initial_current if initial_current is None else initial_current,
     )
     controllers = {
         "id": {"type": "id"},
@@ -219,6 +229,7 @@ def verify_designs(
     backend: str = "processes",
     workers: int | None = None,
     progress: bool = False,
+    initial_current: str | None = "holding",
 ) -> Verification:
     """Run the verification studies (module docstring) into ``out``/``Tc-<period>-<gains>``/
     (``set``/ and ``paper-plant``/; running again with the same gains resumes) and write
@@ -232,6 +243,9 @@ def verify_designs(
         plants: random plants of the set per period (>= 1).
         duration: trip time T [s] (default: the study's).
         backend, workers, progress: as in :func:`~smcvel_pin.studies.run_study`.
+        initial_current: the motors' currents at t = 0: "holding" (the default, module
+            docstring), "zero", or None for the study's (see
+            :class:`~smcvel_pin.sim.SimulationSettings`).
     """
     items = [designs] if isinstance(designs, GainDesign) else list(designs)
     if not items:
@@ -246,8 +260,11 @@ def verify_designs(
         gains = DesignedGains(d.velocity_gains, d.smc, T)
         folders, frames = [], []
         for plant in (None, PAPER_PLANT):
-            s = _study(base, gains, T, plants, duration, plant)
-            tag = hashlib.sha256(json.dumps(gains.options(), sort_keys=True).encode()).hexdigest()
+            s = _study(base, gains, T, plants, duration, plant, initial_current)
+            key: dict[str, Any] = dict(gains.options())
+            if s.settings.initial_current not in (None, "zero"):  # zero: the folders as before
+                key["initial_current"] = s.settings.initial_current
+            tag = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
             folder = out / f"Tc-{T:g}-{tag[:8]}" / ("set" if plant is None else "paper-plant")
             run_study(s, folder, backend=backend, workers=workers, progress=progress, csv=False)
             folders.append(str(folder))

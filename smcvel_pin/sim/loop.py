@@ -108,6 +108,8 @@ def simulate(
     check_log_fits(settings, plant.n)
     plant.reset(q_init, v_init)
     plant.configure(settings.step, settings.integrator)
+    if settings.initial_current == "holding" and plant.motor is not None:
+        plant.reset(q_init, v_init, plant.holding_current())
     try:
         controller.reset(0.0, q_init, v_init, settings.control_every * settings.step)
     except SmcvelError:

@@ -140,6 +140,24 @@ class Plant:
         self.i[:] = i
         self.voltage[:] = self.mean_current[:] = self.torque[:] = [0.0] * n
 
+    def holding_current(self) -> list[float]:
+        """The armature currents [A] for which the true arm does not accelerate at its
+        present state (q, q̇): Km i = RNEA(q, q̇, 0) + (B + d) q̇ + f_c sign(q̇) per joint,
+        gravity (and at q̇ ≠ 0 Coriolis and friction) balanced by the motors.
+
+        Raises:
+            SmcvelError: the ideal drive (no motor), or :meth:`configure` not called.
+        """
+        if self.motor is None:
+            raise SmcvelError("the ideal drive has no motor, hence no current to hold the arm")
+        if self.h is None:
+            raise SmcvelError("Plant.configure(step, integrator) must be called first")
+        bias = pin.rnea(self._model, self._data, self.qa, self.va, np.zeros(self.n)).tolist()
+        return [
+            (t + b * vj + fc * ((vj > 0.0) - (vj < 0.0))) / k
+            for (k, b, fc), t, vj in zip(self._torque_coeffs, bias, self.v, strict=True)
+        ]
+
     def configure(self, step: float, integrator: str = "euler") -> None:
         """Fix the integration step h [s] and the integrator before stepping."""
         self.h = val.scalar(step, "step", minimum=0.0, strict=True, unit="s")

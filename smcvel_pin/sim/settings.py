@@ -17,6 +17,9 @@ import numpy as np
 from .. import _validation as val
 from .plant import INTEGRATORS
 
+#: How the motors' currents start (see :class:`SimulationSettings`).
+INITIAL_CURRENTS = ("zero", "holding")
+
 
 def _multiple(value: float, step: float, name: str) -> int:
     """value / step as an integer, or a clear error."""
@@ -48,6 +51,12 @@ class SimulationSettings:
         max_current: an armature current beyond ± this [A] counts as divergence.
         max_voltage: an armature voltage beyond ± this [V] counts as divergence.
         seed: seed of the run's random numbers (the sensors' noise), an integer >= 0.
+        initial_current: the motors' currents at t = 0: "zero" (the arm at rest with no
+            current, released at t = 0: it sags under gravity until the current builds up,
+            L/R ≈ 0.8 ms with the default motor; the paper's experiment as reproduced) or
+            "holding" (the currents that hold the true arm still at its start state,
+            :meth:`~smcvel_pin.sim.Plant.holding_current`, as when a trip starts from a
+            servoed standstill). No effect with the ideal drive, which has no current.
     """
 
     step: float = 1e-5
@@ -60,6 +69,7 @@ class SimulationSettings:
     max_position: float = 1e6
     max_current: float = 1e6
     max_voltage: float = 1e7
+    initial_current: str = "zero"
 
     def __post_init__(self) -> None:
         h = val.scalar(self.step, "step", minimum=0.0, strict=True, unit="s")
@@ -93,6 +103,7 @@ class SimulationSettings:
                 f"seed = {seed!r} is not allowed: it must be an integer >= 0"
             )
         object.__setattr__(self, "seed", int(seed))
+        val.choice(self.initial_current, "initial_current", INITIAL_CURRENTS)
 
     @property
     def n_steps(self) -> int:
@@ -117,4 +128,4 @@ class SimulationSettings:
         return d
 
 
-__all__ = ["SimulationSettings"]
+__all__ = ["INITIAL_CURRENTS", "SimulationSettings"]

@@ -5,7 +5,8 @@ The file's tables (every one optional but ``[controllers]``; defaults: the paper
     [study]            name, description, robot, seed, samples (random draws per grid point)
     [reference]        kind = "default" | "paper" | "sinusoid"; speed_fraction, max_speed
     [settings]         step [s], controller_period [s], duration [s], integrator,
-                       max_speed [rad/s], backend (passed to simulate(); unset by default)
+                       max_speed [rad/s], backend (passed to simulate(); unset by default),
+                       initial_current = "zero" | "holding"
     [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V]
     [motor]            the nominal motor: resistance [Ω], inductance [H], back_emf [V·s/rad],
                        torque_constant [N·m/A], rotor_inertia [kg·m²], friction [N·m·s/rad]
@@ -99,7 +100,8 @@ class StudySettings:
         step: integration step h [s]; duration: trip time T [s] (a multiple of h);
         controller_period: Tc [s] (a multiple of h), None: h;
         integrator: "euler" or "rk4"; max_speed: divergence limit [rad/s];
-        backend: passed to ``simulate(..., backend=...)`` when set (None: the default loop).
+        backend: passed to ``simulate(..., backend=...)`` when set (None: the default loop);
+        initial_current: "zero" or "holding" (None: "zero"), as in SimulationSettings.
     """
 
     step: float = 1e-5
@@ -108,6 +110,7 @@ class StudySettings:
     integrator: str = "euler"
     max_speed: float = 1e4
     backend: str | None = None
+    initial_current: str | None = None
 
     def __post_init__(self) -> None:
         s = _wrap("[settings]", self.simulation, 0, None)
@@ -129,6 +132,7 @@ class StudySettings:
             log_rate=1.0 / self.duration if log_rate is None else log_rate,
             max_speed=self.max_speed,
             seed=seed,
+            initial_current=self.initial_current or "zero",
         )
 
     def as_dict(self) -> dict[str, Any]:

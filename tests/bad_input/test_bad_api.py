@@ -162,3 +162,13 @@ def test_booleans_are_refused_as_vectors(case: str) -> None:
 def test_booleans_are_refused_as_scalars_too() -> None:
     with pytest.raises(InvalidInputError, match="alpha must be a number, got True"):
         SlidingModeGains(alpha=True)
+
+
+@pytest.mark.parametrize("start", ["full", None, 0])
+def test_an_initial_current_that_is_not_known(start: Any) -> None:
+    from smcvel_pin.exceptions import UnknownNameError
+
+    with pytest.raises(
+        UnknownNameError, match=f"unknown initial_current {start!r}; known: holding, zero"
+    ):
+        SimulationSettings(initial_current=start)

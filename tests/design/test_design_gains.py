@@ -132,3 +132,24 @@ def test_loop_figure(design):
     assert len(fig.axes) == 2 and "δ" in fig.axes[0].get_title()
     assert math.isfinite(float(np.max(np.abs(fig.axes[0].lines[0].get_ydata()))))
     assert SlidingModeGains(**design.smc.as_dict()) == design.smc
+
+
+@pytest.mark.parametrize("switching", ["sat", "eq56", "tanh"])
+def test_the_layer_bound_is_where_the_switching_term_outweighs_the_bound(switching):
+    """b·φ(s*) = b₁ at the reported |s*|, for each φ (the switching functions themselves)."""
+    from smcvel_pin.control.switching import SWITCHING_FUNCTIONS
+
+    d = design_gains(_bounds(), 1e-4, c=60.0, switching=switching)
+    assert d.smc.switching == switching
+    b, s, a = d.bounds, d.smc, d.assessment
+    need = b.alpha1 + b.beta1 * b.tube.velocity_error + b.gamma1 * b.tube.position_error
+    have = s.alpha + s.beta * b.tube.velocity_error + s.gamma * b.tube.position_error
+    phi = SWITCHING_FUNCTIONS[switching]
+    assert have * phi(a.layer_error_bound, s.delta) == pytest.approx(need, rel=1e-12)
+    # the saturation holds |s| tightest, inside the layer: δ/m; eq. 56 only at δ/(m − 1)
+    expected = {"sat": 1 / 1.2, "tanh": math.atanh(1 / 1.2), "eq56": 1 / 0.2}[switching]
+    assert a.layer_error_bound / s.delta == pytest.approx(expected, rel=1e-6)
+
+
+def test_the_design_is_a_saturation_unless_asked():
+    assert design_gains(_bounds(), 1e-4, c=60.0).smc.switching == "sat"

@@ -4,11 +4,12 @@ Python side of each comparison is the slow one)."""
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
 import pytest
-from nativeutil import compare, needs_native
+from nativeutil import compare, needs_native, run
 
 from smcvel_pin import RobotModel
 from smcvel_pin.control import (
@@ -124,6 +125,20 @@ def test_constant_command_and_a_start_in_motion(arm: RobotModel) -> None:
         )
 
     compare(make, SHORT, q0=[0.1, -0.2, 0.3], v0=[0.5, 0.0, -1.0])
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_a_trip_that_starts_held(arm: RobotModel, integrator: str) -> None:
+    s = SimulationSettings(duration=0.01, integrator=integrator, initial_current="holding")
+    py, _ = compare(smc_setup(arm, coulomb=2.0), s, q0=[0.1, -0.2, 0.3], v0=[0.5, 0.0, -1.0])
+    zero = run(
+        smc_setup(arm, coulomb=2.0),
+        "native",
+        dataclasses.replace(s, initial_current="zero"),
+        q0=[0.1, -0.2, 0.3],
+        v0=[0.5, 0.0, -1.0],
+    )
+    assert py.log.current[0].tolist() != zero.log.current[0].tolist()  # the start differs
 
 
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])

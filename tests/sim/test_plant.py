@@ -64,3 +64,79 @@ def test_stepping_needs_configure() -> None:
     with pytest.raises(SmcvelError, match=r"configure\(step, integrator\) must be called"):
         plant.step([0.0])
     assert "Plant(robot='rotor'" in repr(plant) and len(repr(plant)) < 200
+
+
+def _paper_gravity(q: np.ndarray) -> np.ndarray:
+    """The paper's g(q) (Sec. VIII-A, DESIGN.md fact 1), typed in independently."""
+    c1, c12, c123 = np.cos(q[0]), np.cos(q[0] + q[1]), np.cos(q.sum())
+    return 9.81 * np.array([25 * c1 + 15 * c12 + 5 * c123, 15 * c12 + 5 * c123, 5 * c123])
+
+
+def test_the_holding_current_balances_the_papers_gravity(arm: RobotModel) -> None:
+    q0 = np.array([0.3, -0.5, 0.8])
+    plant = Plant(arm)  # the torque drive, the default motor
+    plant.reset(q0, np.zeros(3))
+    plant.configure(1e-5)
+    km = plant.motor.torque_constant  # type: ignore[union-attr]
+    np.testing.assert_allclose(
+        km * np.array(plant.holding_current()), _paper_gravity(q0), rtol=1e-12
+    )
+
+
+def test_the_holding_current_leaves_no_acceleration_in_motion(arm: RobotModel) -> None:
+    """At q̇ ≠ 0 it balances Coriolis, viscous and Coulomb friction too: ABA gives q̈ = 0."""
+    import pinocchio as pin
+
+    plant = Plant(arm.perturbed(1.5, payload=3.0, viscous=0.7, coulomb=2.0))
+    q0, v0 = np.array([0.3, -0.5, 0.8]), np.array([0.4, -1.0, 0.2])
+    plant.reset(q0, v0)
+    plant.configure(1e-5)
+    i0 = plant.holding_current()
+    plant.reset(q0, v0, i0)
+    tau = plant._torques(plant.i, plant.v)  # the joint torque of that current
+    acc = pin.aba(plant.robot.model, plant.robot.model.createData(), q0, v0, np.array(tau))
+    assert np.max(np.abs(acc)) < 1e-11 * np.max(np.abs(i0))
+
+
+def test_a_trip_that_starts_held_stays_still_under_its_holding_command(arm: RobotModel) -> None:
+    """The torque drive commanded g(q0) settles to the holding current: started there, the
+    arm does not move (to round-off); started with zero current it sags for L/R."""
+    from smcvel_pin.control import ConstantCommand
+    from smcvel_pin.sim import PaperReference, SimulationSettings, simulate
+
+    q0 = [0.3, -0.5, 0.8]
+    hold = ConstantCommand(3, _paper_gravity(np.array(q0)).tolist())
+    still, sag = (
+        simulate(
+            Plant(arm),
+            hold,
+            PaperReference(),
+            SimulationSettings(duration=0.01, initial_current=start),
+            q0=q0,
+            backend="python",
+        )
+        for start in ("holding", "zero")
+    )
+    assert np.max(np.abs(still.log.v)) < 1e-9
+    assert np.max(np.abs(sag.log.v)) > 1e-3  # about g·L/R / M: millimetres per second
+
+
+def test_the_ideal_drive_has_no_holding_current(arm: RobotModel) -> None:
+    from smcvel_pin.control import ConstantCommand
+    from smcvel_pin.sim import PaperReference, SimulationSettings, simulate
+
+    plant = Plant(arm, drive=Drive("ideal"))
+    plant.configure(1e-5)
+    with pytest.raises(SmcvelError, match="the ideal drive has no motor"):
+        plant.holding_current()
+    # a trip asked to start held runs as with zero current: there is no current to set
+    runs = [
+        simulate(
+            Plant(arm, drive=Drive("ideal")),
+            ConstantCommand(3, [1.0, 0.0, 0.0]),
+            PaperReference(),
+            SimulationSettings(duration=0.002, initial_current=start),
+        ).metrics
+        for start in ("holding", "zero")
+    ]
+    assert runs[0] == runs[1]

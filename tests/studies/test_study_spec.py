@@ -142,6 +142,10 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ("[study]\nsamples = 0\n[controllers.smc]\n", r"samples = 0 is not allowed"),
         ("[controllers.smc]\n[settings]\nduration = 0.01\nstep = 3e-3\n", r"whole multiple"),
         ("[controllers.smc]\n[settings]\nbackend = 'gpu'\n", r"backend = 'gpu' is not known"),
+        (
+            "[controllers.smc]\n[settings]\ninitial_current = 'full'\n",
+            r"\[settings\].*unknown initial_current 'full'; known: holding, zero",
+        ),
         ("[controllers.smc]\n[motor]\nresistance = -1\n", r"\[motor\]: resistance = -1"),
         ("[controllers.smc]\n[drive]\nkind = 'hydraulic'\n", r"unknown drive 'hydraulic'"),
         ("[study]\nrobot = 'dd3dof'\n", r"no \[controllers\]"),
@@ -150,6 +154,24 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
 def test_bad_input_is_one_typed_line(tmp_path: Path, text: str, expected: str) -> None:
     message = _error(tmp_path, text)
     assert re.search(expected, message), message
+
+
+def test_a_held_start_reaches_every_run(tmp_path: Path) -> None:
+    from smcvel_pin.studies.runner import prepare, simulate_point
+
+    path = tmp_path / "held.toml"
+    path.write_text(BASE + "initial_current = 'holding'\n")
+    study = load_study(path)
+    assert study.settings.simulation(0, None).initial_current == "holding"
+    assert Study.from_dict(study.to_dict()).settings.initial_current == "holding"
+    prepared = prepare(study)
+    result, _ = simulate_point(prepared, prepared.plan.point(0), log=True)
+    assert result.log.current[0].any()  # the motors start with current
+    path.write_text(BASE)
+    plain = prepare(load_study(path))
+    assert "initial_current" not in plain.study.to_dict()["settings"]  # as before: same fingerprint
+    result, _ = simulate_point(plain, plain.plan.point(0), log=True)
+    assert not result.log.current[0].any()  # by default they start with none
 
 
 def test_missing_file() -> None:
