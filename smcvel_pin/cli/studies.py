@@ -18,7 +18,9 @@ from .args import nonnegative, nonnegative_int, positive, positive_int
 
 def _with_design(study: Any, path: Path) -> Any:
     """The study with the gains of a design file (``smcvel-pin design``) in place of the
-    options of its "smc" controllers (the design for the study's control period)."""
+    options of its "smc" controllers (the design for the study's control period). Those
+    controllers all become the same one: the first keeps the gains, the others are dropped
+    (with a note on stderr) rather than run twice."""
     import dataclasses
 
     from ..design import load_design
@@ -26,12 +28,22 @@ def _with_design(study: Any, path: Path) -> Any:
 
     s = study.settings
     design = load_design(path, s.controller_period if s.controller_period else s.step)
-    specs = tuple(
-        ControllerSpec(c.label, c.type, design.options()) if c.type == "smc" else c
-        for c in study.controllers
-    )
-    if specs == study.controllers or all(c.type != "smc" for c in specs):
+    smc = [c for c in study.controllers if c.type == "smc"]
+    if not smc:
         raise SmcvelError(f"--gains {path}: the study has no smc controller to take them")
+    first = smc[0].label
+    specs = tuple(
+        ControllerSpec(c.label, c.type, design.options()) if c.label == first else c
+        for c in study.controllers
+        if c.type != "smc" or c.label == first
+    )
+    if len(smc) > 1:
+        dropped = ", ".join(c.label for c in smc[1:])
+        print(
+            f"--gains: the smc controllers would all run the design's gains: {first} does, "
+            f"{dropped} dropped",
+            file=sys.stderr,
+        )
     return dataclasses.replace(study, controllers=specs)
 
 

@@ -84,3 +84,19 @@ def test_a_study_takes_the_design(design_file, tmp_path):
     smc = meta["study"]["controllers"]["smc"]
     assert smc["delta"] == load_design(design_file, 1e-4).smc.delta
     assert meta["study"]["controllers"]["id"] == {"type": "id"}
+
+
+def test_several_smc_controllers_take_the_design_once(design_file, tmp_path, capsys):
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nname = "g2"\nsamples = 1\n[settings]\nstep = 1e-4\nduration = 0.02\n'
+        'controller_period = 1e-4\n[controllers.id]\n[controllers.smc]\nlaw = "paper"\n'
+        '[controllers.smc-reduced]\ntype = "smc"\nlaw = "reduced"\n'
+    )
+    out = tmp_path / "out"
+    argv = ["study", "run", str(study), "--gains", str(design_file), "--backend", "serial"]
+    assert main([*argv, "--out", str(out), "--quiet"]) == 0
+    assert "smc does, smc-reduced dropped" in capsys.readouterr().err
+    meta = json.loads((out / "study.json").read_text())
+    assert list(meta["study"]["controllers"]) == ["id", "smc"]
+    assert meta["study"]["controllers"]["smc"]["delta"] == load_design(design_file, 1e-4).smc.delta
