@@ -111,7 +111,15 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
     r.add_argument(
         "--out", type=Path, default=None, help="output folder (default: results/studies/<name>)"
     )
-    r.add_argument("--backend", choices=("dask", "processes", "serial"), default="dask")
+    r.add_argument(
+        "--executor",
+        "--backend",
+        dest="backend",
+        choices=("dask", "processes", "serial"),
+        default="dask",
+        help="where the runs run (--backend: the same; the simulation loop is the study's "
+        "[settings] backend)",
+    )
     r.add_argument(
         "--gains", type=Path, default=None, help="a design.json: its gains for the smc controllers"
     )
@@ -278,7 +286,14 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     o.add_argument("--out", type=Path, default=Path("."), help="output folder")
     o.add_argument("--no-figure", action="store_true", help="skip design_loop.png")
     o.add_argument("--verify", type=positive_int, default=None, metavar="N", help="plants")
-    o.add_argument("--backend", choices=("dask", "processes", "serial"), default="processes")
+    o.add_argument(
+        "--executor",
+        "--backend",
+        dest="backend",
+        choices=("dask", "processes", "serial"),
+        default="processes",
+        help="where the verification's runs run (--backend: the same)",
+    )
     o.add_argument("--workers", type=positive_int, default=None, help="worker processes")
     o.add_argument(
         "--initial-current",

@@ -94,7 +94,7 @@ def test_several_smc_controllers_take_the_design_once(design_file, tmp_path, cap
         '[controllers.smc-reduced]\ntype = "smc"\nlaw = "reduced"\n'
     )
     out = tmp_path / "out"
-    argv = ["study", "run", str(study), "--gains", str(design_file), "--backend", "serial"]
+    argv = ["study", "run", str(study), "--gains", str(design_file), "--executor", "serial"]
     assert main([*argv, "--out", str(out), "--quiet"]) == 0
     assert "smc does, smc-reduced dropped" in capsys.readouterr().err
     meta = json.loads((out / "study.json").read_text())
