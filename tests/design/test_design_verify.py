@@ -35,3 +35,20 @@ def test_verification_runs_the_three_controllers_on_the_same_plants(tmp_path):
     assert saved["plants"] == 2 and len(saved["periods"]) == 2
     again = verify_designs(designs, study, tmp_path, plants=2, duration=0.02, backend="serial")
     assert again.periods[0].set_stats == v.periods[0].set_stats  # resumed: same rows
+
+
+def test_the_verification_starts_held_unless_asked(tmp_path):
+    designs = [design_gains(_bounds(), 1e-4, c=60.0)]
+    study = design_study(inertia_scale=(0.5, 1.5), payload=(0.0, 10.0))
+    held = verify_designs(designs, study, tmp_path, plants=1, duration=0.01, backend="serial")
+    zero = verify_designs(
+        designs, study, tmp_path, plants=1, duration=0.01, backend="serial", initial_current="zero"
+    )
+    starts = []
+    for v in (held, zero):
+        meta = json.loads((tmp_path / v.periods[0].out[0] / "study.json").read_text())
+        starts.append(meta["study"]["settings"].get("initial_current", "zero"))
+    assert starts == ["holding", "zero"]
+    assert held.periods[0].out[0] != zero.periods[0].out[0]  # each its own folder
+    # the start shows in the figures (inverse dynamics sags less when held)
+    assert held.periods[0].set_stats["id"].l2_median != zero.periods[0].set_stats["id"].l2_median
