@@ -30,8 +30,9 @@ The designed φ is the saturation by default, not eq. (56)'s s/(|s| + δ). Both 
 are exact for it: the reaching condition α > α₁ holds with the full α as soon as |s| ≥ δ,
 and inside the layer its slope is 1/δ throughout, the gain the loop was sized for. Eq. (56)
 gives only half of α at |s| = δ and a quarter of the slope there, so |s| settles within
-5 δ (with m = 1.2) instead of 0.83 δ, and the error is larger: over the paper's set, 2-3x
-in L2_T at each period (README, "Designing gains"). ``switching="eq56"`` keeps the paper's φ.
+5 δ (with m = 1.2) instead of 0.83 δ, and the error is larger: over the paper's set,
+by 15-26 % in L2_T at each period (README, "Designing gains"). ``switching="eq56"``
+keeps the paper's φ.
 """
 
 from __future__ import annotations

@@ -16,7 +16,7 @@ its start pose (``initial_current="holding"``). Released with zero current at t 
 paper's experiment as reproduced), the arm sags under gravity until the current builds
 up, for L/R plus a controller period, whatever the controller: at Tc = 1e-3 s that sag
 alone, on the nominal plant with no uncertainty at all, gives the designed gains an L2_T
-of 0.0039 rad/s, the floor of their error over most of the set; it measures the start,
+of 0.0038 rad/s, the floor of their error over most of the set; it measures the start,
 not the compensation of the uncertainty. ``initial_current="zero"`` verifies that start.
 
 Reported per controller: the distribution of L2_T (eq. 58; median, 90th percentile, worst),
