@@ -52,3 +52,15 @@ def test_inspect_run_prints_short_summaries_and_writes_csv_and_figure(tmp_path) 
     table = pd.read_csv(tmp_path / "smc.csv")
     assert table.shape == (21, 55) and (tmp_path / "smc.meta.json").is_file()
     assert (tmp_path / "signals.png").read_bytes()[:4] == b"\x89PNG"
+
+
+def test_design_gains_prints_what_its_docstring_says() -> None:
+    """Run with its defaults (about 6 s): the numbers its docstring states."""
+    out = run("design_gains.py")
+    doc = (EXAMPLES / "design_gains.py").read_text()
+    for figure in ("alpha1 = 335.4 rad/s^2", "delta = 0.9953 rad/s"):
+        assert figure in out and figure.replace("\n", " ") in " ".join(doc.split()), figure
+    ident, designed = l2_values(out)
+    assert (ident, designed) == (0.3255, 0.007386)
+    assert "0.3255 rad/s (id) and 0.007386 rad/s (designed)" in " ".join(doc.split())
+    assert ident > 30 * designed  # the design's goal at Tc = 1e-3 s

@@ -107,7 +107,7 @@ def design_gains(
     phase_margin: float = 20.0,
     bandwidth: float | None = None,
     velocity_gains: VelocityGains = PAPER_VELOCITY_GAINS,
-    c: float | str = 60.0,
+    c: float | str = "auto",
     switching: str = "sat",
     delay: int | None = None,
     max_delta: float | None = None,
@@ -123,9 +123,10 @@ def design_gains(
         phase_margin: required phase margin [deg], in [0, 89].
         bandwidth: error bandwidth ω [rad/s] (Kv = 2ω, Ki = ω², C = 2ω), or None to keep
             ``velocity_gains`` and ``c``.
-        velocity_gains, c: Kv, Ki and C [1/s] when no bandwidth is given; c = "auto" tries
-            C = 60·2^(k/2) 1/s, each with its smallest δ, and keeps the one whose layer
-            loop answers a step of f with the least squared error (:func:`_step_score`).
+        velocity_gains, c: Kv, Ki and C [1/s] when no bandwidth is given; c = "auto" (the
+            default, as ``smcvel-pin design``) tries C = 60·2^(k/2) 1/s, each with its
+            smallest δ, and keeps the one whose layer loop answers a step of f with the
+            least squared error (:func:`_step_score`); a number keeps that C.
         switching: φ: "sat" (the default, module docstring), "eq56" (the paper's) or
             "tanh".
         delay: sensing delay [controller periods], an integer >= 0 (default: the set's
