@@ -11,9 +11,22 @@ from pathlib import Path
 from typing import Any
 
 from .._io import check_output_dir
+from ..control import SWITCHING_FUNCTIONS
 from ..exceptions import SmcvelError
 from ..sim.settings import INITIAL_CURRENTS
 from .args import nonnegative, nonnegative_int, positive, positive_int
+
+
+def _executor_option(group: Any, default: str, text: str) -> None:
+    """``--executor`` (alias ``--backend``): where a study's runs run."""
+    group.add_argument(
+        "--executor",
+        "--backend",
+        dest="backend",
+        choices=("dask", "processes", "serial"),
+        default=default,
+        help=text,
+    )
 
 
 def _with_design(study: Any, path: Path) -> Any:
@@ -111,13 +124,10 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
     r.add_argument(
         "--out", type=Path, default=None, help="output folder (default: results/studies/<name>)"
     )
-    r.add_argument(
-        "--executor",
-        "--backend",
-        dest="backend",
-        choices=("dask", "processes", "serial"),
-        default="dask",
-        help="where the runs run (--backend: the same; the simulation loop is the study's "
+    _executor_option(
+        r,
+        "dask",
+        "where the runs run (--backend: the same; the simulation loop is the study's "
         "[settings] backend)",
     )
     r.add_argument(
@@ -275,7 +285,7 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     g.add_argument("--surface", type=_surface, default="auto", help="C [1/s] or auto")
     g.add_argument(
         "--switching",
-        choices=("sat", "eq56", "tanh"),
+        choices=sorted(set(SWITCHING_FUNCTIONS) - {"sign"}),  # sign has no layer to design
         default="sat",
         help="phi of the design: the saturation, for which the design is exact, or the "
         "paper's eq. 56",
@@ -286,14 +296,7 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     o.add_argument("--out", type=Path, default=Path("."), help="output folder")
     o.add_argument("--no-figure", action="store_true", help="skip design_loop.png")
     o.add_argument("--verify", type=positive_int, default=None, metavar="N", help="plants")
-    o.add_argument(
-        "--executor",
-        "--backend",
-        dest="backend",
-        choices=("dask", "processes", "serial"),
-        default="processes",
-        help="where the verification's runs run (--backend: the same)",
-    )
+    _executor_option(o, "processes", "where the verification's runs run (--backend: the same)")
     o.add_argument("--workers", type=positive_int, default=None, help="worker processes")
     o.add_argument(
         "--initial-current",

@@ -107,7 +107,7 @@ class _Gains(NamedTuple):
     edge: float  # ... and the largest switching gain at the tube's edge, α + β ē + γ ξ̄
     delta: float  # the narrowest layer
     law: str
-    switching: str = "eq56"
+    switching: str
 
     @classmethod
     def of(cls, n: int, gains: VelocityGains, smc: SlidingModeGains, tube: Any) -> _Gains:

@@ -153,10 +153,9 @@ class Plant:
         if self.h is None:
             raise SmcvelError("Plant.configure(step, integrator) must be called first")
         bias = pin.rnea(self._model, self._data, self.qa, self.va, np.zeros(self.n)).tolist()
-        return [
-            (t + b * vj + fc * ((vj > 0.0) - (vj < 0.0))) / k
-            for (k, b, fc), t, vj in zip(self._torque_coeffs, bias, self.v, strict=True)
-        ]
+        # τ = Km i + τ(0, q̇), the friction law's own torque at zero current: solve τ = bias
+        loss = self._torques([0.0] * self.n, self.v)
+        return [(t - t0) / k for (k, _, _), t, t0 in zip(self._torque_coeffs, bias, loss)]
 
     def configure(self, step: float, integrator: str = "euler") -> None:
         """Fix the integration step h [s] and the integrator before stepping."""
