@@ -3,6 +3,7 @@
 // smcvel_pin/sim/native.py, which validates everything before it gets here: the checks
 // below only keep a wrong call from writing out of bounds.
 #include "closed_loop.hpp"
+#include "python_controller.hpp"
 
 #include <nanobind/nanobind.h>
 #include <nanobind/ndarray.h>
@@ -140,7 +141,8 @@ namespace smcvel
                  const Array1 & state,
                  // sensors (None: exact measurements)
                  bool sensed, std::optional<double> resolution, bool difference, double period,
-                 std::int64_t delay)
+                 std::int64_t delay, nb::object command, nb::object bad_command, nb::object qa,
+                 nb::object va)
     {
       const int n = truth.nv;
       PlantSpec ps;
@@ -184,10 +186,20 @@ namespace smcvel
       cs.joint.assign(joint.data(), joint.data() + joint.size());
       cs.params.assign(params.data(), params.data() + params.size());
       cs.state.assign(state.data(), state.data() + state.size());
-      WorkspacePtr nominal_ws;
-      if (nominal != nullptr)
-        nominal_ws = make_workspace(nominal->body);
-      auto ctrl = make_controller(cs, std::move(nominal_ws));
+      std::unique_ptr<Controller> ctrl;
+      if (controller == "python") // a Python controller stepped from here (PythonController)
+      {
+        if (command.is_none() || bad_command.is_none() || qa.is_none() || va.is_none())
+          throw std::invalid_argument("controller 'python' needs command, bad_command, qa and va");
+        ctrl = std::make_unique<PythonController>(n, command, bad_command, qa, va);
+      }
+      else
+      {
+        WorkspacePtr nominal_ws;
+        if (nominal != nullptr)
+          nominal_ws = make_workspace(nominal->body);
+        ctrl = make_controller(cs, std::move(nominal_ws));
+      }
 
       std::optional<Sensor> sensor;
       if (sensed)
@@ -315,15 +327,20 @@ NB_MODULE(_native, m)
          const Array2 & lawson, const Array2 & torque, const Array1 & q0, const Array1 & v0,
          const Array1 & i0, const std::string & controller, const Array2 & joint,
          const Array1 & params, const Array1 & state, bool sensed, std::optional<double> resolution,
-         bool difference, double period, std::int64_t delay) {
+         bool difference, double period, std::int64_t delay, nb::object command,
+         nb::object bad_command, nb::object qa, nb::object va) {
         new (self) Run(make_run(truth, nominal, h, control_every, log_every, motor, rk4, drive,
                                 voltage_limit, exact, lawson, torque, q0, v0, i0, controller, joint,
-                                params, state, sensed, resolution, difference, period, delay));
+                                params, state, sensed, resolution, difference, period, delay,
+                                command, bad_command, qa, va));
       },
       "truth"_a, "nominal"_a.none(), nb::kw_only(), "h"_a, "control_every"_a, "log_every"_a,
       "motor"_a, "rk4"_a, "drive"_a, "voltage_limit"_a.none(), "exact"_a, "lawson"_a, "torque"_a,
       "q0"_a, "v0"_a, "i0"_a, "controller"_a, "joint"_a, "params"_a, "state"_a, "sensed"_a,
-      "resolution"_a.none(), "difference"_a, "period"_a, "delay"_a)
+      "resolution"_a.none(), "difference"_a, "period"_a, "delay"_a, "command"_a = nb::none(),
+      "bad_command"_a = nb::none(), "qa"_a = nb::none(), "va"_a = nb::none())
+    .def_prop_ro("failed_step", [](const Run & r) { return r.loop->failed_step(); },
+                 "The step whose control step raised (-1: none)")
     .def_prop_ro("n_signals", [](const Run & r) { return r.loop->n_signals(); })
     .def_prop_ro("log_columns", [](const Run & r) { return r.loop->log_columns(); })
     .def(
@@ -346,13 +363,14 @@ NB_MODULE(_native, m)
           throw std::invalid_argument("chunk: log must have shape (rows, log_columns, n)");
         ChunkOut out{rec.data(), rec_u.data(), std::int64_t(rec_u.shape(0)), log_t.data(), log.data(),
                      std::int64_t(log_t.shape(0))};
-        std::int64_t done;
-        {
-          nb::gil_scoped_release unlocked; // the run owns all it touches
-          done = r.loop->chunk(k0, k1, ref_rows.data(), std::int64_t(ref_rows.shape(0)),
+        auto run = [&] {
+          return r.loop->chunk(k0, k1, ref_rows.data(), std::int64_t(ref_rows.shape(0)),
                                noisy ? noise.data() : nullptr, out);
-        }
-        return done;
+        };
+        if (!r.loop->releases_gil()) // a Python controller: its steps need the GIL
+          return run();
+        nb::gil_scoped_release unlocked; // the run owns all it touches
+        return run();
       },
       // outputs: never a converted copy (the writes would be lost)
       "k0"_a, "k1"_a, "ref_rows"_a, "noise"_a, "rec"_a.noconvert(), "rec_u"_a.noconvert(),

@@ -34,7 +34,7 @@ namespace smcvel
                     std::numeric_limits<double>::quiet_NaN());
   }
 
-  void ClosedLoop::control(const double * ref_row, const double * noise, bool record)
+  void ClosedLoop::control(double t, const double * ref_row, const double * noise, bool record)
   {
     const Plant & p = *plant_;
     const double * q = p.q.data();
@@ -45,7 +45,9 @@ namespace smcvel
       q = sensor_->qm();
       v = sensor_->vm();
     }
-    controller_->step(q, v, ref_row, u_.data(), record ? signals_.data() : nullptr);
+    // sig != nullptr asks for the signals (a controller without any still learns it)
+    double * sig = record ? (signals_.empty() ? &no_signals_ : signals_.data()) : nullptr;
+    controller_->step(t, q, v, ref_row, u_.data(), sig);
   }
 
   void ClosedLoop::log_before(double t, double * row) const
@@ -85,6 +87,7 @@ namespace smcvel
     Plant & p = *plant_;
     std::int64_t next_ctrl = first_multiple(k0, N), next_log = first_multiple(k0, D);
     std::int64_t ci = 0, li = 0;
+    failed_step_ = -1;
     const std::int64_t stride = (k1 - k0) * n; // one record block of rec
     double * rec = out.rec;
     for (std::int64_t k = k0; k < k1; ++k)
@@ -94,8 +97,16 @@ namespace smcvel
         if (ci >= n_ref || ci >= out.n_u)
           throw std::invalid_argument("chunk: fewer reference rows than control instants");
         // the signals are logged at the log instants of this control period
-        control(ref_rows + ci * 3 * n, noise == nullptr ? nullptr : noise + ci * 2 * n,
-                next_log < k + N);
+        try
+        {
+          control(static_cast<double>(k) * h, ref_rows + ci * 3 * n,
+                  noise == nullptr ? nullptr : noise + ci * 2 * n, next_log < k + N);
+        }
+        catch (...)
+        {
+          failed_step_ = k;
+          throw;
+        }
         for (int j = 0; j < n; ++j)
           out.rec_u[ci * n + j] = u_[j];
         ++ci;
@@ -134,7 +145,11 @@ namespace smcvel
   {
     const int n = spec_.n;
     if (control_step)
-      control(ref_row, noise, true);
+    {
+      failed_step_ = K;
+      control(static_cast<double>(K) * spec_.h, ref_row, noise, true);
+      failed_step_ = -1;
+    }
     Vector V(n), tau(n);
     plant_->outputs(u_.data(), V.data(), tau.data());
     log_t[0] = static_cast<double>(K) * spec_.h;

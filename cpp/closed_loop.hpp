@@ -47,7 +47,9 @@ namespace smcvel
 
     // Steps k0 .. k1−1 (the loop of _Run.chunk_steps). ref_rows: one row [q̇_d, q̈_d, ψ_d]
     // (3n) per control instant of the chunk; noise: one row (2n) per control instant, or
-    // nullptr. Returns the number of control steps taken.
+    // nullptr. Returns the number of control steps taken. An exception from the controller
+    // (a Python controller's) propagates with failed_step() = the step it was raised at;
+    // the records and log rows of the steps before it are written.
     std::int64_t chunk(std::int64_t k0, std::int64_t k1, const double * ref_rows, std::int64_t n_ref,
                        const double * noise, const ChunkOut & out);
 
@@ -55,6 +57,8 @@ namespace smcvel
     void final_row(std::int64_t K, bool control, const double * ref_row, const double * noise,
                    double * log_t, double * log);
 
+    std::int64_t failed_step() const { return failed_step_; }
+    bool releases_gil() const { return controller_->releases_gil(); }
     int log_columns() const { return 6 + controller_->n_signals(); }
     int n_signals() const { return controller_->n_signals(); }
     const Plant & plant() const { return *plant_; }
@@ -63,7 +67,7 @@ namespace smcvel
 
   private:
     // _Run.control: the controller's step at step k, with the sensors in between.
-    void control(const double * ref_row, const double * noise, bool record);
+    void control(double t, const double * ref_row, const double * noise, bool record);
     void log_before(double t, double * row) const;
     void log_after(double * row, const double * V, const double * tau) const;
 
@@ -73,5 +77,7 @@ namespace smcvel
     std::optional<Sensor> sensor_;
     Vector u_;       // the command held since the last control step
     Vector signals_; // the signals of the last control step that recorded them
+    std::int64_t failed_step_ = -1;
+    double no_signals_ = 0.0; // what sig points to when the controller has no signals
   };
 } // namespace smcvel

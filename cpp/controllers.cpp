@@ -75,7 +75,7 @@ namespace smcvel
       {
         xi_.assign(n_, 0.0);
       }
-      void step(const double * q, const double * v, const double * ref, double * u, double * sig) override
+      void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
         const Table t = J();
         const int n = n_;
@@ -116,7 +116,7 @@ namespace smcvel
         for (Vector * x : {&zeta_, &xi_prev_, &e_, &xi_, &s_, &du_})
           x->assign(n_, 0.0);
       }
-      void step(const double * q, const double * v, const double * ref, double * u, double * sig) override
+      void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
         const Table t = J();
         const int n = n_;
@@ -174,7 +174,7 @@ namespace smcvel
         g_.assign(n_, 0.0);
         xi_.assign(n_, 0.0);
       }
-      void step(const double * q, const double * v, const double * ref, double * u, double * sig) override
+      void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
         const Table t = J();
         const int n = n_;
@@ -210,7 +210,7 @@ namespace smcvel
         for (Vector * x : {&xi_, &s_, &x_})
           x->assign(n_, 0.0);
       }
-      void step(const double * q, const double * v, const double * ref, double * u, double * sig) override
+      void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
         const Table t = J();
         const int n = n_;
@@ -254,7 +254,7 @@ namespace smcvel
         for (Vector * x : {&w_, &xi_, &s_, &v_, &wu_, &ust_})
           x->assign(n_, 0.0);
       }
-      void step(const double * q, const double * v, const double * ref, double * u, double * sig) override
+      void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
         const Table t = J();
         const int n = n_;
@@ -309,7 +309,7 @@ namespace smcvel
         for (Vector * x : {&tau_prev_, &xi_, &a_, &nh_, &v_})
           x->assign(n_, 0.0);
       }
-      void step(const double * q, const double * v, const double * ref, double * u, double * sig) override
+      void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
         const Table t = J();
         const int n = n_;
@@ -354,7 +354,7 @@ namespace smcvel
       : Base(s, 1, 0, 0)
       {
       }
-      void step(const double *, const double *, const double *, double * u, double *) override
+      void step(double, const double *, const double *, const double *, double * u, double *) override
       {
         for (int j = 0; j < n_; ++j)
           u[j] = spec_.joint[j];

@@ -23,11 +23,14 @@ namespace smcvel
   public:
     virtual ~Controller() = default;
 
-    // One control step: the command u (n values) from the measured q [rad], q̇ [rad/s]
-    // and the reference row ref = [q̇_d (n), q̈_d (n), ψ_d (n)]. With sig != nullptr, also
-    // the signals, n_signals() rows of n values.
-    virtual void step(const double * q, const double * v, const double * ref, double * u,
+    // One control step at time t [s]: the command u (n values) from the measured q [rad],
+    // q̇ [rad/s] and the reference row ref = [q̇_d (n), q̈_d (n), ψ_d (n)]. With
+    // sig != nullptr, also the signals, n_signals() rows of n values (the built-in laws
+    // are time-invariant and ignore t; a Python controller gets it).
+    virtual void step(double t, const double * q, const double * v, const double * ref, double * u,
                       double * sig) = 0;
+    // False when step() calls into Python (the loop must then keep the GIL).
+    virtual bool releases_gil() const { return true; }
     virtual int n_signals() const = 0;
   };
 

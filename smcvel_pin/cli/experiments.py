@@ -15,7 +15,7 @@ from ..control import LAWS, PAPER_VELOCITY_GAINS, SWITCHING_FUNCTIONS, SlidingMo
 from ..exceptions import SmcvelError
 from ..model.motor import DRIVE_KINDS, Drive
 from ..model.robots import robot_names
-from ..sim import INTEGRATORS, Sensing, SimulationSettings
+from ..sim import BACKENDS, INTEGRATORS, Sensing, SimulationSettings
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import INITIAL_CURRENTS
 from .args import _progress, nonnegative, nonnegative_int, positive, positive_int
@@ -73,9 +73,10 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
     g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise (0)")
     g.add_argument(
         "--backend",
-        choices=("auto", "native", "python"),
+        choices=BACKENDS,
         default="auto",
-        help="simulation loop: C++ (native), Python, or native when built (auto)",
+        help="simulation loop: C++ (native), Python, the Python controllers in the C++ loop "
+        "(hybrid), or native when built (auto)",
     )
     f = p.add_argument_group("non-idealities (default: none, as in the paper)")
     f.add_argument(

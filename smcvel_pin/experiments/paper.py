@@ -40,6 +40,7 @@ from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
 from ..sim import (
+    BACKENDS,
     PaperReference,
     Plant,
     Reference,
@@ -73,8 +74,8 @@ class PaperExperiment:
         smc: the sliding-mode settings (C, α, β, γ, δ, φ, law).
         settings: step, duration, controller period, integrator, log rate, seed.
         sensing: encoders, noise and delay before the controllers (exact by default).
-        backend: the simulation loop, "auto" (native when built, default), "native" or
-            "python" (see :func:`~smcvel_pin.sim.loop.simulate`).
+        backend: the simulation loop, "auto" (native when built, default), "native",
+            "hybrid" or "python" (see :func:`~smcvel_pin.sim.loop.simulate`).
     """
 
     robot: str = "dd3dof"
@@ -91,7 +92,7 @@ class PaperExperiment:
     backend: str = "auto"
 
     def __post_init__(self) -> None:
-        val.choice(self.backend, "backend", ("auto", "native", "python"))
+        val.choice(self.backend, "backend", BACKENDS)
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
         val.scalar(self.viscous, "viscous", minimum=0.0, unit="N m s/rad")

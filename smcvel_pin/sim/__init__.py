@@ -2,7 +2,7 @@
 log and metrics."""
 
 from .log import LOG_FIELDS, SimulationLog, SimulationResult
-from .loop import simulate
+from .loop import BACKENDS, simulate
 from .metrics import Metrics, l2_norm
 from .plant import INTEGRATORS, Plant
 from .references import (
@@ -18,6 +18,7 @@ from .sensing import Sensing
 from .settings import SimulationSettings
 
 __all__ = [
+    "BACKENDS",
     "CachedReference",
     "CallableReference",
     "INTEGRATORS",

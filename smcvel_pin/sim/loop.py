@@ -57,6 +57,10 @@ from .settings import SimulationSettings
 
 ProgressCallback = Callable[[float], None]
 
+#: The loops ``simulate(..., backend=...)`` can run: "native" (all in C++), "hybrid" (the
+#: controller's Python step in the C++ loop), "python" (all in Python), "auto".
+BACKENDS = ("auto", "native", "hybrid", "python")
+
 
 @val.known_keywords
 def simulate(
@@ -85,9 +89,11 @@ def simulate(
         progress: called with the fraction done, about once per chunk.
         chunk: steps per chunk (records are checked and folded into metrics per chunk).
         backend: "native" runs the loop in C++ (:mod:`smcvel_pin.sim.native`), "python"
-            in Python, "auto" (default) natively when every part of the run has a native
-            form and the extension is built; ``result.backend`` says which ran. Both give
-            the same results (bit for bit where tested) and the same errors.
+            in Python, "hybrid" the controller's Python ``step`` (any controller, a user's
+            own too) inside the C++ loop of plant, motors and sensors; "auto" (default)
+            natively when every part of the run has a native form and the extension is
+            built, else in Python; ``result.backend`` says which ran. All give the same
+            results (bit for bit where tested) and the same errors.
 
     Raises:
         SimulationDivergedError: a state or the command went non-finite, or a speed,
@@ -98,10 +104,10 @@ def simulate(
             These three carry ``time`` [s], ``step`` and ``result``, what was recorded
             until then.
         LogTooLargeError: the log would not fit in the memory available (before any step).
-        NativeUnavailableError: ``backend="native"`` for a run with no native form (the
-            message names the part), or the extension is not built.
+        NativeUnavailableError: ``backend="native"`` (or ``"hybrid"``) for a run with no
+            native form (the message names the part), or the extension is not built.
     """
-    val.choice(backend, "backend", ("auto", "native", "python"))
+    val.choice(backend, "backend", BACKENDS)
     settings = settings if settings is not None else SimulationSettings()
     sensing = sensing if sensing is not None else Sensing()
     q_init, v_init = check_inputs(plant, controller, reference, settings, sensing, chunk, q0, v0)
@@ -126,11 +132,16 @@ def simulate(
     if backend != "python":
         from . import native
 
-        reason = native.supports(plant, controller, reference, sensing, settings)
+        hybrid = backend == "hybrid"
+        reason = native.supports(
+            plant, controller, reference, sensing, settings, python_controller=hybrid
+        )
         if reason is None:
-            run_class = native.NativeRun
-        elif backend == "native":
-            raise NativeUnavailableError(f"backend='native' cannot run this simulation: {reason}")
+            run_class = native.HybridRun if hybrid else native.NativeRun
+        elif backend != "auto":
+            raise NativeUnavailableError(
+                f"backend={backend!r} cannot run this simulation: {reason}"
+            )
     run = run_class(plant, controller, reference, settings, q_init, int(chunk), sensing)
     # The loop allocates many short-lived lists and makes no reference cycles: the cyclic
     # garbage collector would only spend time scanning them (about 7 % of a 4 s trip).
@@ -189,6 +200,9 @@ class _Run:
         self.row_ref: list[np.ndarray] = []  # (m, 3, n) reference rows of the logged instants
         self.u: list[float] = [0.0] * n
         self.signals: dict[str, Any] = {}
+        #: (t, signals) of each control step that recorded them, when a loop wants them
+        #: all (the hybrid one; None: only the last, ``signals``)
+        self.signal_history: list[tuple[float, dict[str, Any]]] | None = None
         self.psi_last: np.ndarray | None = None
         self.wall0 = time.perf_counter()
         self.acc.add_errors(self.reference_table(0, 0, first=True)[:, 0] - np.array([plant.v]))
@@ -226,10 +240,26 @@ class _Run:
     def control(self, k: int, ci: int, ref_row: list[float], record: bool) -> list[float]:
         """The controller's step at step k, the chunk's ci-th control step (its signals
         kept when they will be logged)."""
-        plant, ctrl, t = self.plant, self.controller, k * self.settings.step
+        plant = self.plant
         q, v, qa, va = plant.q, plant.v, plant.qa, plant.va
         if self.sensor is not None:
             q, v, qa, va = self.sensor.measure(q, v, None if self.noise is None else self.noise[ci])
+        return self.command(k * self.settings.step, q, v, qa, va, ref_row, record)
+
+    def command(
+        self,
+        t: float,
+        q: list[float],
+        v: list[float],
+        qa: np.ndarray,
+        va: np.ndarray,
+        ref_row: list[float],
+        record: bool,
+    ) -> list[float]:
+        """The controller's command at time t [s] from the measurements (its signals kept
+        when ``record``), or the typed error (a :class:`_Crash`) when it raises or the
+        command has the wrong size. The hybrid loop calls this from C++."""
+        ctrl = self.controller
         try:
             if not record:
                 u = self.step(t, q, v, qa, va, ref_row)
@@ -238,6 +268,8 @@ class _Run:
                 u = self.step(t, q, v, qa, va, ref_row)
                 ctrl.record = False
                 self.signals = ctrl.signals()
+                if self.signal_history is not None:
+                    self.signal_history.append((t, self.signals))
         except Exception as exc:
             ctrl.record = False
             name = type(ctrl).__name__
@@ -483,11 +515,15 @@ class _Run:
                 self.u = self.control(K, 0, tab[0].reshape(-1).tolist(), True)
             except _Crash as crash:
                 self.stop(crash.kind, K, crash.message, crash.__cause__)
-        V_end, tau_end = plant.outputs(self.u)
+        try:
+            V_end, tau_end = plant.outputs(self.u)
+        except Exception as exc:  # a command that is not numbers, say
+            bad = self.plant_crash(exc, self.u)
+            self.stop(bad.kind, K, bad.message, bad.__cause__)
         self.rows.append(
             (K * h, plant.q[:], plant.v[:], plant.i[:], self.u, V_end, tau_end, self.signals)
         )
         self.row_ref.append(tab)
 
 
-__all__ = ["simulate"]
+__all__ = ["BACKENDS", "simulate"]

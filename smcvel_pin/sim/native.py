@@ -50,15 +50,13 @@ from ..control import (
     TimeDelayEstimationController,
 )
 from ..exceptions import NativeUnavailableError
-from .loop import _Run
+from .checks import _Crash
+from .loop import BACKENDS, _Run
 from .plant import Plant
-from .records import _LogPart
+from .records import _log_signals, _LogPart
 from .references import Reference
 from .sensing import Sensing, noise_samples
 from .settings import SimulationSettings
-
-#: What ``simulate(..., backend=...)`` accepts.
-BACKENDS = ("auto", "native", "python")
 
 #: Joint type codes shared with cpp/smcvel_native.hpp (enum JointType), by Pinocchio shortname.
 JOINT_TYPE_CODES = {
@@ -213,28 +211,37 @@ def supports(
     reference: Any = None,
     sensing: Any = None,
     settings: Any = None,
+    *,
+    python_controller: bool = False,
 ) -> str | None:
     """None when this run can go native, else the reason (naming the part) it cannot.
 
     Every reference (tabulated by Python), every :class:`~smcvel_pin.sim.sensing.Sensing`
     and every :class:`~smcvel_pin.sim.settings.SimulationSettings` runs natively; the plant
     must be a :class:`~smcvel_pin.sim.plant.Plant` and the controller one of the built-in
-    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law.
+    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law. With
+    ``python_controller`` (the hybrid loop) any :class:`~smcvel_pin.control.Controller`
+    does: its Python step is called from C++.
     """
     if _native is None:
         return f"the native loop is off: {_REASON}"
     if type(plant) is not Plant:
         return f"the plant is a {type(plant).__name__}: only smcvel_pin.sim.Plant runs natively"
-    kind = NATIVE_CONTROLLERS.get(type(controller))
-    if kind is None:
-        return (
-            f"the controller is a {type(controller).__name__}: it has no native form (the "
-            "built-in ones are " + ", ".join(c.__name__ for c in NATIVE_CONTROLLERS) + "; a "
-            "subclass or a user's controller runs on the Python path)"
-        )
-    replaced = [m for m in ("step", "compute", "signals") if m in vars(controller)]
-    if replaced:
-        return f"the controller's {replaced[0]}() was replaced on the instance"
+    if python_controller:
+        if not isinstance(controller, Controller):
+            return f"the controller is a {type(controller).__name__}, not a Controller"
+    else:
+        kind = NATIVE_CONTROLLERS.get(type(controller))
+        if kind is None:
+            return (
+                f"the controller is a {type(controller).__name__}: it has no native form (the "
+                "built-in ones are " + ", ".join(c.__name__ for c in NATIVE_CONTROLLERS) + "; a "
+                "subclass or a user's controller runs on the Python path, or with "
+                "backend='hybrid' on the native plant)"
+            )
+        replaced = [m for m in ("step", "compute", "signals") if m in vars(controller)]
+        if replaced:
+            return f"the controller's {replaced[0]}() was replaced on the instance"
     for what, value, kind_ in (
         ("reference", reference, Reference),
         ("sensing", sensing, Sensing),
@@ -243,7 +250,7 @@ def supports(
         if value is not None and not isinstance(value, kind_):
             return f"the {what} is a {type(value).__name__}, not a {kind_.__name__}"
     models = [plant.robot.model]
-    robot = getattr(controller, "robot", None)
+    robot = None if python_controller else getattr(controller, "robot", None)
     if robot is not None:
         models.append(robot.model)
     for model in models:
@@ -352,16 +359,8 @@ class NativeRun(_Run):
         super().__init__(plant, controller, reference, settings, q_init, chunk, sensing)
         if _native is None:
             raise NativeUnavailableError(f"the native loop is off: {_REASON}")
-        self.signal_names = NATIVE_CONTROLLERS[type(controller)][1]
-        spec = controller_spec(controller)
-        robot = spec.pop("robot")
         truth = native_model(plant.robot.model)
-        if robot is None:
-            nominal = None
-        elif robot.model is plant.robot.model:  # the oracle: the same model, its own data
-            nominal = truth
-        else:
-            nominal = native_model(robot.model)
+        nominal, spec = self.controller_args(truth)
         sensor = self.sensor
         self.native = _native.Run(
             truth,
@@ -380,6 +379,19 @@ class NativeRun(_Run):
         self._rec = np.empty(4 * self.chunk * self.n)
         self._us = np.empty(self.chunk * self.n)
         self._no_noise = np.zeros((0, 2 * self.n))
+
+    def controller_args(self, truth: Any) -> tuple[Any, dict[str, Any]]:
+        """The nominal native model (None: the controller has none) and the controller's
+        arguments of ``_native.Run``; sets ``signal_names``."""
+        controller = self.controller
+        self.signal_names = NATIVE_CONTROLLERS[type(controller)][1]
+        spec = controller_spec(controller)
+        robot = spec.pop("robot")
+        if robot is None:
+            return None, spec
+        if robot.model is self.plant.robot.model:  # the oracle: the same model, its own data
+            return truth, spec
+        return native_model(robot.model), spec
 
     def chunk_steps(self, k0: int, k1: int) -> None:
         """Steps k0 .. k1-1 in C++, then the Python path's checks and metrics (``fold``).
@@ -407,8 +419,16 @@ class NativeRun(_Run):
         # buffers are reused chunk after chunk: what is kept of them is copied
         rec = self._rec[: 4 * B * n].reshape(4, B, n)
         us = self._us[: len(ctrl_idx) * n].reshape(-1, n)
-        log_t, log = np.empty(rows), np.empty((rows, self.columns, n))
-        self.native.chunk(k0, k1, ref_rows, noise, rec, us, log_t, log)
+        # t = inf marks the rows a chunk stopped by a controller's error did not reach
+        log_t, log = np.full(rows, np.inf), np.empty((rows, self.columns, n))
+        try:
+            self.native.chunk(k0, k1, ref_rows, noise, rec, us, log_t, log)
+        except _Crash as crash:  # a Python controller's error (hybrid), at failed_step
+            self.pending = (log_t, log) if rows else None
+            k = int(self.native.failed_step)
+            m = k - k0  # the steps before it were recorded
+            self.keep(m, tab, rec[1, :m], rec[2, :m], rec[3, :m], us, ctrl_idx)
+            self.stop(crash.kind, k, crash.message, crash.__cause__)
         if rows:
             self.pending = (log_t, log)
         qs, vs, Vs, cs = rec
@@ -426,9 +446,12 @@ class NativeRun(_Run):
         if control and self.sensing.noisy:
             noise = noise_samples(self.sensing, self.rng, 1, self.n)[0]
         log_t, log = np.empty(1), np.empty((1, self.columns, self.n))
-        self.native.final_row(
-            K, control, np.ascontiguousarray(tab[0].reshape(-1)), noise, log_t, log
-        )
+        try:
+            self.native.final_row(
+                K, control, np.ascontiguousarray(tab[0].reshape(-1)), noise, log_t, log
+            )
+        except _Crash as crash:  # a Python controller's error (hybrid)
+            self.stop(crash.kind, K, crash.message, crash.__cause__)
         self.pending = (log_t, log)
         self.row_ref.append(tab)
 
@@ -438,12 +461,13 @@ class NativeRun(_Run):
             t, log = self.pending
             self.pending = None
             fields = {name: log[:, k] for k, name in enumerate(_LOG_NAMES)}
-            signals = {
-                name: log[:, len(_LOG_NAMES) + k] for k, name in enumerate(self.signal_names)
-            }
-            # as _log_signals: a signal that is NaN in every row of the chunk is left out
-            kept = {k: a for k, a in signals.items() if not np.all(np.isnan(a))}
-            self.parts.append(_LogPart(t, fields, kept))
+            self.parts.append(_LogPart(t, fields, self.log_signals(t, log)))
+
+    def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
+        """The signals of a chunk's log rows (at times t), from the log's own columns."""
+        signals = {name: log[:, len(_LOG_NAMES) + k] for k, name in enumerate(self.signal_names)}
+        # as _log_signals: a signal that is NaN in every row of the chunk is left out
+        return {k: a for k, a in signals.items() if not np.all(np.isnan(a))}
 
     def drop_rows(self, cutoff: float) -> None:
         """Keep only the chunk's log rows before ``cutoff`` [s] (a failure's instant)."""
@@ -467,8 +491,51 @@ class NativeRun(_Run):
             }
 
 
+class HybridRun(NativeRun):
+    """A :func:`simulate` run whose chunks run in C++ but for the controller: its Python
+    ``step`` (any :class:`~smcvel_pin.control.Controller`, a user's own too) is called from
+    the C++ loop every control period (``backend="hybrid"``).
+
+    The call goes through :meth:`_Run.command`, the Python loop's own: the same arguments
+    (q, q̇ as lists, as arrays, the reference row), the same signals, the same typed errors
+    at the same step. The signals stay Python objects (any names, any count): each logged
+    row takes those of the last control step that recorded them, as in the Python loop.
+    """
+
+    backend = "hybrid"
+
+    def controller_args(self, truth: Any) -> tuple[Any, dict[str, Any]]:
+        self.signal_names = ()
+        self.signal_history = []
+        n = self.n
+        spec: dict[str, Any] = {"controller": "python", "joint": np.zeros((n, 0))}
+        spec |= {"params": np.zeros(0), "state": np.zeros(0)}
+        spec |= {"command": self.command, "bad_command": self.bad_command}
+        spec |= {"qa": np.zeros(n), "va": np.zeros(n)}  # what the controller gets as qa, va
+        return None, spec
+
+    def bad_command(self, u: Any) -> None:
+        """A command with entries that are not numbers: the Python loop's error for it."""
+        raise self.plant_crash(TypeError("the command has entries that are not numbers"), u)
+
+    def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
+        history = self.signal_history
+        assert history is not None
+        # the last control step that recorded at or before each row (as _Run.signals)
+        last = np.searchsorted([ti for ti, _ in history], t, side="right") - 1
+        dicts = [history[i][1] if i >= 0 else {} for i in last.tolist()]
+        del history[:-1]  # a later row may still take the last one
+        return _log_signals(dicts, self.n)
+
+    def close(self) -> None:
+        super().close()
+        # the C++ run holds self.command, a cycle the garbage collector cannot see into
+        self.native = None
+
+
 __all__ = [
     "BACKENDS",
+    "HybridRun",
     "JOINT_TYPE_CODES",
     "NATIVE_CONTROLLERS",
     "NativeRun",

@@ -148,10 +148,12 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
                     f"controller {study.labels[k]!r} has nv = {controller.nv}, the robot has "
                     f"nv = {n}"
                 )
-            reason = native.supports(plant, controller) if backend == "native" else None
+            reason = None
+            if backend in ("native", "hybrid"):
+                reason = native.supports(plant, controller, python_controller=backend == "hybrid")
             if reason is not None:
                 raise StudyError(
-                    f"[settings] backend = 'native': controller {study.labels[k]!r}: {reason}"
+                    f"[settings] backend = {backend!r}: controller {study.labels[k]!r}: {reason}"
                 )
     return prepared
 

@@ -48,9 +48,12 @@ def assert_same_result(a: SimulationResult, b: SimulationResult) -> None:
     assert a.log.joint_names == b.log.joint_names
 
 
-def assert_same(py: SimulationResult | Exception, nat: SimulationResult | Exception) -> None:
-    """The Python and native outcomes agree bit for bit: the same result, or the same error
-    (type, time, step, joint, quantity, value, message) with the same partial result."""
+def assert_same(
+    py: SimulationResult | Exception, nat: SimulationResult | Exception, backend: str = "native"
+) -> None:
+    """The Python and native (or hybrid) outcomes agree bit for bit: the same result, or the
+    same error (type, time, step, joint, quantity, value, message) with the same partial
+    result."""
     if isinstance(py, Exception) or isinstance(nat, Exception):
         assert type(py) is type(nat), (py, nat)
         assert str(py) == str(nat)
@@ -59,17 +62,18 @@ def assert_same(py: SimulationResult | Exception, nat: SimulationResult | Except
         pr, nr = getattr(py, "result", None), getattr(nat, "result", None)
         assert (pr is None) == (nr is None)
         if pr is not None:
-            assert pr.backend == "python" and nr.backend == "native"
+            assert pr.backend == "python" and nr.backend == backend
             assert_same_result(pr, nr)
         return
-    assert py.backend == "python" and nat.backend == "native"
-    assert py.log.metadata["backend"] == "python" and nat.log.metadata["backend"] == "native"
+    assert py.backend == "python" and nat.backend == backend
+    assert py.log.metadata["backend"] == "python" and nat.log.metadata["backend"] == backend
     assert_same_result(py, nat)
 
 
-def compare(setup: Setup, settings: Any, **kw: Any) -> tuple[Any, Any]:
-    """Run on both backends, assert they agree bit for bit, return (python, native)."""
+def compare(setup: Setup, settings: Any, backend: str = "native", **kw: Any) -> tuple[Any, Any]:
+    """Run on the Python loop and on ``backend``, assert they agree bit for bit, return
+    (python, other)."""
     py = run(setup, "python", settings, **kw)
-    nat = run(setup, "native", settings, **kw)
-    assert_same(py, nat)
+    nat = run(setup, backend, settings, **kw)
+    assert_same(py, nat, backend)
     return py, nat

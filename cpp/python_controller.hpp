@@ -1,0 +1,125 @@
+// A controller written in Python, stepped from the native loop (backend="hybrid"): the
+// plant, drive, motor, sensors and records run in C++, and every control step calls
+//
+//     command(t, q, v, qa, va, ref, record) -> u
+//
+// the bound method smcvel_pin.sim.native.HybridRun.command, which calls the controller's
+// step() (or compute()) exactly as the Python loop's _Run.control does: the same signals,
+// the same typed errors. q, v are two Python lists updated in place (as the Python loop's
+// plant.q, plant.v), qa, va two numpy arrays whose memory is written here, ref a new list
+// [q̇_d, q̈_d, ψ_d] per step. A command whose entries are not numbers goes to
+// bad_command(u), which raises the Python loop's error. Any Python exception propagates
+// (nb::python_error) to the loop, which notes the step. The GIL is held throughout.
+#pragma once
+
+#include "controllers.hpp"
+
+#include <nanobind/nanobind.h>
+#include <nanobind/ndarray.h>
+
+#include <stdexcept>
+
+namespace smcvel
+{
+  namespace nb = nanobind;
+
+  class PythonController final : public Controller
+  {
+  public:
+    using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu, nb::ndim<1>>;
+
+    PythonController(int n, nb::object command, nb::object bad_command, nb::object qa,
+                     nb::object va)
+    : n_(n)
+    , command_(std::move(command))
+    , bad_command_(std::move(bad_command))
+    , qa_(std::move(qa))
+    , va_(std::move(va))
+    , q_(nb::steal(PyList_New(n)))
+    , v_(nb::steal(PyList_New(n)))
+    {
+      for (nb::handle a : {qa_, va_})
+        if (nb::cast<Array>(a).shape(0) != static_cast<std::size_t>(n))
+          throw std::invalid_argument("the Python controller's qa and va must have n values");
+      qa_data_ = nb::cast<Array>(qa_).data();
+      va_data_ = nb::cast<Array>(va_).data();
+      for (int j = 0; j < n; ++j)
+      {
+        PyList_SET_ITEM(q_.ptr(), j, PyFloat_FromDouble(0.0));
+        PyList_SET_ITEM(v_.ptr(), j, PyFloat_FromDouble(0.0));
+      }
+    }
+
+    void step(double t, const double * q, const double * v, const double * ref, double * u,
+              double * sig) override
+    {
+      const int n = n_;
+      for (int j = 0; j < n; ++j)
+      {
+        set(q_.ptr(), j, q[j]);
+        set(v_.ptr(), j, v[j]);
+        qa_data_[j] = q[j];
+        va_data_[j] = v[j];
+      }
+      nb::object row = nb::steal(PyList_New(3 * n));
+      if (!row.is_valid())
+        throw nb::python_error();
+      for (int k = 0; k < 3 * n; ++k)
+        PyList_SET_ITEM(row.ptr(), k, float_of(ref[k]));
+      nb::object time = nb::steal(float_of(t));
+      PyObject * args[] = {time.ptr(), q_.ptr(), v_.ptr(), qa_.ptr(), va_.ptr(), row.ptr(),
+                           sig != nullptr ? Py_True : Py_False};
+      nb::object out = nb::steal(PyObject_Vectorcall(command_.ptr(), args, 7, nullptr));
+      if (!out.is_valid())
+        throw nb::python_error();
+      if (!read_command(out, u))
+      {
+        PyErr_Clear();
+        nb::object raised = nb::steal(PyObject_CallOneArg(bad_command_.ptr(), out.ptr()));
+        if (!raised.is_valid())
+          throw nb::python_error();
+        throw std::runtime_error("bad_command() returned instead of raising");
+      }
+    }
+
+    int n_signals() const override { return 0; } // logged by Python (HybridRun)
+    bool releases_gil() const override { return false; }
+
+  private:
+    static PyObject * float_of(double x)
+    {
+      PyObject * f = PyFloat_FromDouble(x);
+      if (f == nullptr)
+        throw nb::python_error();
+      return f;
+    }
+
+    static void set(PyObject * list, int j, double x)
+    {
+      PyList_SetItem(list, j, float_of(x)); // steals the new float, drops the old one
+    }
+
+    // u = the command as n doubles; false (a Python error set) when an entry is not a number
+    bool read_command(const nb::object & out, double * u) const
+    {
+      nb::object seq = nb::steal(PySequence_Fast(out.ptr(), "the command is not a sequence"));
+      if (!seq.is_valid() || PySequence_Fast_GET_SIZE(seq.ptr()) != n_)
+        return false;
+      PyObject ** items = PySequence_Fast_ITEMS(seq.ptr());
+      for (int j = 0; j < n_; ++j)
+      {
+        const double x = PyFloat_AsDouble(items[j]);
+        if (x == -1.0 && PyErr_Occurred())
+          return false;
+        u[j] = x;
+      }
+      return true;
+    }
+
+    int n_;
+    nb::object command_, bad_command_, qa_, va_;
+    nb::object q_, v_;
+    double * qa_data_ = nullptr;
+    double * va_data_ = nullptr;
+  };
+} // namespace smcvel
