@@ -17,7 +17,8 @@ on without it and the report says why (the native ones when the extension is not
 The native loop (:mod:`smcvel_pin.sim.native`) has three scenarios: ``cxx_floor``, the C++
 floor (rnea on the nominal model + aba on the true plant + Euler in the extension, nothing
 else, a trip of the same steps), ``closed_loop_native`` (simulate(backend="native")) and
-``paper_trip_native``; ``closed_loop`` and ``paper_trip`` are the Python loop's.
+``paper_trip_native``; ``closed_loop`` and ``paper_trip`` are the Python loop's, and
+``closed_loop_hybrid`` the hybrid loop's (the controller's Python step in the C++ loop).
 """
 
 from __future__ import annotations
@@ -522,6 +523,14 @@ def cxx_floor(rs: RobotSetup, cfg: BenchConfig) -> Trip:
 def closed_loop_native(rs: RobotSetup, cfg: BenchConfig) -> Trip:
     _native()
     return closed_loop_trip(rs, cfg, backend="native")
+
+
+@scenario("closed_loop_hybrid", "closed-loop step (hybrid)", kind="trip", floor="rnea+aba")
+def closed_loop_hybrid(rs: RobotSetup, cfg: BenchConfig) -> Trip:
+    """The SMC's Python step called from the native loop: what a user's own controller
+    costs on the native plant (simulate(backend="hybrid"))."""
+    _native()
+    return closed_loop_trip(rs, cfg, backend="hybrid")
 
 
 # ====================================================================== the paper trip

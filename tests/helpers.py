@@ -2,9 +2,22 @@
 
 from __future__ import annotations
 
+import os
+
 import numpy as np
+import pytest
 
 from smcvel_pin import RobotModel
+from smcvel_pin.sim import native
+
+#: CI sets SMCVEL_REQUIRE_NATIVE=1: there a missing extension fails the tests, not skips them
+REQUIRED = os.environ.get("SMCVEL_REQUIRE_NATIVE", "") == "1"
+
+#: Skips a test of the native loop when the extension is not built (but not on CI)
+needs_native = pytest.mark.skipif(
+    not native.available() and not REQUIRED,
+    reason=f"the native loop is off: {native.unavailable_reason()}",
+)
 
 
 def rotor(inertia: float = 1.0) -> RobotModel:

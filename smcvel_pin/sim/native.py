@@ -19,10 +19,13 @@ tabulates it), and the built-in controllers by exact type: inverse dynamics (als
 oracle, on the true model), SMC (both laws, every φ, β on the error or the velocity),
 PI + gravity, boundary-layer SMC, super-twisting, time-delay estimation and the constant
 command. A subclass or a user's own controller runs on the Python path, which stays the
-readable reference. Each C++ law mirrors its Python ``step()`` operation for operation, with
-the constants the Python controller precomputed in ``reset()``; with no FMA contraction and
-Pinocchio's rnea/aba bit-identical to Python's, a native run gives the Python path's numbers
-bit for bit (``tests/native``).
+readable reference, or with ``backend="hybrid"`` (:class:`HybridRun`) inside the C++ loop:
+its Python ``step`` is called from C++ every control period (``cpp/python_controller.hpp``)
+through the Python loop's own :meth:`~smcvel_pin.sim.loop._Run.command`. Each C++ law
+mirrors its Python ``step()`` operation for operation, with the constants the Python
+controller precomputed in ``reset()``; with no FMA contraction and Pinocchio's rnea/aba
+bit-identical to Python's, a native run gives the Python path's numbers bit for bit
+(``tests/native``).
 
 The extension is built by ``pip install`` (scikit-build-core, nanobind, header-only
 Pinocchio). Without a C++ compiler the install still succeeds: :func:`available` is then

@@ -83,7 +83,8 @@ def test_quick_run_writes_pyperf_json(quick: tuple[Path, str]) -> None:
     suite = pyperf.BenchmarkSuite.load(str(path))  # pyperf's own format
     names = set(suite.get_benchmark_names())
     paper = ("paper_trip", "paper_trip_native")
-    native = ("cxx_floor", "closed_loop_native")  # skipped when the extension is off
+    # skipped when the extension is off
+    native = ("cxx_floor", "closed_loop_native", "closed_loop_hybrid")
     expected = {f"dd3dof/{s}" for s in default_scenarios() if s not in paper}
     assert names - {f"dd3dof/{s}" for s in native} == expected - {f"dd3dof/{s}" for s in native}
     smc = suite.get_benchmark("dd3dof/smc_step")

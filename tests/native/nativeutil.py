@@ -2,24 +2,15 @@
 
 from __future__ import annotations
 
-import os
 from collections.abc import Callable
 from dataclasses import asdict
 from typing import Any
 
 import numpy as np
-import pytest
+from helpers import REQUIRED, needs_native  # noqa: F401 (re-exported for the tests here)
 
 from smcvel_pin.exceptions import SimulationStoppedError
-from smcvel_pin.sim import LOG_FIELDS, SimulationResult, native, simulate
-
-#: CI sets SMCVEL_REQUIRE_NATIVE=1: there a missing extension fails the tests, not skips them
-REQUIRED = os.environ.get("SMCVEL_REQUIRE_NATIVE", "") == "1"
-
-needs_native = pytest.mark.skipif(
-    not native.available() and not REQUIRED,
-    reason=f"the native loop is off: {native.unavailable_reason()}",
-)
+from smcvel_pin.sim import LOG_FIELDS, SimulationResult, simulate
 
 Setup = Callable[[], tuple[Any, Any, Any]]  # () -> (plant, controller, reference)
 

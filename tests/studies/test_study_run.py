@@ -11,6 +11,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 import pytest
+from helpers import needs_native
 from studyutil import stable, tiny_study
 
 from smcvel_pin.exceptions import SchedulerUnavailableError, StudyError
@@ -87,6 +88,23 @@ def test_same_rows_on_every_backend_and_worker_count(tmp_path: Path) -> None:
         _run(study, out, backend=name, **kw)
         pd.testing.assert_frame_equal(stable(out), reference)
     assert read_rows(tmp_path / "dask")["worker"].nunique() == 2
+
+
+@needs_native
+def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
+    """[settings] backend: the Python loop, the native one and the hybrid one (the
+    controllers' Python steps in the native loop) give the same rows, bit for bit."""
+    import dataclasses
+
+    study = tiny_study()
+    frames = {}
+    for loop in ("python", "native", "hybrid"):
+        settings = dataclasses.replace(study.settings, backend=loop)
+        out = tmp_path / loop
+        run_study(dataclasses.replace(study, settings=settings), out, backend="serial")
+        frames[loop] = stable(out)
+    pd.testing.assert_frame_equal(frames["native"], frames["python"])
+    pd.testing.assert_frame_equal(frames["hybrid"], frames["python"])
 
 
 def _run(study, out, **kw):  # type: ignore[no-untyped-def]
