@@ -1,11 +1,13 @@
 """Plug your own controller into the simulator: a velocity PI on gravity compensation,
 compared with the paper's sliding-mode compensated controller on the same true plant.
 
-    python examples/custom_controller.py [--duration 4.0]
+    python examples/custom_controller.py [--duration 4.0] [--backend hybrid]
 
 With the default 4 s trip (the paper's) it prints L2_T = 0.3502 rad/s for the PI and
 0.002766 rad/s for the paper's controller (the `smcvel-pin paper` figure); over 0.5 s,
-0.2779 and 0.003366 rad/s.
+0.2779 and 0.003366 rad/s. Under the default loop ("auto") the PI runs on the Python loop
+and the paper's controller natively; ``--backend hybrid`` calls both controllers' Python
+steps from the native loop, ``--backend python`` runs all in Python: the same numbers.
 """
 
 from __future__ import annotations
@@ -23,6 +25,7 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
+from smcvel_pin.sim import BACKENDS
 
 
 class GravityPI(Controller):
@@ -45,6 +48,9 @@ class GravityPI(Controller):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--duration", type=float, default=4.0, help="trip time T [s] (4)")
+    parser.add_argument(
+        "--backend", choices=BACKENDS, default="auto", help="the simulation loop (auto)"
+    )
     args = parser.parse_args()
     arm = RobotModel.paper_arm()
     true = arm.perturbed(inertia_scale=1.5, payload=3.0)
@@ -57,11 +63,11 @@ def main() -> None:
         ("gravity + PI", GravityPI(arm, kp=400.0, ki=4000.0)),
         ("paper SMC", SlidingModeCompensatedController.paper(arm)),
     ]:
-        result = simulate(Plant(true), ctrl, PaperReference(), settings)
+        result = simulate(Plant(true), ctrl, PaperReference(), settings, backend=args.backend)
         m = result.metrics
         print(
             f"{name:<14} L2_T = {m.L2:.4g} rad/s   max|e| = {m.max_abs_error:.3g} rad/s   "
-            f"({result.wall_time:.1f} s wall)"
+            f"({result.wall_time:.1f} s wall, {result.backend} loop)"
         )
 
 

@@ -33,6 +33,10 @@ def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
     assert out.splitlines()[0].endswith("T = 0.02 s, h = 1e-05 s")
     pi, smc = l2_values(out)
     assert "gravity + PI" in out and "paper SMC" in out and pi > 10 * smc
+    # its docstring: the same numbers on every loop (all digits printed)
+    for backend in ("hybrid", "python"):
+        other = run("custom_controller.py", "--duration", "0.02", "--backend", backend)
+        assert l2_values(other) == [pi, smc] and f"{backend} loop" in other
 
 
 def test_ur5_tracking_writes_logs_and_replays(tmp_path) -> None:  # type: ignore[no-untyped-def]
