@@ -191,7 +191,7 @@ namespace smcvel
       {
         if (command.is_none() || bad_command.is_none() || qa.is_none() || va.is_none())
           throw std::invalid_argument("controller 'python' needs command, bad_command, qa and va");
-        ctrl = std::make_unique<PythonController>(n, command, bad_command, qa, va);
+        ctrl = std::make_unique<PythonController>(n, command, bad_command, qa, va, sensed);
       }
       else
       {

@@ -5,11 +5,13 @@
 //
 // the bound method smcvel_pin.sim.native.HybridRun.command, which calls the controller's
 // step() (or compute()) exactly as the Python loop's _Run.control does: the same signals,
-// the same typed errors. q, v are two Python lists updated in place (as the Python loop's
-// plant.q, plant.v), qa, va two numpy arrays whose memory is written here, ref a new list
-// [q̇_d, q̈_d, ψ_d] per step. A command whose entries are not numbers goes to
-// bad_command(u), which raises the Python loop's error. Any Python exception propagates
-// (nb::python_error) to the loop, which notes the step. The GIL is held throughout.
+// the same typed errors, the command as a list of floats. q, v are two Python lists
+// updated in place, as the Python loop's plant.q, plant.v, or with sensors (fresh_lists)
+// two new lists per step, as the Python loop's measurements; qa, va two float64 numpy
+// arrays whose memory is written here; ref a new list [q̇_d, q̈_d, ψ_d] per step. A
+// command that cannot be read goes to bad_command(u), which raises the Python loop's
+// error. Any Python exception propagates (nb::python_error) to the loop, which notes the
+// step. The GIL is held throughout.
 #pragma once
 
 #include "controllers.hpp"
@@ -29,43 +31,47 @@ namespace smcvel
     using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu, nb::ndim<1>>;
 
     PythonController(int n, nb::object command, nb::object bad_command, nb::object qa,
-                     nb::object va)
+                     nb::object va, bool fresh_lists)
     : n_(n)
+    , fresh_lists_(fresh_lists)
     , command_(std::move(command))
     , bad_command_(std::move(bad_command))
     , qa_(std::move(qa))
     , va_(std::move(va))
-    , q_(nb::steal(PyList_New(n)))
-    , v_(nb::steal(PyList_New(n)))
+    , q_(list_of(nullptr, n))
+    , v_(list_of(nullptr, n))
     {
-      for (nb::handle a : {qa_, va_})
-        if (nb::cast<Array>(a).shape(0) != static_cast<std::size_t>(n))
-          throw std::invalid_argument("the Python controller's qa and va must have n values");
-      qa_data_ = nb::cast<Array>(qa_).data();
-      va_data_ = nb::cast<Array>(va_).data();
-      for (int j = 0; j < n; ++j)
-      {
-        PyList_SET_ITEM(q_.ptr(), j, PyFloat_FromDouble(0.0));
-        PyList_SET_ITEM(v_.ptr(), j, PyFloat_FromDouble(0.0));
-      }
+      // float64, C-contiguous, never a converted copy (the pointers below must stay valid)
+      const Array a = nb::cast<Array>(qa_, false), b = nb::cast<Array>(va_, false);
+      if (a.shape(0) != static_cast<std::size_t>(n) || b.shape(0) != static_cast<std::size_t>(n))
+        throw std::invalid_argument("the Python controller's qa and va must have n values");
+      qa_data_ = a.data();
+      va_data_ = b.data();
     }
 
     void step(double t, const double * q, const double * v, const double * ref, double * u,
               double * sig) override
     {
       const int n = n_;
+      // new lists with sensors, or when the controller resized ours (not allowed, but no
+      // reason to fail here)
+      if (fresh_lists_ || PyList_GET_SIZE(q_.ptr()) != n || PyList_GET_SIZE(v_.ptr()) != n)
+      {
+        q_ = list_of(q, n);
+        v_ = list_of(v, n);
+      }
+      else
+        for (int j = 0; j < n; ++j)
+        {
+          set(q_.ptr(), j, q[j]);
+          set(v_.ptr(), j, v[j]);
+        }
       for (int j = 0; j < n; ++j)
       {
-        set(q_.ptr(), j, q[j]);
-        set(v_.ptr(), j, v[j]);
         qa_data_[j] = q[j];
         va_data_[j] = v[j];
       }
-      nb::object row = nb::steal(PyList_New(3 * n));
-      if (!row.is_valid())
-        throw nb::python_error();
-      for (int k = 0; k < 3 * n; ++k)
-        PyList_SET_ITEM(row.ptr(), k, float_of(ref[k]));
+      nb::object row = list_of(ref, 3 * n);
       nb::object time = nb::steal(float_of(t));
       PyObject * args[] = {time.ptr(), q_.ptr(), v_.ptr(), qa_.ptr(), va_.ptr(), row.ptr(),
                            sig != nullptr ? Py_True : Py_False};
@@ -94,9 +100,22 @@ namespace smcvel
       return f;
     }
 
+    // A new list of the n values x (zeros when x is nullptr)
+    static nb::object list_of(const double * x, int n)
+    {
+      nb::object list = nb::steal(PyList_New(n));
+      if (!list.is_valid())
+        throw nb::python_error();
+      for (int j = 0; j < n; ++j)
+        PyList_SET_ITEM(list.ptr(), j, float_of(x == nullptr ? 0.0 : x[j]));
+      return list;
+    }
+
     static void set(PyObject * list, int j, double x)
     {
-      PyList_SetItem(list, j, float_of(x)); // steals the new float, drops the old one
+      // steals the new float, drops the old one; fails if the controller shortened the list
+      if (PyList_SetItem(list, j, float_of(x)) < 0)
+        throw nb::python_error();
     }
 
     // u = the command as n doubles; false (a Python error set) when an entry is not a number
@@ -117,6 +136,7 @@ namespace smcvel
     }
 
     int n_;
+    bool fresh_lists_;
     nb::object command_, bad_command_, qa_, va_;
     nb::object q_, v_;
     double * qa_data_ = nullptr;

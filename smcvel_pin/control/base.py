@@ -153,8 +153,9 @@ class FloatController(Controller):
         """One control step at time t [s]: the command (nv floats).
 
         Args:
-            q, v: joint positions [rad] and velocities [rad/s] as lists (do not keep them:
-                the simulator updates them in place).
+            q, v: joint positions [rad] and velocities [rad/s] as lists (do not keep or
+                write them: the simulator updates them in place, and without sensors they
+                may be the plant's own state).
             qa, va: the same values as float64 arrays, for Pinocchio calls (read-only).
             ref: [q̇_d (nv values) [rad/s], q̈_d (nv) [rad/s²], ψ_d (nv) [rad]].
         """

@@ -281,7 +281,15 @@ class _Run:
             size = -1
         if size != self.n:
             raise _Crash(CommandSizeError, _bad_command(type(ctrl).__name__, u, self.n))
-        return u
+        try:
+            # floats in a list of its own: a controller may return a tuple, an array (of
+            # float32, say) or the same list mutated each time; the plant computes in
+            # double and the log keeps each step's values
+            return [float(x) for x in u]
+        except (TypeError, ValueError):
+            raise _Crash(
+                ControllerFailedError, _bad_command(type(ctrl).__name__, u, self.n)
+            ) from None
 
     def chunk_steps(self, k0: int, k1: int) -> None:
         """Steps k0 .. k1-1: the hot loop, then checks and metrics for the chunk."""

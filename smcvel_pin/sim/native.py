@@ -503,6 +503,9 @@ class HybridRun(NativeRun):
     (q, q̇ as lists, as arrays, the reference row), the same signals, the same typed errors
     at the same step. The signals stay Python objects (any names, any count): each logged
     row takes those of the last control step that recorded them, as in the Python loop.
+    As with the native loop, the :class:`~smcvel_pin.sim.plant.Plant` object is brought up
+    to date when the run ends: a controller that reads the plant itself (not its
+    measurements) during the run belongs on the Python loop.
     """
 
     backend = "hybrid"

@@ -202,3 +202,69 @@ def test_the_objects_are_left_as_the_python_loop_leaves_them(arm: RobotModel) ->
         assert r.backend == backend
         states[backend] = (list(plant.q), list(plant.v), list(plant.i), ctrl.calls)
     assert states["python"] == states["hybrid"]
+
+
+class Returns(PD):
+    """The PD law, its command returned as a tuple of ints, a float32 array or the same
+    list mutated at every step."""
+
+    def __init__(self, robot: RobotModel, form: str) -> None:
+        super().__init__(robot)
+        self.form, self.buffer = form, [0.0] * robot.nv
+
+    def step(self, t, q, v, qa, va, ref):  # type: ignore[no-untyped-def]
+        u = super().step(t, q, v, qa, va, ref)
+        if self.form == "ints":
+            return tuple(int(x) for x in u)
+        if self.form == "float32":
+            return np.array(u, dtype=np.float32)
+        self.buffer[:] = u
+        return self.buffer
+
+
+@pytest.mark.parametrize("form", ["ints", "float32", "reused"])
+def test_the_command_in_any_form(arm: RobotModel, form: str) -> None:
+    """Both loops take the command as doubles, each step's own: a float32 array is not
+    computed in float32, a list the controller reuses is logged with each step's values."""
+
+    def make() -> tuple[Any, Any, Any]:
+        return Plant(arm.perturbed(1.5, payload=3.0)), Returns(arm, form), PaperReference()
+
+    s = SimulationSettings(step=1e-4, duration=0.02, log_rate=10_000.0)
+    py, _ = compare(make, s, backend="hybrid", chunk=64)
+    if form == "reused":
+        assert len(np.unique(py.log.command[:, 0])) > 100  # not the last value everywhere
+    if form == "float32":
+        plant, _, ref = make()
+        plain = simulate(plant, PD(arm), ref, s, backend="python")
+        v32 = np.array(plain.log.command, dtype=np.float32).astype(float)
+        np.testing.assert_array_equal(py.log.command[:1], v32[:1])  # the same command ...
+        assert py.metrics.L2 != plain.metrics.L2  # ... rounded to float32, then in double
+
+
+class KeepsInputs(PD):
+    """Keeps the previous q list for a difference (what the docs ask not to do)."""
+
+    def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
+        super().reset(t0, q0, v0, period)
+        self.prev: list[float] | None = None
+
+    def step(self, t, q, v, qa, va, ref):  # type: ignore[no-untyped-def]
+        u = super().step(t, q, v, qa, va, ref)
+        if self.prev is not None:
+            u = [x + 1e3 * (a - b) for x, a, b in zip(u, q, self.prev, strict=True)]
+        self.prev = q
+        return u
+
+
+@pytest.mark.parametrize("encoder", [False, True], ids=["exact", "encoder"])
+def test_a_controller_that_keeps_its_input_lists(arm: RobotModel, encoder: bool) -> None:
+    """Without sensors both loops pass lists updated in place, with them new lists per
+    step: a controller that keeps them sees the same in both."""
+
+    def make() -> tuple[Any, Any, Any]:
+        return Plant(arm.perturbed(1.5, payload=3.0)), KeepsInputs(arm), PaperReference()
+
+    sensing = Sensing(encoder_resolution=2 * np.pi / 2**16) if encoder else Sensing()
+    s = SimulationSettings(step=1e-4, duration=0.02)
+    compare(make, s, backend="hybrid", sensing=sensing)
