@@ -278,7 +278,7 @@ NB_MODULE(_native, m)
   using namespace smcvel;
   m.doc() = "smcvel-pin's native closed loop on header-only Pinocchio (see smcvel_pin.sim.native)";
 
-  nb::class_<NativeModel>(m, "Model", "A pinocchio::Model rebuilt from smcvel_pin.sim.native.model_arrays(...)")
+  nb::class_<NativeModel>(m, "Model", "A pinocchio::Model rebuilt from smcvel_pin.sim.native_specs.model_arrays(...)")
     .def(
       "__init__",
       [](NativeModel * self, const Ints & parents, const Ints & joint_types, const ArrayN3 & axes,

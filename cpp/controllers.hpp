@@ -9,7 +9,7 @@
 //   "constant" ConstantCommand                                control/base.py
 //
 // Each takes the per-joint constants its Python twin precomputes in reset() (the `_joint`
-// tuples, built in smcvel_pin.sim.native.controller_spec) as a table with one row per
+// tuples, built in smcvel_pin.sim.native_specs.controller_spec) as a table with one row per
 // joint, and writes its signals (those of the Python signals(), in the same order) when
 // asked to.
 #pragma once

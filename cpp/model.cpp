@@ -2,7 +2,7 @@
 // numbers, and its Data.
 //
 // A Python pinocchio.Model is a Boost.Python object that nanobind cannot take, so Python
-// flattens it (smcvel_pin.sim.native.model_arrays) and this file calls Model::addJoint
+// flattens it (smcvel_pin.sim.native_specs.model_arrays) and this file calls Model::addJoint
 // for each joint with the same joint type, axis and placement, and copies the same body
 // inertia, armature and gravity. rnea/aba/computeGeneralizedGravity on the rebuilt model
 // then equal Python pinocchio's bit for bit (tests/native/test_model.py).

@@ -1,6 +1,6 @@
 // The true plant: drive → DC motors → rigid body, with its state (q, q̇, i).
 // Mirrors smcvel_pin/sim/plant.py (class Plant) with the constants Plant.configure()
-// precomputed in Python (smcvel_pin.sim.native.plant_spec), so that both use the same numbers.
+// precomputed in Python (smcvel_pin.sim.native_specs.plant_spec), so that both use the same numbers.
 #pragma once
 
 #include "smcvel_native.hpp"

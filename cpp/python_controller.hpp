@@ -3,7 +3,7 @@
 //
 //     command(t, q, v, qa, va, ref, record) -> u
 //
-// the bound method smcvel_pin.sim.native.HybridRun.command, which calls the controller's
+// the bound method smcvel_pin.sim.hybrid.HybridRun.command, which calls the controller's
 // step() (or compute()) exactly as the Python loop's _Run.control does: the same signals,
 // the same typed errors, the command as a list of floats. q, v are two Python lists
 // updated in place, as the Python loop's plant.q, plant.v, or with sensors (fresh_lists)

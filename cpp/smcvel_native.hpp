@@ -24,7 +24,7 @@ namespace smcvel
 {
   using Vector = std::vector<double>;
 
-  // Joint type codes shared with smcvel_pin/sim/native.py (JOINT_TYPE_CODES).
+  // Joint type codes shared with smcvel_pin/sim/native_specs.py (JOINT_TYPE_CODES).
   enum JointType : std::int64_t
   {
     REVOLUTE_X = 0,
@@ -37,7 +37,7 @@ namespace smcvel
     PRISMATIC_UNALIGNED = 7,
   };
 
-  // A fixed-base pinocchio::Model as plain numbers (smcvel_pin.sim.native.model_arrays):
+  // A fixed-base pinocchio::Model as plain numbers (smcvel_pin.sim.native_specs.model_arrays):
   // one entry per joint 1..njoints-1, row-major 3x3 matrices.
   struct ModelArrays
   {

@@ -8,7 +8,7 @@
 
 namespace smcvel
 {
-  // Codes shared with smcvel_pin/sim/native.py (SWITCHING_CODES).
+  // Codes shared with smcvel_pin/sim/native_specs.py (SWITCHING_CODES).
   enum Switching : std::int64_t
   {
     SWITCH_EQ56 = 0,

@@ -31,7 +31,7 @@ from __future__ import annotations
 import gc
 import time
 from collections.abc import Callable
-from typing import Any, NoReturn
+from typing import Any
 
 import numpy as np
 
@@ -43,10 +43,9 @@ from ..exceptions import (
     DimensionError,
     NativeUnavailableError,
     ReferenceFailedError,
-    SimulationStoppedError,
     SmcvelError,
 )
-from .checks import _bad_command, _Crash, _first_bad, _rows, check_inputs, check_log_fits, diverged
+from .checks import _bad_command, _Crash, _first_bad, check_inputs, check_log_fits
 from .log import SimulationResult
 from .metrics import MetricAccumulator
 from .plant import Plant
@@ -54,6 +53,7 @@ from .records import _build_log, _floats, _LogPart
 from .references import Reference
 from .sensing import Sensing, Sensor, noise_samples
 from .settings import SimulationSettings
+from .stops import _Stops
 
 ProgressCallback = Callable[[float], None]
 
@@ -130,14 +130,14 @@ def simulate(
         ) from exc
     run_class = _Run
     if backend != "python":
-        from . import native
+        from . import hybrid, native
 
-        hybrid = backend == "hybrid"
+        python_controller = backend == "hybrid"
         reason = native.supports(
-            plant, controller, reference, sensing, settings, python_controller=hybrid
+            plant, controller, reference, sensing, settings, python_controller=python_controller
         )
         if reason is None:
-            run_class = native.HybridRun if hybrid else native.NativeRun
+            run_class = hybrid.HybridRun if python_controller else native.NativeRun
         elif backend != "auto":
             raise NativeUnavailableError(
                 f"backend={backend!r} cannot run this simulation: {reason}"
@@ -165,7 +165,7 @@ def simulate(
     return run.result(completed=True)
 
 
-class _Run:
+class _Run(_Stops):
     """The state of one :func:`simulate` call, advanced chunk by chunk."""
 
     #: which loop runs the steps ("native" in :class:`~smcvel_pin.sim.native.NativeRun`)
@@ -367,41 +367,6 @@ class _Run:
         self.acc.add_steps(Vs, cs)
         self.compact()
 
-    def fail(
-        self,
-        k0: int,
-        tab: np.ndarray,
-        vs: np.ndarray,
-        Vs: np.ndarray,
-        cs: np.ndarray,
-        us: np.ndarray,
-        ctrl_idx: np.ndarray,
-        bad: tuple[int, int, int, str, float],
-    ) -> None:
-        """Keep what was good in the chunk and raise SimulationDivergedError."""
-        m, instant = bad[:2]  # m: steps of this chunk that were fine
-        h = self.settings.step
-        self.keep(m, tab, vs, Vs, cs, us, ctrl_idx)
-        t_bad = (k0 + instant) * h
-        self.drop_rows(t_bad - 0.5 * h)
-        result = self.result(completed=False)
-        raise diverged(self.plant, self.settings, bad, k0, t_bad, result)
-
-    def keep(
-        self,
-        m: int,
-        tab: np.ndarray,
-        vs: np.ndarray,
-        Vs: np.ndarray,
-        cs: np.ndarray,
-        us: np.ndarray,
-        ctrl_idx: np.ndarray,
-    ) -> None:
-        """Fold the first m steps of the chunk into the metrics."""
-        self.acc.add_errors(tab[1 : m + 1, 0] - vs[:m])
-        self.acc.add_commands(us[: int(np.searchsorted(ctrl_idx, m, side="left"))])
-        self.acc.add_steps(Vs[:m], cs[:m])
-
     def reference_table(self, k0: int, k1: int, *, first: bool = False) -> np.ndarray:
         """The reference's (q̇_d, q̈_d, ψ_d) at steps k0 .. k1, checked: an exception, a
         table of the wrong shape or a value that is not finite raises ReferenceFailedError
@@ -455,58 +420,6 @@ class _Run:
                 first,
             )
         return tab
-
-    def stop(
-        self,
-        kind: type[SimulationStoppedError],
-        k: int,
-        what: str,
-        cause: BaseException | None,
-        before_start: bool = False,
-    ) -> NoReturn:
-        """Raise ``kind`` at step k with what was recorded (the log rows before step k)."""
-        h = self.settings.step
-        t = k * h
-        self.drop_rows(t - 0.5 * h)
-        result = None if before_start else self.result(completed=False)
-        kept = "" if result is None else f"; {_rows(len(result.log))} kept up to there"
-        raise kind(
-            f"{what} (at t = {t:.6g} s, step {k}){kept}", time=t, step=k, result=result
-        ) from cause
-
-    def plant_crash(self, exc: Exception, u: Any) -> _Crash:
-        """What an exception from the plant's step means: a command that is not numbers
-        is the controller's fault; anything else the plant's."""
-        try:
-            [float(x) for x in u]
-        except (TypeError, ValueError):
-            name = type(self.controller).__name__
-            return _Crash(ControllerFailedError, _bad_command(name, u, self.n))
-        crash = _Crash(
-            SimulationStoppedError, f"the plant's step raised {type(exc).__name__}: {exc}"
-        )
-        crash.__cause__ = exc
-        return crash
-
-    def crash(
-        self,
-        k0: int,
-        k: int,
-        tab: np.ndarray,
-        rec_v: list[float],
-        rec_vi: list[float],
-        rec_u: list[float],
-        ctrl_idx: np.ndarray,
-        crash: _Crash,
-    ) -> NoReturn:
-        """Keep the chunk's steps before step k, then raise the crash's error at step k."""
-        n, m = self.n, k - k0
-        vs = _floats(rec_v[: m * n]).reshape(m, n)
-        vi = _floats(rec_vi[: 3 * m * n]).reshape(m, 3, n)
-        count = int(np.searchsorted(ctrl_idx, m, side="left"))
-        us = np.array(rec_u[: count * n], dtype=np.float64).reshape(-1, n)
-        self.keep(m, tab, vs, vi[:, 0], vi[:, 1], us, ctrl_idx)
-        self.stop(crash.kind, k, crash.message, crash.__cause__)
 
     def final_row(self) -> None:
         """The log row at t = T, when T is a log instant (the command there is not applied)."""

@@ -19,13 +19,14 @@ tabulates it), and the built-in controllers by exact type: inverse dynamics (als
 oracle, on the true model), SMC (both laws, every φ, β on the error or the velocity),
 PI + gravity, boundary-layer SMC, super-twisting, time-delay estimation and the constant
 command. A subclass or a user's own controller runs on the Python path, which stays the
-readable reference, or with ``backend="hybrid"`` (:class:`HybridRun`) inside the C++ loop:
-its Python ``step`` is called from C++ every control period (``cpp/python_controller.hpp``)
-through the Python loop's own :meth:`~smcvel_pin.sim.loop._Run.command`. Each C++ law
-mirrors its Python ``step()`` operation for operation, with the constants the Python
-controller precomputed in ``reset()``; with no FMA contraction and Pinocchio's rnea/aba
-bit-identical to Python's, a native run gives the Python path's numbers bit for bit
-(``tests/native``).
+readable reference, or with ``backend="hybrid"`` (:mod:`smcvel_pin.sim.hybrid`) inside
+the C++ loop: its Python ``step`` is called from C++ every control period
+(``cpp/python_controller.hpp``) through the Python loop's own
+:meth:`~smcvel_pin.sim.loop._Run.command`. Each C++ law mirrors its Python ``step()``
+operation for operation, with the constants the Python controller precomputed in
+``reset()`` (handed over by :mod:`smcvel_pin.sim.native_specs`); with no FMA contraction
+and Pinocchio's rnea/aba bit-identical to Python's, a native run gives the Python path's
+numbers bit for bit (``tests/native``).
 
 The extension is built by ``pip install`` (scikit-build-core, nanobind, header-only
 Pinocchio). Without a C++ compiler the install still succeeds: :func:`available` is then
@@ -43,55 +44,24 @@ from typing import Any
 import numpy as np
 
 from ..control import (
-    BoundaryLayerSlidingModeController,
-    ConstantCommand,
     Controller,
-    InverseDynamicsVelocityController,
-    PIGravityController,
-    SlidingModeCompensatedController,
-    SuperTwistingController,
-    TimeDelayEstimationController,
 )
 from ..exceptions import NativeUnavailableError
 from .checks import _Crash
 from .loop import BACKENDS, _Run
+from .native_specs import (
+    JOINT_TYPE_CODES,
+    NATIVE_CONTROLLERS,
+    SWITCHING_CODES,
+    controller_spec,
+    model_arrays,
+    plant_spec,
+)
 from .plant import Plant
-from .records import _log_signals, _LogPart
+from .records import _LogPart
 from .references import Reference
 from .sensing import Sensing, noise_samples
 from .settings import SimulationSettings
-
-#: Joint type codes shared with cpp/smcvel_native.hpp (enum JointType), by Pinocchio shortname.
-JOINT_TYPE_CODES = {
-    "JointModelRX": 0,
-    "JointModelRY": 1,
-    "JointModelRZ": 2,
-    "JointModelRevoluteUnaligned": 3,
-    "JointModelPX": 4,
-    "JointModelPY": 5,
-    "JointModelPZ": 6,
-    "JointModelPrismaticUnaligned": 7,
-}
-_UNIT_AXIS = {0: (1.0, 0.0, 0.0), 1: (0.0, 1.0, 0.0), 2: (0.0, 0.0, 1.0)}
-_UNALIGNED = (3, 7)
-
-#: Switching-function codes shared with cpp/switching.hpp (enum Switching).
-SWITCHING_CODES = {"eq56": 0, "sat": 1, "sign": 2, "tanh": 3}
-
-#: The built-in controllers that run natively: C++ name and signal names, in the order of
-#: each Python controller's ``signals()`` (cpp/controllers.hpp).
-NATIVE_CONTROLLERS: dict[type[Controller], tuple[str, tuple[str, ...]]] = {
-    InverseDynamicsVelocityController: ("id", ("xi", "v", "tau")),
-    SlidingModeCompensatedController: (
-        "smc",
-        ("xi", "zeta", "s", "s1", "v", "du_sl", "u_sl", "a", "tau"),
-    ),
-    PIGravityController: ("pi", ("xi", "g", "tau")),
-    BoundaryLayerSlidingModeController: ("bl-smc", ("xi", "s", "sat", "a", "tau")),
-    SuperTwistingController: ("st-smc", ("xi", "s", "v", "w", "u_st", "a", "tau")),
-    TimeDelayEstimationController: ("tde", ("xi", "a_hat", "n_hat", "v", "tau")),
-    ConstantCommand: ("constant", ()),
-}
 
 #: The log columns a native chunk fills before the signals (cpp/closed_loop.hpp).
 _LOG_NAMES = ("q", "v", "current", "command", "voltage", "torque")
@@ -145,61 +115,6 @@ def describe() -> str:
 
 
 # ---------------------------------------------------------------------------- the model
-def model_arrays(model: Any) -> dict[str, np.ndarray]:
-    """The numbers of a fixed-base ``pinocchio.Model`` that rnea, aba and g(q) depend on.
-
-    One row per joint 1..njoints-1: parent, joint type code, axis, joint placement
-    (rotation, translation), body inertia (mass, lever = centre of mass in the joint frame,
-    3x3 rotational inertia at the centre of mass); then the armature (nv) and gravity (6:
-    linear, angular). The keys are the arguments of ``smcvel_pin._native.Model``, which
-    rebuilds the model with the same numbers (rnea and aba then equal Python's bit for bit).
-
-    Raises:
-        NativeUnavailableError: a joint type the native module does not rebuild.
-    """
-    n = model.njoints - 1
-    parents = np.empty(n, dtype=np.int64)
-    types = np.empty(n, dtype=np.int64)
-    axes = np.empty((n, 3))
-    rotations = np.empty((n, 3, 3))
-    translations = np.empty((n, 3))
-    masses = np.empty(n)
-    levers = np.empty((n, 3))
-    inertias = np.empty((n, 3, 3))
-    for i in range(1, model.njoints):
-        joint = model.joints[i]
-        name = joint.shortname()
-        code = JOINT_TYPE_CODES.get(name)
-        if code is None:
-            raise NativeUnavailableError(
-                f"joint {i} ({model.names[i]!r}) is a {name}: the native loop rebuilds "
-                "revolute and prismatic joints (aligned or not) only"
-            )
-        k = i - 1
-        parents[k] = model.parents[i]
-        types[k] = code
-        axes[k] = joint.extract().axis if code in _UNALIGNED else _UNIT_AXIS[code % 4]
-        placement = model.jointPlacements[i]
-        rotations[k] = placement.rotation
-        translations[k] = placement.translation
-        inertia = model.inertias[i]
-        masses[k] = inertia.mass
-        levers[k] = inertia.lever
-        inertias[k] = inertia.inertia
-    return {
-        "parents": parents,
-        "joint_types": types,
-        "axes": axes,
-        "rotations": rotations,
-        "translations": translations,
-        "masses": masses,
-        "levers": levers,
-        "inertias": inertias,
-        "armature": np.array(model.armature, dtype=float),
-        "gravity": np.concatenate([model.gravity.linear, model.gravity.angular]),
-    }
-
-
 def native_model(model: Any) -> Any:
     """``smcvel_pin._native.Model`` rebuilt from a ``pinocchio.Model``."""
     if _native is None:
@@ -267,74 +182,6 @@ def supports(
         except NativeUnavailableError as exc:
             return f"{exc}: the native loop rebuilds revolute and prismatic joints only"
     return None
-
-
-# ---------------------------------------------------------------------------- the specs
-def plant_spec(plant: Plant) -> dict[str, Any]:
-    """The plant's constants as :meth:`Plant.configure` precomputed them, and its state."""
-    n = plant.n
-    torque = np.array(plant._torque_coeffs, dtype=float).reshape(n, 3)
-    if plant.motor is None:
-        drive, exact, lawson, limit = np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 4)), None
-    else:
-        drive = np.array(plant._drive_coeffs, dtype=float).reshape(n, 2)
-        exact = np.array(plant._exact, dtype=float).reshape(n, 4)
-        lawson = np.array(plant._lawson, dtype=float).reshape(n, 4)
-        limit = plant._limit
-    return {
-        "h": plant.h,
-        "motor": plant.motor is not None,
-        "rk4": plant.integrator == "rk4",
-        "drive": drive,
-        "voltage_limit": limit,
-        "exact": exact,
-        "lawson": lawson,
-        "torque": torque,
-        "q0": np.array(plant.q, dtype=float),
-        "v0": np.array(plant.v, dtype=float),
-        "i0": np.array(plant.i, dtype=float),
-    }
-
-
-def controller_spec(controller: Controller) -> dict[str, Any]:
-    """The controller's C++ name, the per-joint constants its ``reset()`` precomputed (one
-    row per joint, without the reference indices), its scalars and initial state, and the
-    model it evaluates (None for the model-free ones). ``reset()`` must have been called."""
-    kind, _ = NATIVE_CONTROLLERS[type(controller)]
-    n = controller.nv
-    params: list[float] = []
-    state: list[float] = []
-    c: Any = controller
-    if kind == "id":  # (Kv, Ki, q0, jv, ja, jp)
-        joint = [row[:3] for row in c._joint]
-    elif kind == "smc":  # (Kv, Ki − ks1, ks1 C, C, α, β, γ, δ, q0, jv, ja, jp)
-        joint = [(*row[:9], c._ki[j], c._ks1[j]) for j, row in enumerate(c._joint)]
-        params = [
-            c._half_period,
-            1.0 if c.smc.beta_on == "error" else 0.0,
-            float(SWITCHING_CODES[c.smc.switching]),
-        ]
-    elif kind == "pi":  # (Kp, Ki, q0, jv, jp)
-        joint = [row[:3] for row in c._joint]
-    elif kind == "bl-smc":  # (λ, κ, k, 1/Φ, q0, jv, ja, jp)
-        joint = [row[:5] for row in c._joint]
-    elif kind == "st-smc":  # (Kv, Ki, C, k1, Tc k2, q0, jv, ja, jp)
-        joint = [row[:6] for row in c._joint]
-    elif kind == "tde":  # (M̄, Kv, Ki, q0, jv, ja, jp)
-        joint = [row[:4] for row in c._joint]
-        params = [c._inv_period]
-        state = list(c._v_prev)
-    else:  # constant
-        joint = [(x,) for x in c.command]
-    table = np.array(joint, dtype=float).reshape(n, -1)
-    robot = getattr(controller, "robot", None) if kind not in ("tde", "constant") else None
-    return {
-        "controller": kind,
-        "joint": np.ascontiguousarray(table),
-        "params": np.array(params, dtype=float),
-        "state": np.array(state, dtype=float),
-        "robot": robot,
-    }
 
 
 # ---------------------------------------------------------------------------- the run
@@ -494,54 +341,8 @@ class NativeRun(_Run):
             }
 
 
-class HybridRun(NativeRun):
-    """A :func:`simulate` run whose chunks run in C++ but for the controller: its Python
-    ``step`` (any :class:`~smcvel_pin.control.Controller`, a user's own too) is called from
-    the C++ loop every control period (``backend="hybrid"``).
-
-    The call goes through :meth:`_Run.command`, the Python loop's own: the same arguments
-    (q, q̇ as lists, as arrays, the reference row), the same signals, the same typed errors
-    at the same step. The signals stay Python objects (any names, any count): each logged
-    row takes those of the last control step that recorded them, as in the Python loop.
-    As with the native loop, the :class:`~smcvel_pin.sim.plant.Plant` object is brought up
-    to date when the run ends: a controller that reads the plant itself (not its
-    measurements) during the run belongs on the Python loop.
-    """
-
-    backend = "hybrid"
-
-    def controller_args(self, truth: Any) -> tuple[Any, dict[str, Any]]:
-        self.signal_names = ()
-        self.signal_history = []
-        n = self.n
-        spec: dict[str, Any] = {"controller": "python", "joint": np.zeros((n, 0))}
-        spec |= {"params": np.zeros(0), "state": np.zeros(0)}
-        spec |= {"command": self.command, "bad_command": self.bad_command}
-        spec |= {"qa": np.zeros(n), "va": np.zeros(n)}  # what the controller gets as qa, va
-        return None, spec
-
-    def bad_command(self, u: Any) -> None:
-        """A command with entries that are not numbers: the Python loop's error for it."""
-        raise self.plant_crash(TypeError("the command has entries that are not numbers"), u)
-
-    def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
-        history = self.signal_history
-        assert history is not None
-        # the last control step that recorded at or before each row (as _Run.signals)
-        last = np.searchsorted([ti for ti, _ in history], t, side="right") - 1
-        dicts = [history[i][1] if i >= 0 else {} for i in last.tolist()]
-        del history[:-1]  # a later row may still take the last one
-        return _log_signals(dicts, self.n)
-
-    def close(self) -> None:
-        super().close()
-        # the C++ run holds self.command, a cycle the garbage collector cannot see into
-        self.native = None
-
-
 __all__ = [
     "BACKENDS",
-    "HybridRun",
     "JOINT_TYPE_CODES",
     "NATIVE_CONTROLLERS",
     "NativeRun",
