@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import os
+from typing import Any
 
 import numpy as np
 import pytest
@@ -32,3 +33,16 @@ def rotor(inertia: float = 1.0) -> RobotModel:
     )
     model.addBodyFrame("rotor_body", j, pin.SE3.Identity(), 0)
     return RobotModel(model, name="rotor")
+
+
+def gravity_pd(nominal: RobotModel, kv: float = 40.0) -> Any:
+    """A study's controller factory (``type = "helpers:gravity_pd"``): a user's own
+    controller, with no native form."""
+    from smcvel_pin.control import FloatController
+
+    class GravityPD(FloatController):
+        def step(self, t, q, v, qa, va, ref):  # type: ignore[no-untyped-def]
+            g = nominal.gravity(qa).tolist()
+            return [g[j] + kv * (ref[j] - v[j]) for j in range(self.nv)]
+
+    return GravityPD(nominal.nv)

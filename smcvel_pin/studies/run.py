@@ -45,6 +45,8 @@ class StudyRun:
         wall_time: seconds from the first submission to the last row saved [s].
         run_time: the sum of the runs' own wall times [s].
         overhead: wall_time × workers / run_time − 1 (the backend's cost; NaN if no run).
+        python_loop: the controllers that ran on the Python loop because they have no
+            native form (``[settings] backend = "hybrid"`` runs them in the native loop).
     """
 
     out: Path
@@ -61,6 +63,7 @@ class StudyRun:
     wall_time: float
     run_time: float
     overhead: float
+    python_loop: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -79,6 +82,12 @@ class StudyRun:
                 f"{self.backend} on {self.workers} worker(s): {self.wall_time:.1f} s wall "
                 f"(+{self.startup_time:.1f} s start-up), runs' own time {self.run_time:.1f} s, "
                 f"overhead {100 * self.overhead:.1f} % (wall x workers / run time - 1)"
+            )
+        if self.ran and self.python_loop:
+            names = ", ".join(self.python_loop)
+            lines.append(
+                f"{names} ran on the Python loop (no native form): [settings] backend = "
+                '"hybrid" calls it from the native loop, about twice as fast, the same rows'
             )
         if self.finished < self.n_runs:
             lines.append("run the same command again to run the rest")
@@ -251,6 +260,7 @@ def _session(
             wall,
             run_time,
             overhead,
+            prepared.python_loop,
         )
         fields = {k: v for k, v in result.as_dict().items() if k != "out"}
         meta["sessions"].append(session_entry(started=started, interrupted=interrupted, **fields))

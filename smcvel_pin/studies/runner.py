@@ -20,7 +20,7 @@ import math
 import os
 import socket
 import time
-from dataclasses import dataclass, fields
+from dataclasses import dataclass, fields, replace
 from typing import Any
 
 import numpy as np
@@ -88,6 +88,8 @@ class Prepared:
     q0: np.ndarray
     plan: RunPlan
     factories: dict[str, str]
+    #: controllers with no native form, run on the Python loop by the default backend
+    python_loop: tuple[str, ...] = ()
 
     @property
     def nv(self) -> int:
@@ -140,6 +142,7 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
             f"[settings] backend = {backend!r} is not known; known: {', '.join(native.BACKENDS)}"
         )
     prepared = Prepared(study, nominal, reference, q0, RunPlan(study, n), factories)
+    python_loop = []
     if check:  # the first plant, its sensors and every controller build
         for k in range(len(study.controllers)):
             plant, _, controller = _objects(prepared, prepared.plan.point(k))
@@ -155,7 +158,9 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
                 raise StudyError(
                     f"[settings] backend = {backend!r}: controller {study.labels[k]!r}: {reason}"
                 )
-    return prepared
+            if backend is None and native.available() and native.supports(plant, controller):
+                python_loop.append(study.labels[k])
+    return replace(prepared, python_loop=tuple(python_loop))
 
 
 def _reference(study: Study, nominal: RobotModel) -> tuple[Reference, np.ndarray]:

@@ -107,6 +107,29 @@ def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(frames["hybrid"], frames["python"])
 
 
+@needs_native
+def test_a_controller_on_the_python_loop_is_named(tmp_path: Path) -> None:
+    """A user's controller has no native form: the summary says so and names the hybrid
+    loop, which gives the same rows."""
+    import dataclasses
+
+    from smcvel_pin.studies import ControllerSpec
+
+    mine = (ControllerSpec("mine", "helpers:gravity_pd", {}),)
+    study = dataclasses.replace(tiny_study(), controllers=mine)
+    result = run_study(study, tmp_path / "auto", backend="serial")
+    assert result.python_loop == ("mine",)
+    assert 'mine ran on the Python loop (no native form): [settings] backend = "hybrid"' in (
+        result.text()
+    )
+    hybrid = dataclasses.replace(study.settings, backend="hybrid")
+    again = run_study(
+        dataclasses.replace(study, settings=hybrid), tmp_path / "hybrid", backend="serial"
+    )
+    assert again.python_loop == () and "Python loop" not in again.text()
+    pd.testing.assert_frame_equal(stable(tmp_path / "hybrid"), stable(tmp_path / "auto"))
+
+
 def _run(study, out, **kw):  # type: ignore[no-untyped-def]
     run_study(study, out, **kw)
     return out
