@@ -34,7 +34,9 @@ def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
     pi, smc = l2_values(out)
     assert "gravity + PI" in out and "paper SMC" in out and pi > 10 * smc
     # its docstring: the same numbers on every loop (all digits printed)
-    for backend in ("hybrid", "python"):
+    from smcvel_pin.sim import native
+
+    for backend in ("hybrid", "python") if native.available() else ("python",):
         other = run("custom_controller.py", "--duration", "0.02", "--backend", backend)
         assert l2_values(other) == [pi, smc] and f"{backend} loop" in other
 
