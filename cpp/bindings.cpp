@@ -141,7 +141,7 @@ namespace smcvel
                  const Array1 & state,
                  // sensors (None: exact measurements)
                  bool sensed, std::optional<double> resolution, bool difference, double period,
-                 std::int64_t delay, nb::object command, nb::object bad_command, nb::object qa,
+                 std::int64_t delay, nb::object command, nb::object qa,
                  nb::object va)
     {
       const int n = truth.nv;
@@ -189,9 +189,9 @@ namespace smcvel
       std::unique_ptr<Controller> ctrl;
       if (controller == "python") // a Python controller stepped from here (PythonController)
       {
-        if (command.is_none() || bad_command.is_none() || qa.is_none() || va.is_none())
-          throw std::invalid_argument("controller 'python' needs command, bad_command, qa and va");
-        ctrl = std::make_unique<PythonController>(n, command, bad_command, qa, va, sensed);
+        if (command.is_none() || qa.is_none() || va.is_none())
+          throw std::invalid_argument("controller 'python' needs command, qa and va");
+        ctrl = std::make_unique<PythonController>(n, command, qa, va, sensed);
       }
       else
       {
@@ -328,17 +328,17 @@ NB_MODULE(_native, m)
          const Array1 & i0, const std::string & controller, const Array2 & joint,
          const Array1 & params, const Array1 & state, bool sensed, std::optional<double> resolution,
          bool difference, double period, std::int64_t delay, nb::object command,
-         nb::object bad_command, nb::object qa, nb::object va) {
+         nb::object qa, nb::object va) {
         new (self) Run(make_run(truth, nominal, h, control_every, log_every, motor, rk4, drive,
                                 voltage_limit, exact, lawson, torque, q0, v0, i0, controller, joint,
                                 params, state, sensed, resolution, difference, period, delay,
-                                command, bad_command, qa, va));
+                                command, qa, va));
       },
       "truth"_a, "nominal"_a.none(), nb::kw_only(), "h"_a, "control_every"_a, "log_every"_a,
       "motor"_a, "rk4"_a, "drive"_a, "voltage_limit"_a.none(), "exact"_a, "lawson"_a, "torque"_a,
       "q0"_a, "v0"_a, "i0"_a, "controller"_a, "joint"_a, "params"_a, "state"_a, "sensed"_a,
       "resolution"_a.none(), "difference"_a, "period"_a, "delay"_a, "command"_a = nb::none(),
-      "bad_command"_a = nb::none(), "qa"_a = nb::none(), "va"_a = nb::none())
+      "qa"_a = nb::none(), "va"_a = nb::none())
     .def_prop_ro("failed_step", [](const Run & r) { return r.loop->failed_step(); },
                  "The step whose control step raised (-1: none)")
     .def_prop_ro("n_signals", [](const Run & r) { return r.loop->n_signals(); })

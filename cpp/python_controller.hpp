@@ -8,10 +8,9 @@
 // the same typed errors, the command as a list of floats. q, v are two Python lists
 // updated in place, as the Python loop's plant.q, plant.v, or with sensors (fresh_lists)
 // two new lists per step, as the Python loop's measurements; qa, va two float64 numpy
-// arrays whose memory is written here; ref a new list [q̇_d, q̈_d, ψ_d] per step. A
-// command that cannot be read goes to bad_command(u), which raises the Python loop's
-// error. Any Python exception propagates (nb::python_error) to the loop, which notes the
-// step. The GIL is held throughout.
+// arrays whose memory is written here; ref a new list [q̇_d, q̈_d, ψ_d] per step. Any
+// Python exception propagates (nb::python_error) to the loop, which notes the step. The
+// GIL is held throughout.
 #pragma once
 
 #include "controllers.hpp"
@@ -30,12 +29,10 @@ namespace smcvel
   public:
     using Array = nb::ndarray<double, nb::c_contig, nb::device::cpu, nb::ndim<1>>;
 
-    PythonController(int n, nb::object command, nb::object bad_command, nb::object qa,
-                     nb::object va, bool fresh_lists)
+    PythonController(int n, nb::object command, nb::object qa, nb::object va, bool fresh_lists)
     : n_(n)
     , fresh_lists_(fresh_lists)
     , command_(std::move(command))
-    , bad_command_(std::move(bad_command))
     , qa_(std::move(qa))
     , va_(std::move(va))
     , q_(list_of(nullptr, n))
@@ -78,13 +75,16 @@ namespace smcvel
       nb::object out = nb::steal(PyObject_Vectorcall(command_.ptr(), args, 7, nullptr));
       if (!out.is_valid())
         throw nb::python_error();
-      if (!read_command(out, u))
+      // command() checked the controller's command and made it a list of n floats
+      PyObject * cmd = out.ptr();
+      if (!PyList_CheckExact(cmd) || PyList_GET_SIZE(cmd) != n)
+        throw std::logic_error("HybridRun.command must return a list of n floats");
+      for (int j = 0; j < n; ++j)
       {
-        PyErr_Clear();
-        nb::object raised = nb::steal(PyObject_CallOneArg(bad_command_.ptr(), out.ptr()));
-        if (!raised.is_valid())
-          throw nb::python_error();
-        throw std::runtime_error("bad_command() returned instead of raising");
+        PyObject * x = PyList_GET_ITEM(cmd, j);
+        if (!PyFloat_CheckExact(x))
+          throw std::logic_error("HybridRun.command must return a list of n floats");
+        u[j] = PyFloat_AS_DOUBLE(x);
       }
     }
 
@@ -118,26 +118,9 @@ namespace smcvel
         throw nb::python_error();
     }
 
-    // u = the command as n doubles; false (a Python error set) when an entry is not a number
-    bool read_command(const nb::object & out, double * u) const
-    {
-      nb::object seq = nb::steal(PySequence_Fast(out.ptr(), "the command is not a sequence"));
-      if (!seq.is_valid() || PySequence_Fast_GET_SIZE(seq.ptr()) != n_)
-        return false;
-      PyObject ** items = PySequence_Fast_ITEMS(seq.ptr());
-      for (int j = 0; j < n_; ++j)
-      {
-        const double x = PyFloat_AsDouble(items[j]);
-        if (x == -1.0 && PyErr_Occurred())
-          return false;
-        u[j] = x;
-      }
-      return true;
-    }
-
     int n_;
     bool fresh_lists_;
-    nb::object command_, bad_command_, qa_, va_;
+    nb::object command_, qa_, va_;
     nb::object q_, v_;
     double * qa_data_ = nullptr;
     double * va_data_ = nullptr;

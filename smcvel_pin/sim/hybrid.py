@@ -39,13 +39,9 @@ class HybridRun(NativeRun):
         n = self.n
         spec: dict[str, Any] = {"controller": "python", "joint": np.zeros((n, 0))}
         spec |= {"params": np.zeros(0), "state": np.zeros(0)}
-        spec |= {"command": self.command, "bad_command": self.bad_command}
+        spec |= {"command": self.command}
         spec |= {"qa": np.zeros(n), "va": np.zeros(n)}  # what the controller gets as qa, va
         return None, spec
-
-    def bad_command(self, u: Any) -> None:
-        """A command with entries that are not numbers: the Python loop's error for it."""
-        raise self.plant_crash(TypeError("the command has entries that are not numbers"), u)
 
     def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
         history = self.signal_history
