@@ -25,7 +25,11 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
-from smcvel_pin.sim import BACKENDS
+from smcvel_pin.sim import BACKENDS, native
+
+#: The loops this example can run: not "native" (GravityPI has no C++ form: every native
+#: trip of it ends in NativeUnavailableError), and "hybrid" only where the C++ loop is built.
+LOOPS = tuple(b for b in BACKENDS if b != "native" and (b != "hybrid" or native.available()))
 
 
 class GravityPI(Controller):
@@ -46,10 +50,22 @@ class GravityPI(Controller):
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    # the docstring's line breaks kept (its usage line stays a line)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--duration", type=float, default=4.0, help="trip time T [s] (4)")
     parser.add_argument(
-        "--backend", choices=BACKENDS, default="auto", help="the simulation loop (auto)"
+        "--backend",
+        choices=LOOPS,
+        default="auto",
+        help="the simulation loop (auto); no native: GravityPI is a Python controller with "
+        "no C++ form"
+        + (
+            " (hybrid runs its Python step in the C++ loop)"
+            if native.available()
+            else "; no hybrid: the C++ loop is not built here"
+        ),
     )
     args = parser.parse_args()
     arm = RobotModel.paper_arm()

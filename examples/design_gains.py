@@ -28,7 +28,9 @@ from smcvel_pin.design import design_study, run_design
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--controller-period", type=float, default=1e-3, help="Tc [s]")
     parser.add_argument("--duration", type=float, default=4.0, help="trip time T [s]")
     parser.add_argument("--plants", type=int, default=48, help="plants sampled for the bounds")

@@ -27,7 +27,9 @@ from smcvel_pin.sim.log import SIGNALS
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--duration", type=float, default=0.5, help="trip time T [s] (0.5)")
     parser.add_argument("--out", type=Path, default=Path("results/inspect"), help="folder")
     args = parser.parse_args()

@@ -37,7 +37,9 @@ def velocity(t: np.ndarray) -> np.ndarray:
 
 
 def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__)
+    parser = argparse.ArgumentParser(
+        description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter
+    )
     parser.add_argument("--duration", type=float, default=2.0, help="trip time T [s] (2)")
     parser.add_argument("--out", type=Path, default=None, help="write logs and HTML here")
     args = parser.parse_args()

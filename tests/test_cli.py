@@ -59,6 +59,38 @@ def test_cli_rejects_bad_values(argv, text, capsys) -> None:  # type: ignore[no-
     assert text in capsys.readouterr().err
 
 
+@pytest.mark.parametrize(
+    ("argv", "text"),
+    [
+        (["paper", "--step", "-1e-5"], "argument --step: '-1e-5' is not allowed: it must be > 0"),
+        (["paper", "--delta", "-2.5E+3"], "argument --delta: '-2.5E+3' is not allowed"),
+        (["paper", "--payload", "-.5e-2"], "'-.5e-2' is not allowed: it must be >= 0"),
+        (["design", "--controller-period", "-1e-4"], "'-1e-4' is not allowed: it must be > 0"),
+        (["sweep", "step", "--values", "1e-5", "-1e-5"], "'-1e-5' is not allowed: it must be >="),
+        (["study", "run", "x", "--timeout", "-1e3"], "'-1e3' is not allowed: it must be > 0"),
+    ],
+)
+def test_cli_takes_negative_numbers_in_scientific_notation_as_values(argv, text, capsys) -> None:  # type: ignore[no-untyped-def]
+    """argparse (< 3.14) takes -1e-5 for an option: the value's own message is wanted."""
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err
+    assert text in err and "expected" not in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_mistyped_study_name_lists_the_shipped_studies(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    out = str(tmp_path / "c")
+    assert cli.main(["compare", "--study", "studies/paper_robustnes.toml", "--out", out]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'studies/paper_robustnes.toml' does not exist" in err and "\n" not in err
+    assert "did you mean paper_robustness?" in err and "shipped studies, by name: " in err
+    assert cli.main(["design", "--study", "ur55", "--out", out, "--no-figure"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert "'ur55' does not exist; did you mean ur5?" in err and "paper_robustness" in err
+    assert not (tmp_path / "c").exists()
+
+
 def test_cli_reports_library_errors(capsys) -> None:  # type: ignore[no-untyped-def]
     code = cli.main(["paper", "--controller-period", "2.5e-5", "--duration", "0.01", "--quiet"])
     assert code == 2

@@ -1,14 +1,18 @@
 """The command line's flags do what they say: ``sweep --law`` honoured (one spelling, with
 ``--laws`` as an alias), sweep parameters with dashes or underscores, the swept value in
-each row's settings, ``paper --help`` with a description and its defaults, and ``paper``
-writing the new figures, CSV logs that plain pandas reads, and the versions it ran with."""
+each row's settings, ``paper --help`` with a description and its defaults, every --help
+stating each default once, ``design``'s output folder, and ``paper`` writing the new
+figures, CSV logs that plain pandas reads, and the versions it ran with."""
 
 from __future__ import annotations
 
+import argparse
 import json
 import platform
 import subprocess
 import sys
+from collections.abc import Iterator
+from pathlib import Path
 
 import numpy as np
 import pandas as pd
@@ -82,6 +86,53 @@ def test_paper_help_has_a_description_and_shows_the_out_default() -> None:
     text = " ".join(done.stdout.split())  # argparse wraps lines
     assert "Run the paper's experiment (Sec. VIII)" in text
     assert "output folder (default: results/paper)" in text
+
+
+def _parsers(parser: argparse.ArgumentParser) -> Iterator[argparse.ArgumentParser]:
+    """``parser`` and all its subcommands' parsers, nested ones included."""
+    yield parser
+    for action in parser._actions:
+        if isinstance(action, argparse._SubParsersAction):
+            for sub in action.choices.values():
+                yield from _parsers(sub)
+
+
+def _help_entries(text: str) -> list[str]:
+    """A --help text cut into its entries (an option with its help, a heading, a line of
+    the description), each on one line: continuation lines are indented deeper than 2."""
+    entries: list[str] = []
+    for line in text.splitlines():
+        if not line.strip():
+            continue
+        if entries and len(line) - len(line.lstrip()) > 2:
+            entries[-1] += " " + line.strip()
+        else:
+            entries.append(line.strip())
+    return entries
+
+
+def test_every_help_states_each_default_once() -> None:
+    parsers = list(_parsers(cli.build_parser()))
+    progs = {p.prog for p in parsers}
+    assert {"smcvel-pin design", "smcvel-pin study run", "smcvel-pin viz"} <= progs
+    for parser in parsers:
+        entries = _help_entries(parser.format_help())
+        for entry in entries:
+            assert "(default: None)" not in entry and "(default: False)" not in entry, entry
+            if entry.startswith("-"):  # an option
+                assert entry.count("default") <= 1, (parser.prog, entry)
+    paper = " ".join(next(p for p in parsers if p.prog == "smcvel-pin paper").format_help().split())
+    assert "payload at the tool [kg] (default: 3.0)" in paper
+    assert "control period [s] (default: the step)" in paper
+    assert "(default: paper)" in paper  # a list default shows its items, not "['paper']"
+
+
+def test_design_writes_to_results_design_by_default() -> None:
+    """Like the other commands (results/paper, results/compare), not the current folder."""
+    assert cli.build_parser().parse_args(["design"]).out == Path("results/design")
+    assert cli.studies.DESIGN_OUT == Path("results/design")
+    design = next(p for p in _parsers(cli.build_parser()) if p.prog == "smcvel-pin design")
+    assert "output folder (default: results/design)" in " ".join(design.format_help().split())
 
 
 def test_paper_writes_the_new_figures_csv_and_the_machine(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]

@@ -9,6 +9,7 @@ import sys
 from pathlib import Path
 
 import pandas as pd
+import pytest
 
 EXAMPLES = Path(__file__).resolve().parents[1] / "examples"
 
@@ -39,6 +40,34 @@ def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
     for backend in ("hybrid", "python") if native.available() else ("python",):
         other = run("custom_controller.py", "--duration", "0.02", "--backend", backend)
         assert l2_values(other) == [pi, smc] and f"{backend} loop" in other
+
+
+def test_custom_controller_offers_only_the_loops_it_can_run() -> None:
+    """GravityPI has no native form: "native" is not offered (a one-line usage error, not a
+    NativeUnavailableError traceback), and --help says why."""
+    done = subprocess.run(
+        [sys.executable, str(EXAMPLES / "custom_controller.py"), "--backend", "native"],
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
+    assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
+    assert "argument --backend: invalid choice: 'native'" in done.stderr
+    text = " ".join(run("custom_controller.py", "--help").split())
+    assert "no native: GravityPI is a Python controller with no C++ form" in text
+
+
+@pytest.mark.parametrize(
+    "script", ["custom_controller.py", "design_gains.py", "inspect_run.py", "ur5_tracking.py"]
+)
+def test_example_help_keeps_the_docstring_lines(script: str) -> None:
+    """The usage line of the docstring stays a line of --help, not run into a paragraph."""
+    doc = (EXAMPLES / script).read_text().split('"""')[1]
+    usage = next(line.strip() for line in doc.splitlines() if "python examples/" in line)
+    lines = [line.strip() for line in run(script, "--help").splitlines()]
+    assert usage in lines
+    first = doc.strip().splitlines()[0].strip()
+    assert first in lines  # the first line ends where the docstring's does
 
 
 def test_ur5_tracking_writes_logs_and_replays(tmp_path) -> None:  # type: ignore[no-untyped-def]

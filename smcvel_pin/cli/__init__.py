@@ -10,19 +10,34 @@ run that diverged exits with status 1.
 from __future__ import annotations
 
 import argparse
+import re
 import sys
 from collections.abc import Sequence
-from typing import NoReturn
+from typing import Any, NoReturn
 
 from .. import __version__
 from ..exceptions import SmcvelError
 from . import experiments, studies, tools
+from .args import HelpFormatter
 from .experiments import add_experiment_options, experiment
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with the project's one-line errors: ``smcvel-pin: error: ...``, status 2,
-    for every subcommand (its subparsers are of this class too)."""
+    for every subcommand (its subparsers are of this class too), and negative numbers in
+    every notation taken as values."""
+
+    def __init__(self, *args: Any, **kwargs: Any) -> None:
+        super().__init__(*args, **kwargs)
+        # argparse takes an argument that starts with "-" for an option unless it matches
+        # ``_negative_number_matcher`` (an instance attribute set in
+        # _ActionsContainer.__init__, read in _parse_optional and, for option strings, in
+        # _add_action; the same in 3.10-3.14). Before 3.14 it is r'^-\d+$|^-\d*\.\d+$':
+        # `--step -1e-5` then ends in "expected one argument" instead of the value's own
+        # typed message ("must be > 0"). Python 3.14 widened it (gh-123945, gh-124321) to
+        # r'-\.?\d': use that everywhere. Subparsers are built with type(self), so they
+        # get it too; this CLI has no option that looks like a negative number.
+        self._negative_number_matcher = re.compile(r"^-\.?\d")
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{_error_line(message)} (see {self.prog} --help)\n")
@@ -48,7 +63,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    defaults = argparse.ArgumentDefaultsHelpFormatter
+    defaults = HelpFormatter  # each option's default once (see args.HelpFormatter)
 
     experiments.add_parsers(sub, defaults)
     studies.add_study_parser(sub, defaults)

@@ -1,4 +1,5 @@
-"""The command line's value types and progress bars (shared by its subcommands)."""
+"""The command line's value types, help formatter and progress bars (shared by its
+subcommands)."""
 
 from __future__ import annotations
 
@@ -36,6 +37,33 @@ positive_int = _number(int, lambda k: k >= 1, ">= 1")
 
 
 nonnegative_int = _number(int, lambda k: k >= 0, ">= 0")
+
+
+class HelpFormatter(argparse.HelpFormatter):
+    """argparse's help with each option's default stated once, as "(default: X)".
+
+    argparse's ``ArgumentDefaultsHelpFormatter`` appends "(default: %(default)s)" to every
+    option, also where the help already says it and where the default is None ("not
+    given") or a flag's False. This one appends it only when the help does not mention
+    "default" itself (a hand-written "(default: ...)" says what None means) and the default
+    is a value: not None, not a bool, not suppressed. A list shows as its items.
+    """
+
+    def _get_help_string(self, action: argparse.Action) -> str:
+        text = action.help or ""
+        default = action.default
+        if (
+            "default" in text
+            or default is None
+            or default is argparse.SUPPRESS
+            or isinstance(default, bool)
+            or not (
+                action.option_strings or action.nargs in (argparse.OPTIONAL, argparse.ZERO_OR_MORE)
+            )
+        ):
+            return text
+        shown = " ".join(map(str, default)) if isinstance(default, (list, tuple)) else default
+        return f"{text} (default: {str(shown).replace('%', '%%')})"
 
 
 def _progress(quiet: bool, duration: float) -> Callable[[str], Callable[[float], None] | None]:

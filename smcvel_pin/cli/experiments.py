@@ -34,11 +34,9 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
         default="dd3dof",
         help="the arm: dd3dof (the paper's), " + ", ".join(robot_names()[1:]) + " or a .urdf",
     )
-    g.add_argument("--payload", type=nonnegative, default=3.0, help="payload at the tool [kg] (3)")
-    g.add_argument(
-        "--inertia-scale", type=positive, default=1.5, help="true/nominal link inertia (1.5)"
-    )
-    g.add_argument("--delta", type=positive, default=1e-3, help="boundary layer of eq. 56 (1e-3)")
+    g.add_argument("--payload", type=nonnegative, default=3.0, help="payload at the tool [kg]")
+    g.add_argument("--inertia-scale", type=positive, default=1.5, help="true/nominal link inertia")
+    g.add_argument("--delta", type=positive, default=1e-3, help="boundary layer of eq. 56")
     if many_laws:
         g.add_argument(
             "--law",
@@ -47,36 +45,44 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
             choices=LAWS,
             nargs="+",
             default=["paper"],
-            help="reading(s) of eq. 46, one run each (paper)",
+            help="reading(s) of eq. 46, one run each",
         )
     else:
-        g.add_argument("--law", choices=LAWS, default="paper", help="reading of eq. 46 (paper)")
+        g.add_argument("--law", choices=LAWS, default="paper", help="reading of eq. 46")
     g.add_argument(
-        "--switching", choices=sorted(SWITCHING_FUNCTIONS), default="eq56", help="phi (eq56)"
+        "--switching",
+        choices=sorted(SWITCHING_FUNCTIONS),
+        default="eq56",
+        help="switching function phi",
     )
-    g.add_argument("--drive", choices=DRIVE_KINDS, default="torque", help="drive (torque)")
-    g.add_argument("--voltage-limit", type=positive, default=None, help="|V| limit [V] (none)")
-    g.add_argument("--step", type=positive, default=1e-5, help="integration step h [s] (1e-5)")
+    g.add_argument("--drive", choices=DRIVE_KINDS, default="torque", help="the motor's drive")
     g.add_argument(
-        "--controller-period", type=positive, default=None, help="control period [s] (= step)"
+        "--voltage-limit", type=positive, default=None, help="|V| limit [V] (default: none)"
     )
-    g.add_argument("--duration", type=positive, default=4.0, help="trip time T [s] (4)")
-    g.add_argument("--integrator", choices=INTEGRATORS, default="euler", help="(euler)")
+    g.add_argument("--step", type=positive, default=1e-5, help="integration step h [s]")
+    g.add_argument(
+        "--controller-period",
+        type=positive,
+        default=None,
+        help="control period [s] (default: the step)",
+    )
+    g.add_argument("--duration", type=positive, default=4.0, help="trip time T [s]")
+    g.add_argument("--integrator", choices=INTEGRATORS, default="euler", help="the integrator")
     g.add_argument(
         "--initial-current",
         choices=INITIAL_CURRENTS,
         default="zero",
         help="motor currents at t = 0: zero (the arm released at t = 0) or holding (held "
-        "still by its motors) (zero)",
+        "still by its motors)",
     )
-    g.add_argument("--log-rate", type=positive, default=1000.0, help="log rows per second (1000)")
-    g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise (0)")
+    g.add_argument("--log-rate", type=positive, default=1000.0, help="log rows per second")
+    g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise")
     g.add_argument(
         "--backend",
         choices=BACKENDS,
         default="auto",
-        help="simulation loop: C++ (native), Python, the Python controllers in the C++ loop "
-        "(hybrid), or native when built (auto)",
+        help="simulation loop: native (C++), python, hybrid (the Python controllers in the "
+        "C++ loop) or auto (native when built)",
     )
     f = p.add_argument_group("non-idealities (default: none, as in the paper)")
     f.add_argument(
@@ -84,13 +90,16 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
     )
     f.add_argument("--coulomb", type=nonnegative, default=0.0, help="joint Coulomb friction [N m]")
     f.add_argument(
-        "--encoder-counts", type=positive_int, default=None, help="encoder counts per turn (exact)"
+        "--encoder-counts",
+        type=positive_int,
+        default=None,
+        help="encoder counts per turn (default: none, exact positions)",
     )
     f.add_argument(
         "--velocity",
         choices=VELOCITY_SOURCES,
         default="measured",
-        help="measured q_dot, or differenced positions (measured)",
+        help="measured q_dot, or differenced positions",
     )
     f.add_argument("--position-noise", type=nonnegative, default=0.0, help="sigma on q [rad]")
     f.add_argument("--velocity-noise", type=nonnegative, default=0.0, help="sigma on q_dot [rad/s]")
@@ -212,8 +221,9 @@ def _compare_study(args: argparse.Namespace) -> int:
     import dataclasses
 
     from ..studies import ControllerSpec, load_study, report_study, run_study
+    from .studies import study_source
 
-    study = load_study(args.study)
+    study = load_study(study_source(args.study))
     options = {
         k: v
         for k, v in (("bound", args.bound), ("layer_bandwidth", args.layer_bandwidth))
@@ -309,13 +319,16 @@ def add_parsers(sub: Any, defaults: Any) -> None:
         help="the controllers to run",
     )
     c.add_argument(
-        "--bound", type=positive, default=None, help="uncertainty bound [rad/s^2] (the alpha)"
+        "--bound",
+        type=positive,
+        default=None,
+        help="uncertainty bound [rad/s^2] (default: the paper's alpha)",
     )
     c.add_argument(
         "--layer-bandwidth",
         type=positive,
         default=None,
-        help="bl-smc in-layer bandwidth [rad/s] (min(R/(3L), 1/(5 Tc)))",
+        help="bl-smc in-layer bandwidth [rad/s] (default: min(R/(3L), 1/(5 Tc)))",
     )
     c.add_argument("--out", type=Path, default=COMPARE_OUT, help="output folder")
     c.add_argument(
@@ -325,7 +338,10 @@ def add_parsers(sub: Any, defaults: Any) -> None:
         "shipped study's name) instead of the paper's single plant",
     )
     c.add_argument(
-        "--workers", type=positive_int, default=None, help="with --study: worker processes"
+        "--workers",
+        type=positive_int,
+        default=None,
+        help=f"with --study: worker processes (default: the {os.cpu_count() or 1} cores)",
     )
     c.add_argument("--no-figures", action="store_true", help="skip the PNG figure")
     c.add_argument("--quiet", action="store_true", help="no progress bar")
@@ -342,8 +358,19 @@ def add_parsers(sub: Any, defaults: Any) -> None:
         help="delta, controller_period, step, payload, inertia_scale or voltage_limit "
         "(dashes or underscores)",
     )
-    s.add_argument("--values", type=nonnegative, nargs="+", help="values to run")
-    s.add_argument("--controllers", choices=("id", "smc"), nargs="+", default=["smc"])
+    s.add_argument(
+        "--values",
+        type=nonnegative,
+        nargs="+",
+        help="values to run (default: three or four preset ones; voltage_limit needs them)",
+    )
+    s.add_argument(
+        "--controllers",
+        choices=("id", "smc"),
+        nargs="+",
+        default=["smc"],
+        help="the controllers to run",
+    )
     s.add_argument("--json", type=Path, help="write the rows as JSON")
     s.add_argument(
         "--jobs",

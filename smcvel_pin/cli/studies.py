@@ -12,9 +12,33 @@ from typing import Any
 
 from .._io import check_output_dir
 from ..control import SWITCHING_FUNCTIONS
-from ..exceptions import SmcvelError
+from ..exceptions import SmcvelError, StudyError
 from ..sim.settings import INITIAL_CURRENTS
 from .args import nonnegative, nonnegative_int, positive, positive_int
+
+DESIGN_OUT = Path("results/design")
+
+
+def study_source(text: str) -> str:
+    """``text`` when it names a study file or a shipped study (what ``load_study`` reads);
+    else a one-line :class:`StudyError` that lists the shipped studies, the close ones
+    first."""
+    import difflib
+
+    from ..studies import spec
+
+    if Path(text).exists() or (Path(text).suffix == "" and spec.shipped_study(text)):
+        return text
+    folder = Path(spec.__file__).resolve().parents[2] / "studies"  # where shipped_study looks
+    names = sorted(p.stem for p in folder.glob("*.toml") if spec.shipped_study(p.stem))
+    message = f"study file {text!r} does not exist"
+    if names:
+        stem = Path(text).name.removesuffix(".toml")
+        close = difflib.get_close_matches(stem, names, n=3, cutoff=0.6)
+        if close:
+            message += f"; did you mean {' or '.join(close)}?"
+        message += f" (the shipped studies, by name: {', '.join(names)}; files in {folder})"
+    raise StudyError(message)
 
 
 def _executor_option(group: Any, default: str, text: str) -> None:
@@ -63,7 +87,7 @@ def _with_design(study: Any, path: Path) -> Any:
 def cmd_study_run(args: argparse.Namespace) -> int:
     from ..studies import load_study, run_study
 
-    study = load_study(args.file)
+    study = load_study(study_source(args.file))
     if args.gains is not None:
         study = _with_design(study, args.gains)
     out = args.out if args.out is not None else Path("results/studies") / study.name
@@ -155,8 +179,14 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
         "report", help="statistics and figures of a study's results", formatter_class=formatter
     )
     p.add_argument("dir", type=Path, help="the study's output folder")
-    p.add_argument("--controller", default=None, help="the compensated controller (smc)")
-    p.add_argument("--baseline", default=None, help="what it is compared with (id)")
+    p.add_argument(
+        "--controller",
+        default=None,
+        help="the compensated controller (default: smc, else the study's last one)",
+    )
+    p.add_argument(
+        "--baseline", default=None, help="what it is compared with (default: id, if it ran)"
+    )
     p.add_argument(
         "--axes",
         nargs=2,
@@ -204,7 +234,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         )
         if given:
             raise SmcvelError(f"--study sets the uncertainty: drop --{given[0].replace('_', '-')}")
-        study = load_study(args.study)
+        study = load_study(study_source(args.study))
     else:
         settings = StudySettings(step=args.step, duration=args.duration)
         study = design_study(
@@ -290,14 +320,26 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
         help="phi of the design: the saturation, for which the design is exact, or the "
         "paper's eq. 56",
     )
-    g.add_argument("--bandwidth", type=positive, default=None, help="Kv = 2w, Ki = w^2, C = 2w")
-    g.add_argument("--max-delta", type=positive, default=None, help="widest delta [rad/s]")
+    g.add_argument(
+        "--bandwidth",
+        type=positive,
+        default=None,
+        help="w [rad/s]: Kv = 2w, Ki = w^2, C = 2w (default: the paper's Kv, Ki, --surface)",
+    )
+    g.add_argument(
+        "--max-delta", type=positive, default=None, help="widest delta [rad/s] (default: none)"
+    )
     o = d.add_argument_group("output and verification")
-    o.add_argument("--out", type=Path, default=Path("."), help="output folder")
+    o.add_argument("--out", type=Path, default=DESIGN_OUT, help="output folder")
     o.add_argument("--no-figure", action="store_true", help="skip design_loop.png")
     o.add_argument("--verify", type=positive_int, default=None, metavar="N", help="plants")
     _executor_option(o, "processes", "where the verification's runs run (--backend: the same)")
-    o.add_argument("--workers", type=positive_int, default=None, help="worker processes")
+    o.add_argument(
+        "--workers",
+        type=positive_int,
+        default=None,
+        help=f"worker processes (default: the {os.cpu_count() or 1} cores)",
+    )
     o.add_argument(
         "--initial-current",
         choices=INITIAL_CURRENTS,

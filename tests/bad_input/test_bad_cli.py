@@ -122,6 +122,18 @@ def test_options_out_of_range_name_the_option(tmp_path: Path, argv: list[str], w
     assert not line.startswith("smcvel-pin paper: ") and "usage:" not in proc.stderr
 
 
+def test_study_run_of_a_mistyped_shipped_study_names_the_shipped_ones(tmp_path: Path) -> None:
+    shipped = sorted(p.stem for p in (Path(__file__).parents[2] / "studies").glob("*.toml"))
+    assert "paper_robustness" in shipped
+    proc = run_cli("study", "run", "paper_robustnes", cwd=tmp_path)
+    assert_one_line_error(
+        proc,
+        "study file 'paper_robustnes' does not exist; did you mean paper_robustness?",
+        f"the shipped studies, by name: {', '.join(shipped)}; files in ",
+    )
+    assert list(tmp_path.iterdir()) == []
+
+
 def test_an_os_error_is_one_line(monkeypatch, capsys) -> None:  # type: ignore[no-untyped-def]
     def refused(args: argparse.Namespace) -> int:
         raise PermissionError(13, "Permission denied", "/results/summary.json")
