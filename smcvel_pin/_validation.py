@@ -59,6 +59,8 @@ def known_keywords(obj: _T) -> _T:
     Only the names are checked, before the call (a set lookup per keyword); everything else
     (missing arguments, too many positional ones) is Python's own ``TypeError``.
     """
+    if isinstance(obj, type) and issubclass(obj, tuple) and hasattr(obj, "_fields"):
+        return _known_fields(obj)  # type: ignore[return-value]
     if isinstance(obj, type):
         cls = obj
         init = cls.__init__  # type: ignore[misc]
@@ -97,6 +99,23 @@ def known_keywords(obj: _T) -> _T:
     return wrapper  # type: ignore[return-value]
 
 
+def _known_fields(cls: type) -> type:
+    """:func:`known_keywords` for a ``NamedTuple``, whose fields are set by ``__new__``."""
+    new = cls.__new__
+    valid = tuple(cls._fields)  # type: ignore[attr-defined]
+    allowed = frozenset(valid)
+    owner = cls.__name__
+
+    @functools.wraps(new)
+    def __new__(klass: Any, *args: Any, **kwargs: Any) -> Any:
+        if not allowed.issuperset(kwargs):
+            check_keywords(owner, kwargs, valid)
+        return new(klass, *args, **kwargs)
+
+    cls.__new__ = staticmethod(__new__)  # type: ignore[method-assign,assignment]
+    return cls
+
+
 def element_view(arr: np.ndarray) -> Any:
     """A memoryview on a float64 array: writing one element through it is about twice as
     fast as through numpy (the hot loops write per joint)."""
@@ -117,14 +136,30 @@ def has_bool(value: Any) -> bool:
     return False
 
 
+def has_string(value: Any) -> bool:
+    """True when ``value`` is a string or holds one: numpy would silently parse "1.5"."""
+    if isinstance(value, str | bytes):
+        return True
+    if isinstance(value, np.ndarray):
+        return value.dtype.kind in "SU" or (
+            value.dtype == object and any(has_string(x) for x in value.ravel())
+        )
+    if isinstance(value, list | tuple):
+        return any(has_string(x) for x in value)
+    return False
+
+
 def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     """Return ``value`` as a finite float64 vector of ``size`` entries.
 
     ``owner`` completes the message, e.g. "the model has nq = 3". Booleans are refused, as
     :func:`scalar` refuses them.
     """
-    if not (isinstance(value, np.ndarray) and value.dtype == np.float64) and has_bool(value):
-        raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")
+    if not (isinstance(value, np.ndarray) and value.dtype == np.float64):
+        if has_bool(value):
+            raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")
+        if has_string(value):
+            raise InvalidInputError(f"{name} must be a vector of numbers, got strings: {value!r}")
     try:
         arr = np.asarray(value, dtype=np.float64)
     except (TypeError, ValueError) as exc:
@@ -181,6 +216,8 @@ def scalar(
     """Check a finite real number against optional bounds and return it as a float."""
     if isinstance(value, bool):
         raise InvalidInputError(f"{name} must be a number, got {value!r}")
+    if isinstance(value, str | bytes):  # float("0.05") would pass: a TOML or JSON slip
+        raise InvalidInputError(f"{name} must be a number, got the string {value!r}")
     try:
         x = float(value)
     except (TypeError, ValueError) as exc:

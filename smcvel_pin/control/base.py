@@ -91,6 +91,7 @@ def plain(g: Any) -> Any:
     return list(g) if isinstance(g, tuple) else g
 
 
+@val.known_keywords
 class Controller(ABC):
     """Base class of every controller; see the module docstring for the protocol.
 

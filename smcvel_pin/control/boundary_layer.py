@@ -86,6 +86,7 @@ class BoundaryLayerGains:
             object.__setattr__(self, name, check_gain(getattr(self, name), name, strict=strict))
 
     @classmethod
+    @val.known_keywords
     def from_velocity_gains(
         cls,
         gains: VelocityGains = PAPER_VELOCITY_GAINS,

@@ -11,6 +11,7 @@ from .base import check_gain
 from .sliding_mode import Gain
 
 
+@val.known_keywords
 class GainCondition(NamedTuple):
     """Result of :func:`check_gain_conditions`.
 
@@ -29,6 +30,7 @@ class GainCondition(NamedTuple):
     ok: bool
 
 
+@val.known_keywords
 def check_gain_conditions(
     alpha1: float,
     beta1: float,

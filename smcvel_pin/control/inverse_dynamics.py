@@ -47,6 +47,7 @@ class VelocityGains:
         object.__setattr__(self, "ki", check_gain(self.ki, "ki"))
 
     @classmethod
+    @known_keywords
     def critically_damped(cls, omega: Gain) -> VelocityGains:
         """Kv = 2ω, Ki = ω² (eq. 7 critically damped), ω in [rad/s]."""
         w = check_gain(omega, "omega", strict=True)
@@ -62,6 +63,7 @@ class VelocityGains:
 PAPER_VELOCITY_GAINS = VelocityGains(kv=60.0, ki=900.0)
 
 
+@known_keywords
 class ModelBasedController(FloatController):
     """A float controller that evaluates τ = RNEA(q, q̇, a) on the nominal model it holds.
 
@@ -123,6 +125,7 @@ class InverseDynamicsVelocityController(ModelBasedController):
         self._ki = gain_vector(gains.ki, self.nv, "ki")
 
     @classmethod
+    @known_keywords
     def paper(cls, robot: RobotModel) -> InverseDynamicsVelocityController:
         """The paper's controller: Kv = 60, Ki = 900."""
         return cls(robot, PAPER_VELOCITY_GAINS)

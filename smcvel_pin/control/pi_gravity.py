@@ -64,6 +64,7 @@ class PIGravityGains:
         object.__setattr__(self, "ki", check_gain(self.ki, "ki"))
 
     @classmethod
+    @val.known_keywords
     def from_velocity_gains(
         cls,
         robot: RobotModel,
@@ -124,6 +125,7 @@ class PIGravityController(ModelBasedController):
         self._ki = gain_vector(gains.ki, self.nv, "ki")
 
     @classmethod
+    @val.known_keywords
     def tuned(
         cls, robot: RobotModel, gains: VelocityGains = PAPER_VELOCITY_GAINS, q: Any = None
     ) -> PIGravityController:

@@ -140,6 +140,7 @@ class SlidingModeCompensatedController(ModelBasedController):
         self._xi_prev = [0.0] * n
 
     @classmethod
+    @val.known_keywords
     def paper(cls, robot: RobotModel, **smc: Any) -> SlidingModeCompensatedController:
         """The paper's controller and gains; keyword overrides of the fields of
         :class:`SlidingModeGains` allowed (``delta=0.01, law="reduced"``...)."""

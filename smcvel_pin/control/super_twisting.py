@@ -69,6 +69,7 @@ class SuperTwistingGains:
         object.__setattr__(self, "k2", check_gain(self.k2, "k2"))
 
     @classmethod
+    @val.known_keywords
     def levant(cls, bound: float = 750.0, c: Gain = 60.0) -> SuperTwistingGains:
         """Levant's rule k1 = 1.5 √L, k2 = 1.1 L for the bound L = ``bound`` (> 0)."""
         L = val.scalar(bound, "bound", minimum=0.0, strict=True)

@@ -57,6 +57,7 @@ SWITCHING_FUNCTIONS: dict[str, Callable[[float, float], float]] = {
 }
 
 
+@val.known_keywords
 def switching_function(name: str) -> Callable[[float, float], float]:
     """The switching function called ``name`` (one of :data:`SWITCHING_FUNCTIONS`)."""
     return SWITCHING_FUNCTIONS[val.choice(name, "switching function", SWITCHING_FUNCTIONS)]

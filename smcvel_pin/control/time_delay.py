@@ -72,6 +72,7 @@ class TimeDelayGains:
         object.__setattr__(self, "mbar", check_gain(self.mbar, "mbar", strict=True))
 
     @classmethod
+    @val.known_keywords
     def from_model(cls, robot: RobotModel, configurations: Any = None) -> TimeDelayGains:
         """The tuning rule: M̄ = m̄ I, m̄ = min over ``configurations`` of λmin(M̂(q)).
 
@@ -104,6 +105,7 @@ def _configs(robot: RobotModel, configurations: Any) -> list[np.ndarray]:
     return out
 
 
+@val.known_keywords
 def tde_spectral_radius(robot: RobotModel, mbar: Gain, configurations: Any = None) -> float:
     """max over ``configurations`` of the spectral radius of I − M(q)⁻¹ M̄ (the TDE
     stability condition asks < 1); ``robot`` is the model whose M is meant (the true one)."""

@@ -27,6 +27,7 @@ from .bounds import UncertaintyBounds
 from .loop import Margins, boundary_layer_margins
 
 
+@val.known_keywords
 class Corner(NamedTuple):
     """One extreme of the set for the loop: plant gain |λ|, motor L/R [s], its margins."""
 
@@ -35,6 +36,7 @@ class Corner(NamedTuple):
     margins: Margins
 
 
+@val.known_keywords
 class Requirements(NamedTuple):
     """What the boundary-layer loop must meet.
 
@@ -49,6 +51,7 @@ class Requirements(NamedTuple):
     delay: int = 0
 
 
+@val.known_keywords
 class Assessment(NamedTuple):
     """How a set of gains fares against the bounds and the sampled loop.
 
@@ -233,6 +236,7 @@ def _layer_bound(switching: str, delta: float, need: float, have: float) -> floa
     return delta * r / (1.0 - r)  # eq56
 
 
+@val.known_keywords
 def assess_gains(
     bounds: UncertaintyBounds,
     controller_period: float,

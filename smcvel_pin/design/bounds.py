@@ -51,6 +51,7 @@ from .uncertainty import PlantFamily, plant_family
 _FLOOR = 1e-9
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class Tube:
     """Tracking errors the bounds hold for, per joint.
@@ -79,6 +80,7 @@ class Tube:
         object.__setattr__(self, "acceleration_error", a)
 
 
+@val.known_keywords
 class WorstCase(NamedTuple):
     """What the worst-case search found.
 
@@ -101,6 +103,7 @@ class WorstCase(NamedTuple):
     raised: bool
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class UncertaintyBounds:
     """Eq. (33)'s bounds over a set of true plants, with what the design needs besides.
@@ -280,6 +283,7 @@ def _search(
     return float(best[0]), best[1]
 
 
+@val.known_keywords
 def estimate_bounds(
     nominal: RobotModel,
     uncertainty: Any,

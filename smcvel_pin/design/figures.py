@@ -18,6 +18,7 @@ import control
 import numpy as np
 from matplotlib.figure import Figure
 
+from .. import _validation as val
 from .._io import atomic_open
 from ..control import PAPER_SLIDING_MODE_GAINS, PAPER_VELOCITY_GAINS
 from .gains import GainDesign
@@ -44,6 +45,7 @@ def _loop(design: GainDesign, lam: float, tau: float, paper: bool = False) -> co
     return loop_transfer(lam, tau, T, gains, design.requirements.delay)
 
 
+@val.known_keywords
 def loop_figure(designs: GainDesign | Sequence[GainDesign]) -> Figure:
     """Bode plots of the boundary-layer loop of each design (see the module docstring)."""
     items = [designs] if isinstance(designs, GainDesign) else list(designs)
@@ -81,6 +83,7 @@ def loop_figure(designs: GainDesign | Sequence[GainDesign]) -> Figure:
     return fig
 
 
+@val.known_keywords
 def save_loop_figure(designs: GainDesign | Sequence[GainDesign], path: str | Path) -> Path:
     """Write :func:`loop_figure` as PNG, atomically."""
     fig = loop_figure(designs)

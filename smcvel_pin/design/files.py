@@ -16,6 +16,7 @@ from dataclasses import fields
 from pathlib import Path
 from typing import Any, NamedTuple
 
+from .. import _validation as val
 from .._io import write_json
 from ..control import SlidingModeGains, VelocityGains
 from ..exceptions import InvalidInputError
@@ -31,6 +32,7 @@ class DesignFileError(InvalidInputError):
     """A file given as a design is not one (not JSON, another format, fields missing)."""
 
 
+@val.known_keywords
 class DesignedGains(NamedTuple):
     """The controller gains of one design.
 
@@ -61,6 +63,7 @@ def _json(value: Any) -> Any:
     return value
 
 
+@val.known_keywords
 def save_design(designs: GainDesign | Sequence[GainDesign], path: str | Path) -> Path:
     """Write one design, or one per controller period, to ``path`` (atomically)."""
     items = [designs] if isinstance(designs, GainDesign) else list(designs)
@@ -89,6 +92,7 @@ def _gains(entry: Any, where: str) -> DesignedGains:
         raise DesignFileError(f"{where}: {exc}") from exc
 
 
+@val.known_keywords
 def load_designs(path: str | Path) -> list[DesignedGains]:
     """Every design in a design file, in the file's order."""
     p = Path(path)
@@ -115,6 +119,7 @@ def load_designs(path: str | Path) -> list[DesignedGains]:
     return [_gains(e, f"{p.name}: designs[{k}]") for k, e in enumerate(entries)]
 
 
+@val.known_keywords
 def load_design(path: str | Path, controller_period: float | None = None) -> DesignedGains:
     """The gains of a design file: those designed for ``controller_period`` [s] (within
     0.1 %), or the file's only design when None."""

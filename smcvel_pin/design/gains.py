@@ -41,7 +41,7 @@ import dataclasses
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, NamedTuple
 
 from .. import _validation as val
 from ..control import PAPER_VELOCITY_GAINS, SlidingModeGains, VelocityGains
@@ -56,6 +56,7 @@ class InfeasibleDesignError(InvalidInputError):
     which margin fails, by how much, and what would satisfy it)."""
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class GainDesign:
     """A designed controller: its gains, what they were designed for, and how they fare.
@@ -97,6 +98,62 @@ class GainDesign:
         }
 
 
+class _Options(NamedTuple):
+    T: float
+    m: float
+    gain_margin: float
+    phase_margin: float
+    velocity_gains: VelocityGains
+    auto: bool
+    c0: float
+    limit: float
+
+
+@val.known_keywords
+def design_options(
+    controller_period: float,
+    *,
+    margin: float = 1.2,
+    gain_margin: float = 2.0,
+    phase_margin: float = 20.0,
+    bandwidth: float | None = None,
+    velocity_gains: VelocityGains = PAPER_VELOCITY_GAINS,
+    c: float | str = "auto",
+    switching: str = "sat",
+    delay: int | None = None,
+    max_delta: float | None = None,
+) -> _Options:
+    """The checked options of :func:`design_gains` (same names and meaning), without the
+    bounds: :func:`~smcvel_pin.design.run_design` checks them before it estimates any."""
+    T = val.scalar(controller_period, "controller_period", minimum=0.0, strict=True, unit="s")
+    m = val.scalar(margin, "margin", minimum=1.0, strict=True)
+    if delay is not None and (isinstance(delay, bool) or not isinstance(delay, int) or delay < 0):
+        raise InvalidInputError(f"delay = {delay!r} is not allowed: it must be an integer >= 0")
+    gm = val.scalar(gain_margin, "gain_margin", minimum=1.0)
+    pm = val.scalar(phase_margin, "phase_margin", minimum=0.0, maximum=89.0, unit="deg")
+    if switching == "sign":
+        raise InvalidInputError(
+            "switching 'sign' has no boundary layer to design; use sat, eq56 or tanh"
+        )
+    val.choice(switching, "switching function", ("sat", "eq56", "tanh"))
+    if bandwidth is not None:
+        w = val.scalar(bandwidth, "bandwidth", minimum=0.0, strict=True, unit="rad/s")
+        velocity_gains, c = VelocityGains.critically_damped(w), 2.0 * w
+    if not isinstance(velocity_gains, VelocityGains):
+        raise InvalidInputError(f"velocity_gains must be a VelocityGains, got {velocity_gains!r}")
+    auto = isinstance(c, str)
+    if auto and c != "auto":
+        raise InvalidInputError(f"c = {c!r} is not allowed: give a number > 0 [1/s] or 'auto'")
+    c0 = 60.0 if auto else val.scalar(c, "c", minimum=0.0, strict=True, unit="1/s")
+    limit = (
+        math.inf
+        if max_delta is None
+        else val.scalar(max_delta, "max_delta", minimum=0.0, strict=True, unit="rad/s")
+    )
+    return _Options(T, m, gm, pm, velocity_gains, auto, c0, limit)
+
+
+@val.known_keywords
 def design_gains(
     bounds: UncertaintyBounds,
     controller_period: float,
@@ -138,33 +195,21 @@ def design_gains(
     """
     if not isinstance(bounds, UncertaintyBounds):
         raise InvalidInputError(f"bounds must be an UncertaintyBounds, got {bounds!r}")
-    T = val.scalar(controller_period, "controller_period", minimum=0.0, strict=True, unit="s")
-    m = val.scalar(margin, "margin", minimum=1.0, strict=True)
-    delay = bounds.sensing_delay if delay is None else delay
-    if isinstance(delay, bool) or not isinstance(delay, int) or delay < 0:
-        raise InvalidInputError(f"delay = {delay!r} is not allowed: it must be an integer >= 0")
-    req = Requirements(
-        val.scalar(gain_margin, "gain_margin", minimum=1.0),
-        val.scalar(phase_margin, "phase_margin", minimum=0.0, maximum=89.0, unit="deg"),
-        delay,
+    o = design_options(
+        controller_period,
+        margin=margin,
+        gain_margin=gain_margin,
+        phase_margin=phase_margin,
+        bandwidth=bandwidth,
+        velocity_gains=velocity_gains,
+        c=c,
+        switching=switching,
+        delay=delay,
+        max_delta=max_delta,
     )
-    if switching == "sign":
-        raise InvalidInputError(
-            "switching 'sign' has no boundary layer to design; use sat, eq56 or tanh"
-        )
-    if bandwidth is not None:
-        w = val.scalar(bandwidth, "bandwidth", minimum=0.0, strict=True, unit="rad/s")
-        velocity_gains, c = VelocityGains.critically_damped(w), 2.0 * w
-    if not isinstance(velocity_gains, VelocityGains):
-        raise InvalidInputError(f"velocity_gains must be a VelocityGains, got {velocity_gains!r}")
-    auto = isinstance(c, str)
-    if auto and c != "auto":
-        raise InvalidInputError(f"c = {c!r} is not allowed: give a number > 0 [1/s] or 'auto'")
-    c0 = 60.0 if auto else val.scalar(c, "c", minimum=0.0, strict=True, unit="1/s")
-    limit = (
-        math.inf
-        if max_delta is None
-        else val.scalar(max_delta, "max_delta", minimum=0.0, strict=True, unit="rad/s")
+    T, m, velocity_gains, auto, c0, limit = o.T, o.m, o.velocity_gains, o.auto, o.c0, o.limit
+    req = Requirements(
+        o.gain_margin, o.phase_margin, bounds.sensing_delay if delay is None else delay
     )
     stable_only = Requirements(1.0, 0.0, req.delay)
     best: tuple[float, SlidingModeGains, _Gains] | None = None

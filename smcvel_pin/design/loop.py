@@ -42,6 +42,7 @@ from .. import _validation as val
 from ..exceptions import InvalidInputError
 
 
+@val.known_keywords
 class LoopGains(NamedTuple):
     """The loop's gains per unit of plant gain λ.
 
@@ -56,6 +57,7 @@ class LoopGains(NamedTuple):
     integral: float = 0.0
 
     @classmethod
+    @val.known_keywords
     def of(cls, kv: float, ki: float, c: float, k: float, law: str = "reduced") -> LoopGains:
         """From Kv [1/s], Ki [1/s²], C [1/s], the layer's gain k [1/s²·s/rad... = 1/s] and
         the law ("paper" or "reduced")."""
@@ -63,6 +65,7 @@ class LoopGains(NamedTuple):
         return cls(kv + k, ki - ks1 + k * c, ks1 * c)
 
 
+@val.known_keywords
 class Margins(NamedTuple):
     """Margins and stability of one loop.
 
@@ -127,6 +130,7 @@ def _discrete_plant(lam: float, time_constant: float, period: float) -> control.
     return control.c2d(plant_model(lam, time_constant), period, method="zoh")
 
 
+@val.known_keywords
 def loop_transfer(
     lam: float, time_constant: float, period: float, gains: LoopGains, delay: int = 0
 ) -> control.StateSpace:
@@ -150,6 +154,7 @@ def loop_transfer(
 FREQUENCIES = 400
 
 
+@val.known_keywords
 def loop_margins(loop: control.StateSpace, *, margins: bool = True) -> Margins:
     """Closed-loop poles of L(z) and its margins: ``control.stability_margins`` on the
     loop's frequency response (``control.frd``, :data:`FREQUENCIES` points from 0.01 rad/s
@@ -180,6 +185,7 @@ def loop_margins(loop: control.StateSpace, *, margins: bool = True) -> Margins:
     )
 
 
+@val.known_keywords
 def boundary_layer_margins(
     lam: float,
     time_constant: float,

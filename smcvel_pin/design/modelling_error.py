@@ -49,11 +49,13 @@ from typing import NamedTuple
 import numpy as np
 import pinocchio as pin
 
+from .. import _validation as val
 from ..exceptions import InvalidInputError
 from ..model.robot import RobotModel
 from .uncertainty import TruePlant
 
 
+@val.known_keywords
 class ErrorSample(NamedTuple):
     """f at one motion, with what produced it.
 
@@ -68,6 +70,7 @@ class ErrorSample(NamedTuple):
     jacobian: np.ndarray
 
 
+@val.known_keywords
 class ModellingError:
     """Eq. (28)'s f between a nominal model and one true plant (see the module docstring).
 

@@ -9,6 +9,7 @@ terminal summary.
 
 from __future__ import annotations
 
+import inspect
 import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
@@ -17,19 +18,22 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validation as val
 from ..control import PAPER_SLIDING_MODE_GAINS, PAPER_VELOCITY_GAINS
-from ..exceptions import InvalidInputError
-from ..studies import load_study, prepare
+from ..exceptions import InvalidInputError, SmcvelError
+from ..sim import SimulationSettings
+from ..studies import StudySettings, load_study, prepare
 from .assessment import Assessment, assess_gains
 from .bounds import Tube, UncertaintyBounds, estimate_bounds
 from .figures import save_loop_figure
 from .files import save_design
-from .gains import GainDesign, design_gains
+from .gains import GainDesign, design_gains, design_options
 
 #: Files :func:`run_design` writes.
 DESIGN_FILE, FIGURE_FILE = "design.json", "design_loop.png"
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class DesignRun:
     """What :func:`run_design` did.
@@ -47,9 +51,10 @@ class DesignRun:
     files: dict[str, str] = field(default_factory=dict)
 
 
+@val.known_keywords
 def run_design(
     study: Any,
-    controller_periods: Sequence[float],
+    controller_periods: float | Sequence[float],
     *,
     out: str | Path | None = None,
     tube: Tube | None = None,
@@ -65,9 +70,10 @@ def run_design(
     bandwidth, max_delta...).
     """
     s = load_study(study)
-    periods = [float(p) for p in controller_periods]
-    if not periods:
-        raise InvalidInputError("give at least one controller period")
+    periods = _periods(controller_periods, s.settings)
+    val.check_keywords("run_design()", design, _DESIGN_OPTIONS)
+    for T in periods:  # every option checked before the bounds are estimated
+        design_options(T, **design)
     prepared = prepare(s, check=False)
     bounds = estimate_bounds(
         prepared.nominal,
@@ -94,6 +100,37 @@ def run_design(
     return DesignRun(s, bounds, designs, paper, files)
 
 
+#: The keyword arguments of design_gains that run_design passes on.
+_DESIGN_OPTIONS = tuple(
+    name
+    for name, p in inspect.signature(design_options).parameters.items()
+    if p.kind is inspect.Parameter.KEYWORD_ONLY
+)
+
+
+def _periods(value: Any, settings: StudySettings) -> list[float]:
+    """The controller periods [s], each a whole multiple of the study's step h."""
+    many = (
+        value
+        if isinstance(value, Sequence | np.ndarray) and not isinstance(value, str)
+        else [value]
+    )
+    if len(many) == 0:
+        raise InvalidInputError("give at least one controller period")
+    out = []
+    for k, T in enumerate(many):
+        name = "controller_period" if len(many) == 1 else f"controller_periods[{k}]"
+        T = val.scalar(T, name, minimum=0.0, strict=True, unit="s")
+        try:
+            SimulationSettings(step=settings.step, duration=settings.duration, controller_period=T)
+        except SmcvelError as exc:
+            if len(many) == 1:
+                raise
+            raise InvalidInputError(f"{name}: {exc}") from None
+        out.append(T)
+    return out
+
+
 def _top(gain: Any) -> float:
     """A gain given for all joints, or the largest of the joints'."""
     return float(np.max(np.atleast_1d(np.asarray(gain, dtype=float))))
@@ -110,6 +147,7 @@ def _margins(a: Assessment) -> str:
     return f"worst GM {gm}, PM {pm}, {state}"
 
 
+@val.known_keywords
 def design_text(run: DesignRun) -> str:
     """A few lines per design for the terminal."""
     b = run.bounds

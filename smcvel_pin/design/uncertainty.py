@@ -42,6 +42,7 @@ from ..studies.spec import Study, StudySettings, load_study
 NORMAL_SPAN = 3.0
 
 
+@val.known_keywords
 class TruePlant(NamedTuple):
     """One true plant of the set.
 
@@ -82,6 +83,7 @@ def _support(name: str, dist: Any) -> tuple[float, float]:
     return float(lo), float(hi)
 
 
+@val.known_keywords
 class PlantFamily:
     """True plants as a function of x ∈ [0, 1]^d (see the module docstring).
 
@@ -212,6 +214,7 @@ class PlantFamily:
         }
 
 
+@val.known_keywords
 def plant_family(nominal: RobotModel, uncertainty: Any) -> PlantFamily:
     """The adapter: a :class:`PlantFamily` from a study (a :class:`~smcvel_pin.studies.Study`,
     its tables, a TOML file or a shipped study's name), or a family (returned as is)."""
@@ -234,6 +237,7 @@ def _span(value: Any, name: str) -> tuple[float, float]:
     return low, high
 
 
+@val.known_keywords
 def design_study(
     robot: str = "dd3dof",
     *,

@@ -40,6 +40,7 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .. import _validation as val
 from .._io import write_json
 from ..exceptions import InvalidInputError
 from ..studies import Study, StudySettings, load_study, read_rows, run_study
@@ -104,6 +105,7 @@ class Goal(NamedTuple):
     met: bool
 
 
+@val.known_keywords
 class Verification(NamedTuple):
     """Every period's results and the goals."""
 
@@ -219,6 +221,7 @@ def _study(
     )
 
 
+@val.known_keywords
 def verify_designs(
     designs: Sequence[GainDesign] | GainDesign,
     study: Any,
@@ -363,6 +366,7 @@ def _goals(periods: Sequence[PeriodResult]) -> tuple[Goal, ...]:
     return tuple(goals)
 
 
+@val.known_keywords
 def verification_table(v: Verification) -> str:
     """The verification as text: one block per period, then the goals."""
     lines = []

@@ -206,6 +206,7 @@ def tuned_gains(
     )
 
 
+@val.known_keywords
 def controller_factories(
     config: PaperExperiment,
     nominal: RobotModel,
@@ -280,6 +281,7 @@ def summarize_comparison(
     }
 
 
+@val.known_keywords
 def format_comparison(summary: Mapping[str, Any]) -> str:
     """A plain-text table of the comparison: one row per controller, then the tuning rule."""
     drive = summary.get("settings", {}).get("drive", {}).get("kind", "torque")

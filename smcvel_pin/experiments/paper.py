@@ -181,6 +181,7 @@ class PaperExperiment:
         }
 
 
+@val.known_keywords
 @dataclass
 class Run:
     """One controller's run: its result, and the divergence if it stopped early."""

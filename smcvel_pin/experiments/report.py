@@ -37,6 +37,7 @@ def machine_info() -> dict[str, Any]:
     }
 
 
+@known_keywords
 def summarize(config: PaperExperiment, runs: dict[str, Run]) -> dict[str, Any]:
     """The content of ``summary.json``."""
     out: dict[str, Any] = {name: run.summary() for name, run in runs.items()}
@@ -52,6 +53,7 @@ def _command_unit(drive: str) -> str:
     return "V/s" if drive == "voltage" else "N m/s"
 
 
+@known_keywords
 def format_table(summary: dict[str, Any], names: Sequence[str] = CONTROLLERS) -> str:
     """A plain-text table of the headline figures."""
     unit = _command_unit(summary.get("settings", {}).get("drive", {}).get("kind", "torque"))
@@ -114,6 +116,7 @@ def write_outputs(
     return written
 
 
+@known_keywords
 def format_sweep(rows: Sequence[SweepRow]) -> str:
     """A plain-text table of a sweep."""
     if not rows:

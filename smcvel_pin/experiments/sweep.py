@@ -25,6 +25,7 @@ SWEEP_PARAMETERS = {
 }
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class SweepRow:
     """One point of a sweep: one controller's figures at one setting."""

@@ -142,6 +142,7 @@ class RobotModel:
         return cls(model, name=name or model.name, tool_frame=tool_frame, source=source)
 
     @classmethod
+    @val.known_keywords
     def paper_arm(cls) -> RobotModel:
         """The paper's 3-DOF direct-drive arm (``urdf/dd3dof.urdf``), nominal parameters."""
         from .robots import load_robot
@@ -149,6 +150,7 @@ class RobotModel:
         return load_robot("dd3dof")
 
     @staticmethod
+    @val.known_keywords
     def paper_arm_path() -> Path:
         """Path of the paper arm's URDF file."""
         from .robots import paper_arm_urdf
@@ -156,6 +158,7 @@ class RobotModel:
         return paper_arm_urdf()
 
     @classmethod
+    @val.known_keywords
     def example_robot(cls, name: str) -> RobotModel:
         """An arm shipped by example-robot-data ("ur5", "panda", ...)."""
         from .robots import EXAMPLE_ROBOTS, load_robot

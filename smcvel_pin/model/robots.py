@@ -56,11 +56,13 @@ EXAMPLE_ROBOTS: dict[str, ExampleRobot] = {
 }
 
 
+@known_keywords
 def example_robot_names() -> tuple[str, ...]:
     """Names of the example-robot-data arms known by name."""
     return tuple(sorted(EXAMPLE_ROBOTS))
 
 
+@known_keywords
 def robot_names() -> tuple[str, ...]:
     """Every name :func:`load_robot` accepts (besides a path to a .urdf file)."""
     return (PAPER_ARM_NAMES[0], *example_robot_names())

@@ -104,6 +104,7 @@ def csv_metadata_path(path: str | Path) -> Path:
     return Path(path).with_suffix(".meta.json")
 
 
+@val.known_keywords
 @dataclass
 class SimulationLog:
     """Decimated record of a run: arrays of shape (K,) for ``t``, (K, n) for the rest.
@@ -194,6 +195,7 @@ class SimulationLog:
         key = name[len(SIGNAL_PREFIX) :] if name.startswith(SIGNAL_PREFIX) else name
         return SIGNALS[key][1] if key in SIGNALS else ""
 
+    @val.known_keywords
     def plot(
         self, signals: str | Sequence[str] = ("error",), *, title: str | None = None
     ) -> Figure:
@@ -285,6 +287,7 @@ class SimulationLog:
         return Path(path)
 
     @classmethod
+    @val.known_keywords
     def load(cls, path: str | Path) -> SimulationLog:
         """Read a log written by :meth:`save` (``.npz``, or ``.csv`` with its side file).
 
@@ -298,6 +301,7 @@ class SimulationLog:
         return read_log(path)
 
 
+@val.known_keywords
 @dataclass
 class SimulationResult:
     """What a run gives back.
@@ -336,6 +340,7 @@ class SimulationResult:
             + f", log={len(self.log)} rows)"
         )
 
+    @val.known_keywords
     def plot(
         self, signals: str | Sequence[str] = ("error",), *, title: str | None = None
     ) -> Figure:

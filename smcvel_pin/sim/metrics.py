@@ -21,13 +21,17 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validation as val
 
+
+@val.known_keywords
 def l2_norm(error: np.ndarray, step: float, duration: float) -> float:
     """Eq. (58) from velocity errors sampled at every step, shape (K + 1, n), in [rad/s]."""
     e = np.asarray(error, dtype=float)
     return float(np.sqrt(np.sum(e * e) * step / duration))
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class Metrics:
     """Figures of a run (see the module docstring). Per-joint values are tuples.

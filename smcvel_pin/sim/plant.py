@@ -127,6 +127,7 @@ class Plant:
         )
 
     # ------------------------------------------------------------------ state
+    @val.known_keywords
     def reset(self, q0: Any, v0: Any, i0: Any = None) -> None:
         """Set the state: positions [rad], velocities [rad/s], currents [A] (default 0)."""
         n = self.n
@@ -157,6 +158,7 @@ class Plant:
         loss = self._torques([0.0] * self.n, self.v)
         return [(t - t0) / k for (k, _, _), t, t0 in zip(self._torque_coeffs, bias, loss)]
 
+    @val.known_keywords
     def configure(self, step: float, integrator: str = "euler") -> None:
         """Fix the integration step h [s] and the integrator before stepping."""
         self.h = val.scalar(step, "step", minimum=0.0, strict=True, unit="s")

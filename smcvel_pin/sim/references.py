@@ -30,6 +30,7 @@ from ..exceptions import DimensionError, InvalidInputError
 _GL_NODES, _GL_WEIGHTS = np.polynomial.legendre.leggauss(5)
 
 
+@val.known_keywords
 class ReferenceSample(NamedTuple):
     """The reference at one instant, as numpy vectors of nv entries."""
 
@@ -47,6 +48,7 @@ def _times(t: Any) -> np.ndarray:
     return arr
 
 
+@val.known_keywords
 class Reference(ABC):
     """A desired joint-velocity profile for ``nv`` joints.
 
@@ -111,6 +113,7 @@ class Reference(ABC):
         """(q̇_d, q̈_d) at the times t; subclasses may share work between the two."""
         return self.velocity(t), self.acceleration(t)
 
+    @val.known_keywords
     def table(self, t: Any, psi0: Any = None) -> np.ndarray:
         """(K, 3, nv) array of q̇_d, q̈_d, ψ_d at increasing times t (what the simulator uses).
 
@@ -160,6 +163,7 @@ class Reference(ABC):
         return f"{type(self).__name__}({items})"
 
 
+@val.known_keywords
 class PaperReference(Reference):
     """The velocity reference of Sec. VIII-A (3 joints), q̇_d(0) = 0:
 
@@ -395,6 +399,7 @@ class SampledReference(Reference):
         return {"type": "SampledReference", "nv": self.nv, "t0": self._t0}
 
 
+@val.known_keywords
 class CachedReference(Reference):
     """Another reference whose tables are remembered, for many runs on one time grid.
 
@@ -432,6 +437,7 @@ class CachedReference(Reference):
     def integral(self, t: Any) -> np.ndarray:
         return self.reference.integral(t)
 
+    @val.known_keywords
     def table(self, t: Any, psi0: Any = None) -> np.ndarray:
         times = _times(t)
         key = (times.tobytes(), None if psi0 is None else np.asarray(psi0, float).tobytes())

@@ -32,6 +32,7 @@ from collections.abc import Callable, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
+from .. import _validation as val
 from ..control import (
     PAPER_SLIDING_MODE_GAINS,
     PAPER_VELOCITY_GAINS,
@@ -124,6 +125,7 @@ def _register_baselines() -> None:
         _REGISTRY[name] = ControllerEntry(name, factory, baselines.OPTIONS, _path(factory))
 
 
+@val.known_keywords
 def register_controller(
     name: str,
     factory: ControllerFactory,
@@ -154,6 +156,7 @@ def register_controller(
 _register_baselines()
 
 
+@val.known_keywords
 def controller_names() -> tuple[str, ...]:
     """The registered controller types."""
     return tuple(sorted(_REGISTRY))

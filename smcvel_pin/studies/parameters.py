@@ -40,6 +40,7 @@ from typing import Any
 import numpy as np
 from scipy.special import ndtr, ndtri
 
+from .. import _validation as val
 from ..exceptions import StudyError
 
 #: Scopes of a parameter: one value, or one per link / per joint.
@@ -168,6 +169,7 @@ def parameter(name: Any, where: str) -> Parameter:
 
 
 # ---------------------------------------------------------------------- distributions
+@val.known_keywords
 @dataclass(frozen=True)
 class Uniform:
     """Uniform on [low, high] (low <= high; low = high is a constant)."""
@@ -186,6 +188,7 @@ class Uniform:
         return {"dist": "uniform", "low": self.low, "high": self.high, "per": self.per}
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class Normal:
     """Normal with mean and standard deviation std (>= 0), optionally truncated to

@@ -21,11 +21,13 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validation as val
 from ..exceptions import StudyError
 from .parameters import PARAMETERS
 from .spec import Study
 
 
+@val.known_keywords
 @dataclass(frozen=True)
 class RunPoint:
     """One run's place in the study and its varied parameters.
@@ -56,6 +58,7 @@ class RunPoint:
         return out
 
 
+@val.known_keywords
 class RunPlan:
     """The enumeration of a study's runs (see the module docstring).
 

@@ -31,6 +31,7 @@ from .store import read_metadata, read_rows
 REPORT_DIR = "report"
 
 
+@known_keywords
 @dataclass
 class StudyReport:
     """The figures of a study.

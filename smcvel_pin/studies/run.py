@@ -31,6 +31,7 @@ from .store import LOGS_DIR, ResultStore, check_writable, export_csv, session_en
 ProgressCallback = Callable[[int, int], None]
 
 
+@known_keywords
 @dataclass(frozen=True)
 class StudyRun:
     """What a call of :func:`run_study` did.

@@ -25,6 +25,7 @@ from typing import Any
 
 import numpy as np
 
+from .. import _validation as val
 from ..control import Controller
 from ..exceptions import SimulationDivergedError, SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
@@ -108,6 +109,7 @@ class Prepared:
         return json.dumps(data)  # key order kept: grid axes and controllers are ordered
 
 
+@val.known_keywords
 def prepare(study: Study, *, check: bool = True) -> Prepared:
     """Load the robot and check what needs it (per-joint lengths, the reference, each
     controller built once on the nominal model, the backend option), before any run."""

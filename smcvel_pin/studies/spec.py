@@ -32,6 +32,7 @@ from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
 
+from .. import _validation as val
 from .._validation import known_keywords
 from ..exceptions import SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
@@ -129,11 +130,15 @@ class StudySettings:
             duration=self.duration,
             controller_period=self.controller_period,
             integrator=self.integrator,
-            log_rate=1.0 / self.duration if log_rate is None else log_rate,
+            log_rate=self._metrics_rate() if log_rate is None else log_rate,
             max_speed=self.max_speed,
             seed=seed,
             initial_current=self.initial_current or "zero",
         )
+
+    def _metrics_rate(self) -> float:
+        """One log row per trip (t = 0 and T), from a duration not yet checked."""
+        return 1.0 / val.scalar(self.duration, "duration", minimum=0.0, strict=True, unit="s")
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -141,6 +146,7 @@ class StudySettings:
         }
 
 
+@known_keywords
 @dataclass(frozen=True)
 class ControllerSpec:
     """One controller of a study: a label (its name in the results), the factory's type
@@ -189,6 +195,7 @@ def _controllers(value: Any) -> tuple[ControllerSpec, ...]:
     return out
 
 
+@known_keywords
 @dataclass(frozen=True)
 class Study:
     """A robustness study: a robot, its controllers, the uncertainty, the run settings.
@@ -330,6 +337,7 @@ class Study:
 
     # ----------------------------------------------------------------- I/O
     @classmethod
+    @known_keywords
     def from_dict(cls, data: Mapping[str, Any]) -> Study:
         """A study from the tables of a study file (see the module docstring)."""
         if not isinstance(data, Mapping):
@@ -365,6 +373,7 @@ class Study:
         )
 
     @classmethod
+    @known_keywords
     def from_toml(cls, path: str | Path) -> Study:
         """Read a study file (``tomllib``); a syntax error names its line."""
         path = Path(path)
@@ -432,6 +441,7 @@ def _replace_name(study: Study, name: str) -> Study:
     return dataclasses.replace(study, name=name)
 
 
+@known_keywords
 def load_study(source: str | Path | Study | Mapping[str, Any]) -> Study:
     """A :class:`Study` from itself, its tables, a TOML file, or the name of a shipped study
     (a file of the source tree's ``studies/`` folder, e.g. "paper_robustness")."""

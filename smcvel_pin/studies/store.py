@@ -30,6 +30,7 @@ from typing import Any
 import pyarrow as pa
 import pyarrow.parquet as pq
 
+from .. import _validation as val
 from .._io import atomic_open, write_json
 from ..exceptions import StudyError
 
@@ -159,6 +160,7 @@ def read_metadata(out: str | Path) -> dict[str, Any]:
     return data
 
 
+@val.known_keywords
 def read_rows(out: str | Path) -> Any:
     """Every row of a study's folder as a pandas DataFrame, sorted by run index."""
     out = Path(out)

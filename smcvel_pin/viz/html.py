@@ -472,6 +472,7 @@ def export_log_html(
     )
 
 
+@val.known_keywords
 def read_html_commands(path: str | os.PathLike[str]) -> list[dict[str, Any]]:
     """The meshcat commands in a file written by :func:`export_html`, decoded (mesh files
     put back in place), e.g. to check what a replay contains."""

@@ -187,6 +187,7 @@ def _finalize(window: _Window | None, server: subprocess.Popen | None, owner: in
 
 
 # ---------------------------------------------------------------------------- live viewer
+@val.known_keywords
 class ArmViewer:
     """A live meshcat view of an arm, its reference ghost and its tool trail.
 

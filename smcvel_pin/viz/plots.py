@@ -31,6 +31,7 @@ from typing import Any
 
 from matplotlib.figure import Figure
 
+from .. import _validation as val
 from .._io import atomic_open
 from ..exceptions import InvalidInputError
 from ..sim.log import SIGNAL_PREFIX, SimulationLog
@@ -246,6 +247,7 @@ def _describe(name: str) -> str:
     return f"{name}: {tex}" if tex else name
 
 
+@val.known_keywords
 def signals_figure(
     log: SimulationLog, signals: str | Sequence[str] = ("error",), *, title: str | None = None
 ) -> Figure:
@@ -285,6 +287,7 @@ def signals_figure(
     return fig
 
 
+@val.known_keywords
 def paper_figures(logs: Mapping[str, SimulationLog], out: str | Path) -> dict[str, Path]:
     """Write the figures of the paper experiment into ``out`` (see the module docstring);
     returns file name -> path."""

@@ -164,6 +164,35 @@ def test_booleans_are_refused_as_scalars_too() -> None:
         SlidingModeGains(alpha=True)
 
 
+STRING_CASES: dict[str, tuple[Callable[[], Any], str]] = {
+    "settings": (
+        lambda: SimulationSettings(duration="0.1"),
+        "duration must be a number, got the string '0.1'",
+    ),
+    "perturbation": (
+        lambda: RobotModel.paper_arm().perturbed(payload="3"),
+        "payload must be a number, got the string '3'",
+    ),
+    "gains": (lambda: SlidingModeGains(delta="0.01"), "delta must be a number, got the string"),
+    "vector": (
+        lambda: Plant(RobotModel.paper_arm()).reset(["0", "0", "0"], [0.0, 0.0, 0.0]),
+        r"q0 must be a vector of numbers, got strings: \['0', '0', '0'\]",
+    ),
+    "array of strings": (
+        lambda: Plant(RobotModel.paper_arm()).reset(np.array(["0", "0", "0"]), [0.0] * 3),
+        "q0 must be a vector of numbers, got strings",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(STRING_CASES))
+def test_numbers_written_as_strings_are_refused(case: str) -> None:
+    """float("0.1") would take them: a slip from a TOML or JSON file, refused by name."""
+    call, message = STRING_CASES[case]
+    with pytest.raises(InvalidInputError, match=message):
+        call()
+
+
 @pytest.mark.parametrize("start", ["full", None, 0])
 def test_an_initial_current_that_is_not_known(start: Any) -> None:
     from smcvel_pin.exceptions import UnknownNameError

@@ -149,6 +149,22 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ("[controllers.smc]\n[motor]\nresistance = -1\n", r"\[motor\]: resistance = -1"),
         ("[controllers.smc]\n[drive]\nkind = 'hydraulic'\n", r"unknown drive 'hydraulic'"),
         ("[study]\nrobot = 'dd3dof'\n", r"no \[controllers\]"),
+        (
+            "[controllers.smc]\n[settings]\nduration = '0.05'\n",
+            r"\[settings\]: duration must be a number, got the string '0.05'",
+        ),
+        (
+            "[controllers.smc]\n[settings]\nstep = '1e-5'\n",
+            r"step must be a number, got the string",
+        ),
+        (
+            "[controllers.smc]\ndelta = '0.01'\n" + BASE[len("[controllers.smc]\n") :],
+            r"controller 'smc': delta must be a number, got the string '0.01'",
+        ),
+        (
+            BASE + "[plant]\npayload = '3'\n",
+            r"\[plant\].payload = '3' is not allowed: it must be a number",
+        ),
     ],
 )
 def test_bad_input_is_one_typed_line(tmp_path: Path, text: str, expected: str) -> None:
