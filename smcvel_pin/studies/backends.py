@@ -20,9 +20,11 @@ In a script, create a process or embedded-cluster backend under
 
 from __future__ import annotations
 
+import contextlib
 import logging
 import multiprocessing
 import os
+import sys
 import time
 import uuid
 from collections.abc import Iterable, Iterator
@@ -65,6 +67,7 @@ class ProcessBackend:
         self.threads = workers
         context = multiprocessing.get_context("spawn")
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
+        self.finished = 0
 
     def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
         todo = iter(indices)
@@ -80,17 +83,42 @@ class ProcessBackend:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
                 try:
-                    yield future.result()
+                    result = future.result()
+                    self.finished += 1
+                    yield result
                 except Exception as exc:
                     if type(exc).__name__ == "BrokenProcessPool":
                         raise SmcvelError(
                             "a worker process died; the finished rows are saved: run the "
                             "study again to resume (the dask backend retries lost runs)"
+                            + (_script_hint() if not self.finished else "")
                         ) from exc
                     raise
 
     def close(self) -> None:
         self.pool.shutdown(wait=True, cancel_futures=True)
+
+
+#: What a script that starts workers needs (they re-import it: "spawn").
+GUARD_HINT = 'a script that runs a study must call it under if __name__ == "__main__":'
+
+
+def refuse_worker_import() -> None:
+    """Refuse to start a study while a spawned worker process imports the user's script.
+
+    Workers start with "spawn": each runs the main script again to find its functions. A
+    call at the script's top level (no ``if __name__ == "__main__":``) would, in every
+    worker, run its studies again and start workers of its own. ``_inheriting`` is how
+    :mod:`multiprocessing` itself detects this (``spawn._check_not_importing_main``).
+    """
+    if getattr(multiprocessing.current_process(), "_inheriting", False):
+        raise StudyError(f"a worker process is importing your script: {GUARD_HINT}")
+
+
+def _script_hint() -> str:
+    """The guard hint when __main__ is a script file (else nothing)."""
+    main = sys.modules.get("__main__")
+    return f"; {GUARD_HINT}" if getattr(main, "__file__", None) else ""
 
 
 def _normalize_address(address: str) -> str:
@@ -158,7 +186,10 @@ class DaskBackend:
             self._own_client = True
         else:
             n = workers or os.cpu_count() or 1
-            with dask.config.set({"distributed.scheduler.allowed-failures": allowed_failures}):
+            with (
+                dask.config.set({"distributed.scheduler.allowed-failures": allowed_failures}),
+                _starting("the embedded Dask cluster"),
+            ):
                 self.cluster = LocalCluster(
                     n_workers=n,
                     threads_per_worker=1,
@@ -236,6 +267,15 @@ class DaskBackend:
             self.cluster = None
 
 
+@contextlib.contextmanager
+def _starting(what: str) -> Iterator[None]:
+    """A worker process that fails to start: one line, with the likely cause."""
+    try:
+        yield
+    except RuntimeError as exc:
+        raise StudyError(f"{what} could not start its workers ({exc}){_script_hint()}") from exc
+
+
 def make_backend(
     name: str,
     prepared: Prepared,
@@ -248,7 +288,12 @@ def make_backend(
 ) -> SerialBackend | ProcessBackend | DaskBackend:
     """The backend called ``name`` (see :data:`BACKENDS`)."""
     if name not in BACKENDS:
-        raise StudyError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}")
+        loop = (
+            " (the loop, python, native or hybrid, is the study's [settings] backend)"
+            if name in ("auto", "native", "hybrid", "python")
+            else ""
+        )
+        raise StudyError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}{loop}")
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):

@@ -23,7 +23,7 @@ from typing import Any
 
 from .._validation import known_keywords
 from ..exceptions import StudyError
-from .backends import make_backend
+from .backends import make_backend, refuse_worker_import
 from .runner import execute_point, prepare
 from .spec import Study, load_study
 from .store import LOGS_DIR, ResultStore, check_writable, export_csv, session_entry
@@ -158,6 +158,7 @@ def run_study(
     Raises:
         StudyError: bad input, before any run (SchedulerUnavailableError for a scheduler).
     """
+    refuse_worker_import()
     study = load_study(study)
     prepared = prepare(study)
     _positive(batch_size, "batch_size", integer=True)
