@@ -217,22 +217,33 @@ def cmd_compare(args: argparse.Namespace) -> int:
 
 def _compare_study(args: argparse.Namespace) -> int:
     """``compare --study FILE``: the comparison's controllers over a robustness study's
-    plants (the study's own controllers are replaced; its settings are kept)."""
+    plants. The study's controllers are replaced, but its settings are kept and so are the
+    options of its first sliding-mode controller: they play the experiment's gains, as in
+    ``compare`` (smc runs with them, id with their kv and ki, the baselines are tuned from
+    them)."""
     import dataclasses
 
     from ..studies import ControllerSpec, load_study, report_study, run_study
     from .studies import study_source
 
     study = load_study(study_source(args.study))
-    options = {
+    smc = next((dict(c.options) for c in study.controllers if c.type == "smc"), {})
+    tuning = {
         k: v
         for k, v in (("bound", args.bound), ("layer_bandwidth", args.layer_bandwidth))
         if v is not None
     }
+    velocity = {k: smc[k] for k in ("kv", "ki") if k in smc}
+    options = {"smc": smc, "id": velocity}
     specs = tuple(
-        ControllerSpec(name, options=options if name not in ("id", "smc") else {})
+        ControllerSpec(name, options=options.get(name, {**smc, **tuning}))
         for name in args.controllers
     )
+    if smc:
+        print(
+            "the experiment's gains, from the study's smc: "
+            + ", ".join(f"{k} = {v}" for k, v in smc.items())
+        )
     study = dataclasses.replace(study, controllers=specs, name=f"{study.name}-compare")
     run = run_study(study, args.out, workers=args.workers, progress=not args.quiet)
     print(run.text())

@@ -91,6 +91,11 @@ def plain(g: Any) -> Any:
     return list(g) if isinstance(g, tuple) else g
 
 
+class CommandShapeError(DimensionError):
+    """A :class:`Controller`'s ``compute`` returned a command of the wrong shape (the
+    loop reports it as what the controller returned, not as something it raised)."""
+
+
 @val.known_keywords
 class Controller(ABC):
     """Base class of every controller; see the module docstring for the protocol.
@@ -213,7 +218,7 @@ def step_function(controller: Controller) -> StepFunction:
         sample = ReferenceSample(r[:n], r[n : 2 * n], r[2 * n :])
         out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
         if out.shape != (n,):
-            raise DimensionError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
+            raise CommandShapeError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
         result: list[float] = out.tolist()
         return result
 

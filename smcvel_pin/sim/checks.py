@@ -174,11 +174,29 @@ def check_inputs(
     ):
         if not isinstance(value, kind):
             hint = f" (build one: {kind.__name__}(**values))" if isinstance(value, dict) else ""
+            if isinstance(value, tuple) and value and isinstance(value[0], kind):
+                example = ": reference, q0 = SinusoidReference.for_robot(robot)"
+                hint = f" whose first item is a {kind.__name__}; unpack it" + (
+                    example if name == "reference" else ""
+                )
             raise val.InvalidInputError(
                 f"{name} must be a {kind.__name__}, got {type(value).__name__}{hint}"
             )
+        if name in ("controller", "reference") and not hasattr(value, "nv"):
+            base = kind.__name__
+            raise val.InvalidInputError(
+                f"the {name} {type(value).__name__} has no nv: its __init__ must call "
+                f"super().__init__(nv) ({base}.__init__ sets it)"
+            )
     if isinstance(chunk, bool) or not isinstance(chunk, int | np.integer) or chunk < 1:
         raise val.InvalidInputError(f"chunk = {chunk!r} is not allowed: it must be an integer >= 1")
+    end = reference.end
+    if end is not None and end < settings.duration * (1.0 - 1e-12):
+        raise val.InvalidInputError(
+            f"the reference ends at t = {end:g} s, before the trip's duration = "
+            f"{settings.duration:g} s: give it samples up to T (or SampledReference(..., "
+            "extrapolate=True))"
+        )
     n = plant.n
     for what, size in (("controller", controller.nv), ("reference", reference.nv)):
         if size != n:

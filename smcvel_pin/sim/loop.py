@@ -36,7 +36,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as val
-from ..control.base import Controller, step_function
+from ..control.base import CommandShapeError, Controller, step_function
 from ..exceptions import (
     CommandSizeError,
     ControllerFailedError,
@@ -273,6 +273,8 @@ class _Run(_Stops):
         except Exception as exc:
             ctrl.record = False
             name = type(ctrl).__name__
+            if isinstance(exc, CommandShapeError):
+                raise _Crash(CommandSizeError, f"the controller {exc}") from exc
             kind = CommandSizeError if isinstance(exc, DimensionError) else ControllerFailedError
             raise _Crash(kind, f"the controller {name} raised {type(exc).__name__}: {exc}") from exc
         try:
@@ -307,7 +309,7 @@ class _Run(_Stops):
             self.noise = noise_samples(self.sensing, self.rng, len(ctrl_idx), n).tolist()
         first_log = -(-k0 // D) * D
         self.row_ref.append(tab[np.arange(first_log - k0, B, D)])
-        plant_step, control = plant.step, self.control
+        plant_step, control = plant._advance, self.control  # the command is checked in control
         q, v, cur, V, tau = plant.q, plant.v, plant.i, plant.voltage, plant.torque
         mean = plant.mean_current
         rows, u = self.rows, self.u

@@ -35,7 +35,7 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as val
-from ..exceptions import InvalidInputError, SmcvelError
+from ..exceptions import DimensionError, InvalidInputError, SmcvelError
 from ..model.motor import Drive, MotorArrays, MotorParameters, decay_factors
 from ..model.robot import RobotModel
 
@@ -82,7 +82,8 @@ class Plant:
             raise InvalidInputError(f"robot must be a RobotModel, got {robot!r}")
         self.drive = drive if drive is not None else Drive()
         if not isinstance(self.drive, Drive):
-            raise InvalidInputError(f"drive must be a Drive, got {self.drive!r}")
+            hint = f" (build one: Drive(kind={drive!r}))" if isinstance(drive, str) else ""
+            raise InvalidInputError(f"drive must be a Drive, got {self.drive!r}{hint}")
         self.motor_parameters = motor if motor is not None else MotorParameters()
         if not isinstance(self.motor_parameters, MotorParameters):
             raise InvalidInputError(f"motor must be a MotorParameters, got {motor!r}")
@@ -183,9 +184,9 @@ class Plant:
             km, b = m.torque_constant.tolist(), m.friction.tolist()
             self._torque_coeffs = [(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction)]
         if self.integrator == "euler":
-            self.step = self._euler_motor if m is not None else self._euler_ideal  # type: ignore[method-assign]
+            self._advance = self._euler_motor if m is not None else self._euler_ideal  # type: ignore[method-assign]
         else:
-            self.step = self._rk4  # type: ignore[method-assign]
+            self._advance = self._rk4  # type: ignore[method-assign]
 
     def step(self, u: list[float]) -> None:
         """Advance one step h with the command u (nv floats) held over it.
@@ -193,7 +194,22 @@ class Plant:
         The state lists q, v, i and the arrays qa, va are updated in place; voltage,
         mean_current and torque then hold what was applied over the step.
         :meth:`configure` must be called first (it picks the integrator's step).
+
+        Raises:
+            DimensionError: u has not nv entries (only its length is checked, per step).
         """
+        try:
+            size = len(u)
+        except TypeError:
+            raise InvalidInputError(
+                f"the command must be a list of {self.n} numbers, got {u!r}"
+            ) from None
+        if size != self.n:
+            raise DimensionError(f"the command has {size} entries; the plant has nv = {self.n}")
+        self._advance(u)
+
+    def _advance(self, u: list[float]) -> None:
+        """The integrator's step (set by :meth:`configure`), without the check of u."""
         raise SmcvelError("Plant.configure(step, integrator) must be called before step()")
 
     def outputs(self, u: list[float]) -> tuple[list[float], list[float]]:

@@ -59,6 +59,9 @@ class Reference(ABC):
 
     #: longest sub-interval of the quadrature in [s]
     max_quadrature_step: float = 1e-3
+    #: the last time [s] the profile is defined for (None: every t >= 0); simulate()
+    #: refuses a longer trip
+    end: float | None = None
 
     def __init__(self, nv: int) -> None:
         if not isinstance(nv, int | np.integer) or nv < 1:
@@ -224,12 +227,24 @@ class SinusoidReference(Reference):
 
     def __init__(self, amplitude: Any, omega: Any) -> None:
         for name, value in (("amplitude", amplitude), ("omega", omega)):
-            if val.has_bool(value):
-                raise InvalidInputError(f"{name} must be numbers, got booleans: {value!r}")
-        a = np.atleast_1d(np.asarray(amplitude, dtype=float))
+            for kind, found in (("booleans", val.has_bool), ("strings", val.has_string)):
+                if found(value):
+                    raise InvalidInputError(f"{name} must be numbers, got {kind}: {value!r}")
+        try:
+            a = np.atleast_1d(np.asarray(amplitude, dtype=float))
+            w = np.atleast_1d(np.asarray(omega, dtype=float))
+        except (TypeError, ValueError) as exc:
+            raise InvalidInputError(
+                f"amplitude and omega must be numbers, got {amplitude!r} and {omega!r}"
+            ) from exc
         super().__init__(int(a.shape[0]))
         self.amplitude = val.vector(a, self.nv, "amplitude", f"the reference has nv = {self.nv}")
-        w = val.vector(np.broadcast_to(omega, a.shape), self.nv, "omega", "one per joint")
+        if w.ndim != 1 or w.shape[0] not in (1, self.nv):
+            raise DimensionError(
+                f"omega has {w.size} entries: give one for all joints or one per joint "
+                f"(amplitude has {self.nv})"
+            )
+        w = val.vector(np.broadcast_to(w, a.shape).copy(), self.nv, "omega", "one per joint")
         if not np.all(w > 0):
             raise InvalidInputError(f"omega = {w.tolist()} is not allowed: it must be > 0")
         self.omega = w
@@ -343,16 +358,21 @@ class SampledReference(Reference):
     """Velocity samples q̇_d(t_k), interpolated by a cubic spline.
 
     The spline's derivative gives q̈_d and its antiderivative ψ_d, both exact for the
-    spline. Before the first sample the profile is held at its first value (q̈_d = 0);
-    after the last one the spline is extrapolated. ψ_d counts from t = 0.
+    spline. Before the first sample the profile is held at its first value (q̈_d = 0).
+    It ends at the last sample (:attr:`end`: simulate() refuses a longer trip) unless
+    ``extrapolate=True``, which extends the last cubic piece, as scipy does. ψ_d counts
+    from t = 0.
 
     Args:
         t: sample times in [s], strictly increasing, at least 2.
         velocity: (K, nv) samples in [rad/s] (or (K,) for one joint).
         boundary: scipy ``CubicSpline`` boundary condition ("not-a-knot", "natural"...).
+        extrapolate: allow times after the last sample.
     """
 
-    def __init__(self, t: Any, velocity: Any, *, boundary: str = "not-a-knot") -> None:
+    def __init__(
+        self, t: Any, velocity: Any, *, boundary: str = "not-a-knot", extrapolate: bool = False
+    ) -> None:
         ts = _times(t)
         vs = np.asarray(velocity, dtype=np.float64)
         if vs.ndim == 1:
@@ -369,6 +389,9 @@ class SampledReference(Reference):
         super().__init__(vs.shape[1])
         self._t0 = float(ts[0])
         self._v0 = vs[0].copy()
+        if not isinstance(extrapolate, bool):
+            raise InvalidInputError(f"extrapolate must be True or False, got {extrapolate!r}")
+        self.end = None if extrapolate else float(ts[-1])
         self._spline = CubicSpline(ts, vs, axis=0, bc_type=boundary)
         self._dspline = self._spline.derivative()
         self._ispline = self._spline.antiderivative()
@@ -396,7 +419,7 @@ class SampledReference(Reference):
         return self._from_t0(t) - self._from_t0(np.zeros(1))
 
     def describe(self) -> dict[str, Any]:
-        return {"type": "SampledReference", "nv": self.nv, "t0": self._t0}
+        return {"type": "SampledReference", "nv": self.nv, "t0": self._t0, "end": self.end}
 
 
 @val.known_keywords
@@ -421,6 +444,7 @@ class CachedReference(Reference):
             raise InvalidInputError(f"reference must be a Reference, got {reference!r}")
         super().__init__(reference.nv)
         self.reference = reference
+        self.end = reference.end
         self.max_bytes = int(val.scalar(max_bytes, "max_bytes", minimum=0.0, unit="bytes"))
         self._tables: OrderedDict[tuple[bytes, bytes | None], np.ndarray] = OrderedDict()
         self._bytes = 0

@@ -88,7 +88,14 @@ class SimulationSettings:
             raise val.InvalidInputError(
                 f"log_rate = {rate:g} Hz is not allowed: at most 1/h = {1.0 / h:g} Hz"
             )
-        _multiple(1.0 / rate, h, "the log period 1/log_rate")
+        try:
+            _multiple(1.0 / rate, h, "the log period 1/log_rate")
+        except val.InvalidInputError as exc:
+            k = max(1, round(1.0 / (rate * h)))
+            raise val.InvalidInputError(
+                f"{exc} (log_rate = {rate:g} Hz{', the default' if rate == 1000.0 else ''}; "
+                f"log_rate = {1.0 / (k * h):.10g} Hz would fit)"
+            ) from None
         for name, unit in (
             ("max_speed", "rad/s"),
             ("max_position", "rad"),

@@ -25,7 +25,7 @@ from .._validation import known_keywords
 from ..exceptions import StudyError
 from .parameters import PARAMETERS
 from .runner import prepare, simulate_point
-from .spec import Study
+from .spec import Study, factories_unchecked
 from .store import read_metadata, read_rows
 
 REPORT_DIR = "report"
@@ -83,9 +83,15 @@ class StudyReport:
             "-" * len(head),
         ]
         for label, s in self.stats.items():
+            if not s["runs"]:
+                lines.append(f"{label:<12} {0:>6}   no finished run yet")
+                continue
+            cells = " ".join(
+                f"{'-' if math.isnan(s[k]) else format(s[k], '.4g'):>11}"
+                for k in ("mean", "median", "p95", "worst")
+            )
             lines.append(
-                f"{label:<12} {s['runs']:>6} {s['mean']:>11.4g} {s['median']:>11.4g} "
-                f"{s['p95']:>11.4g} {s['worst']:>11.4g} {100 * s['fraction_diverged']:>8.1f}%"
+                f"{label:<12} {s['runs']:>6} {cells} {100 * s['fraction_diverged']:>8.1f}%"
             )
         r = self.ratio
         if r.get("plants"):
@@ -208,7 +214,17 @@ def report_study(
     """
     out = Path(out)
     meta = read_metadata(out)
-    study = Study.from_dict(meta["study"])
+    if worst:
+        try:
+            study = Study.from_dict(meta["study"])
+        except StudyError as exc:
+            raise StudyError(
+                f"{exc} (the worst runs are simulated again; without them, worst=False or "
+                "study report --no-worst, the rows are read without the factory)"
+            ) from exc
+    else:
+        with factories_unchecked():
+            study = Study.from_dict(meta["study"])
     df = read_rows(out)
     labels = study.labels
     controller = controller or ("smc" if "smc" in labels else labels[-1])

@@ -24,10 +24,12 @@ normalized tables back (what result metadata records and what workers receive).
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import dataclasses
 import json
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -146,6 +148,22 @@ class StudySettings:
         }
 
 
+#: Whether a ControllerSpec finds its factory (False only to read saved rows: see
+#: :func:`factories_unchecked`).
+_RESOLVE: contextvars.ContextVar[bool] = contextvars.ContextVar("resolve", default=True)
+
+
+@contextlib.contextmanager
+def factories_unchecked() -> Iterator[None]:
+    """Build studies without importing their controllers' factories (a report that
+    simulates nothing reads a study whose factory may not be importable here)."""
+    token = _RESOLVE.set(False)
+    try:
+        yield
+    finally:
+        _RESOLVE.reset(token)
+
+
 @known_keywords
 @dataclass(frozen=True)
 class ControllerSpec:
@@ -166,8 +184,9 @@ class ControllerSpec:
         object.__setattr__(
             self, "options", dict(_table(self.options, f"[controllers.{self.label}]"))
         )
-        entry = registry.resolve(kind, f"[controllers.{self.label}]")
-        registry.check_options(entry, self.options, f"[controllers.{self.label}]")
+        if _RESOLVE.get():
+            entry = registry.resolve(kind, f"[controllers.{self.label}]")
+            registry.check_options(entry, self.options, f"[controllers.{self.label}]")
 
     def as_dict(self) -> dict[str, Any]:
         return {"type": self.type, **self.options}

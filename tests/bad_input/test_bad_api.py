@@ -12,13 +12,16 @@ import pytest
 
 from smcvel_pin import (
     ConstantCommand,
+    DimensionError,
     Drive,
+    FloatController,
     InvalidInputError,
     MotorParameters,
     PaperExperiment,
     PaperReference,
     Plant,
     RobotModel,
+    SampledReference,
     Sensing,
     SimulationSettings,
     SinusoidReference,
@@ -201,3 +204,93 @@ def test_an_initial_current_that_is_not_known(start: Any) -> None:
         UnknownNameError, match=f"unknown initial_current {start!r}; known: holding, zero"
     ):
         SimulationSettings(initial_current=start)
+
+
+class _NoSuper(FloatController):
+    """A newcomer's slip: an __init__ that does not call super().__init__(nv)."""
+
+    def __init__(self, nv: int) -> None:
+        self.gain = 1.0
+
+    def step(self, t: float, q: Any, v: Any, qa: Any, va: Any, ref: Any) -> Any:
+        return [0.0] * 3
+
+
+def _configured_plant() -> Plant:
+    plant = Plant(RobotModel.paper_arm())
+    plant.configure(1e-5)
+    return plant
+
+
+def _run(controller: Any, reference: Any = None, duration: float = 1e-3) -> Any:
+    arm = RobotModel.paper_arm()
+    ref = PaperReference() if reference is None else reference
+    return simulate(Plant(arm), controller, ref, SimulationSettings(duration=duration))
+
+
+NEWCOMER_CASES: dict[str, tuple[Callable[[], Any], type, str]] = {
+    "no super().__init__": (
+        lambda: _run(_NoSuper(3)),
+        InvalidInputError,
+        r"the controller _NoSuper has no nv: its __init__ must call super\(\).__init__\(nv\)",
+    ),
+    "for_robot not unpacked": (
+        lambda: _run(ConstantCommand(3), SinusoidReference.for_robot(RobotModel.paper_arm())),
+        InvalidInputError,
+        r"got tuple whose first item is a Reference; unpack it: reference, q0 = Sinus",
+    ),
+    "drive as a name": (
+        lambda: Plant(RobotModel.paper_arm(), drive="torque"),
+        InvalidInputError,
+        r"drive must be a Drive, got 'torque' \(build one: Drive\(kind='torque'\)\)",
+    ),
+    "omega of another length": (
+        lambda: SinusoidReference([1.0, 1.0, 1.0], [1.0, 1.0]),
+        DimensionError,
+        r"omega has 2 entries: give one for all joints or one per joint \(amplitude has 3\)",
+    ),
+    "a short command": (
+        lambda: _configured_plant().step([0.0, 0.0]),
+        DimensionError,
+        r"the command has 2 entries; the plant has nv = 3",
+    ),
+    "a long command": (
+        lambda: _configured_plant().step([0.0, 0.0, 0.0, 1.0]),
+        DimensionError,
+        r"the command has 4 entries; the plant has nv = 3",
+    ),
+    "a number for a command": (
+        lambda: _configured_plant().step(3.0),
+        InvalidInputError,
+        r"the command must be a list of 3 numbers, got 3.0",
+    ),
+    "a step the default log rate does not fit": (
+        lambda: SimulationSettings(step=3e-5, duration=0.3),
+        InvalidInputError,
+        r"\(log_rate = 1000 Hz, the default; log_rate = 1010.10101 Hz would fit\)",
+    ),
+    "samples that end before the trip": (
+        lambda: _run(
+            ConstantCommand(3),
+            SampledReference([0.0, 0.005, 0.01], np.zeros((3, 3))),
+            duration=0.3,
+        ),
+        InvalidInputError,
+        r"the reference ends at t = 0.01 s, before the trip's duration = 0.3 s",
+    ),
+}
+
+
+@pytest.mark.parametrize("case", sorted(NEWCOMER_CASES))
+def test_a_newcomers_slips_get_one_line_that_says_what_to_do(case: str) -> None:
+    call, kind, message = NEWCOMER_CASES[case]
+    with pytest.raises(kind, match=message) as info:
+        call()
+    assert "\n" not in str(info.value)
+
+
+def test_samples_may_be_extrapolated_on_request() -> None:
+    ref = SampledReference([0.0, 0.005, 0.01], np.zeros((3, 3)), extrapolate=True)
+    assert ref.end is None
+    assert _run(ConstantCommand(3), ref, duration=0.02).completed
+    assert SampledReference([0.0, 0.01], np.zeros((2, 3))).end == 0.01

@@ -178,3 +178,29 @@ def test_compare_runs_its_controllers_over_a_study(tmp_path, capsys) -> None:  #
     for name in ("id", "smc", "tde"):
         assert f"\n{name} " in text
     assert "L2_T(id) / L2_T(smc) over 2 plants" in text
+
+
+def test_compare_over_a_study_keeps_its_sliding_mode_settings(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """The study's [controllers.smc] options are the experiment's gains: compare's smc
+    rows are the study's own smc rows, and id runs with the same kv, ki."""
+    from smcvel_pin import cli
+    from smcvel_pin.studies import read_rows, run_study
+
+    study = tmp_path / "s.toml"
+    study.write_text(
+        '[study]\nname = "c"\nsamples = 2\nseed = 1\n[settings]\nstep = 1e-4\nduration = 0.02\n'
+        '[controllers.smc]\nlaw = "reduced"\ndelta = 0.01\nkv = 40.0\nki = 400.0\n'
+        "[controllers.id]\nkv = 40.0\nki = 400.0\n[uncertainty.random]\n"
+        'payload = { dist = "uniform", low = 0, high = 5 }\n'
+    )
+    own = tmp_path / "own"
+    run_study(study, own, backend="serial")
+    out = tmp_path / "out"
+    argv = ["compare", "--study", str(study), "--controllers", "id", "smc"]
+    assert cli.main([*argv, "--out", str(out), "--quiet", "--workers", "1", "--no-figures"]) == 0
+    assert "from the study's smc: law = reduced, delta = 0.01, kv = 40.0" in capsys.readouterr().out
+    mine, theirs = read_rows(own), read_rows(out)
+    for name in ("id", "smc"):
+        a = mine[mine.controller == name].sort_values("plant").L2.to_numpy()
+        b = theirs[theirs.controller == name].sort_values("plant").L2.to_numpy()
+        assert a.tolist() == b.tolist() and len(a) == 2

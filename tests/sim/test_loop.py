@@ -286,8 +286,9 @@ def test_sizes_must_agree(arm: RobotModel, ur5: RobotModel) -> None:
 
     with pytest.raises(
         DimensionError, match=r"Wrong.compute returned shape \(2,\), expected \(3,\)"
-    ):
+    ) as info:
         simulate(ideal(arm), Wrong(3), PaperReference(), SimulationSettings(duration=1e-3))
+    assert "raised" not in str(info.value)  # it returned the command, it raised nothing
 
 
 def test_progress_is_reported(arm: RobotModel) -> None:

@@ -89,3 +89,49 @@ def test_where_the_compensation_fails() -> None:
         (2, "the controller diverged at t = 1.25 s"),
     ]
     assert r["failed"][1]["parameters"] == "payload = 10"
+
+
+FACTORY_MODULE = """
+from smcvel_pin import InverseDynamicsVelocityController
+
+def pd_law(nominal, **options):
+    return InverseDynamicsVelocityController(nominal)
+"""
+
+
+def test_a_report_that_simulates_nothing_needs_no_factory(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """The rows of a study of one's own controller are read where its module is not
+    importable; only the worst-run re-simulation needs it, and says so."""
+    import sys
+
+    (tmp_path / "mylaws.py").write_text(FACTORY_MODULE)
+    monkeypatch.syspath_prepend(str(tmp_path))
+    out = tmp_path / "out"
+    study = Study(
+        name="own",
+        controllers={"mine": {"type": "mylaws:pd_law"}, "id": {}},
+        grid={"payload": [0.0, 5.0]},
+        settings=StudySettings(duration=0.005),
+    )
+    run_study(study, out, backend="serial")
+    monkeypatch.syspath_prepend(str(tmp_path / "elsewhere"))
+    sys.path.remove(str(tmp_path))
+    sys.modules.pop("mylaws")
+    rep = report_study(out, worst=False, figures=False)
+    assert rep.stats["mine"]["runs"] == 2 and rep.stats["id"]["runs"] == 2
+    with pytest.raises(StudyError, match=r"cannot be imported.*--no-worst"):
+        report_study(out, figures=False)
+
+
+def test_a_partial_report_says_which_controllers_have_no_row(tmp_path: Path) -> None:
+    out = tmp_path / "out"
+    study = Study(
+        name="partial",
+        controllers={"id": {}, "smc": {}},
+        grid={"payload": [0.0, 5.0]},
+        settings=StudySettings(duration=0.005),
+    )
+    run_study(study, out, backend="serial", limit=1)
+    text = report_study(out, worst=False, figures=False).text()
+    assert "nan" not in text
+    assert "no finished run yet" in text

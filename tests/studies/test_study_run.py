@@ -190,6 +190,10 @@ def test_scheduler_that_does_not_answer_fails_fast(tmp_path: Path) -> None:
 def test_bad_call_arguments(tmp_path: Path) -> None:
     with pytest.raises(StudyError, match="unknown backend 'mpi'"):
         run_study(tiny_study(), tmp_path, backend="mpi")
+    with pytest.raises(
+        StudyError, match=r"known: dask, processes, serial \(the loop, .*\[settings\]"
+    ):
+        run_study(tiny_study(), tmp_path, backend="native")
     with pytest.raises(StudyError, match="run index 16 is not allowed"):
         run_study(tiny_study(), tmp_path, backend="serial", logs=[16])
     with pytest.raises(StudyError, match="needs the dask backend"):
