@@ -13,6 +13,10 @@ import difflib
 import functools
 import inspect
 import math
+import os
+import sys
+import types
+import warnings
 from collections.abc import Callable, Iterable
 from typing import Any, TypeVar
 
@@ -114,6 +118,17 @@ def _known_fields(cls: type) -> type:
 
     cls.__new__ = staticmethod(__new__)  # type: ignore[method-assign,assignment]
     return cls
+
+
+def warn_user(message: str, category: type[Warning] = UserWarning) -> None:
+    """``warnings.warn`` attributed to the first caller outside this package (the user's
+    line), however deep in the package (and its keyword-checking wrappers) it is raised."""
+    package = os.path.dirname(os.path.abspath(__file__)) + os.sep
+    frame: types.FrameType | None = sys._getframe(1)
+    level = 2  # stacklevel 2: the caller of warn_user
+    while frame is not None and frame.f_code.co_filename.startswith(package):
+        frame, level = frame.f_back, level + 1
+    warnings.warn(message, category, stacklevel=level)
 
 
 def element_view(arr: np.ndarray) -> Any:

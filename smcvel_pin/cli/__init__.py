@@ -10,6 +10,7 @@ run that diverged exits with status 1.
 from __future__ import annotations
 
 import argparse
+import os
 import re
 import sys
 from collections.abc import Sequence
@@ -80,6 +81,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except SmcvelError as exc:
         print(_error_line(exc), file=sys.stderr)
         return 2
+    except BrokenPipeError:  # `smcvel-pin paper | head`: the reader left, not an error
+        # Python's own advice: point stdout at devnull so that its flush at exit is quiet
+        os.dup2(os.open(os.devnull, os.O_WRONLY), sys.stdout.fileno())
+        return 0
     except OSError as exc:  # an output or input the OS refused: the user's to fix
         print(_error_line(_os_error_text(exc)), file=sys.stderr)
         return 2

@@ -84,11 +84,24 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
         help="simulation loop: native (C++), python, hybrid (the Python controllers in the "
         "C++ loop) or auto (native when built)",
     )
-    f = p.add_argument_group("non-idealities (default: none, as in the paper)")
-    f.add_argument(
-        "--viscous", type=nonnegative, default=0.0, help="joint viscous friction [N m s/rad]"
+    f = p.add_argument_group(
+        "non-idealities (default: none on the paper arm, as in the paper; a URDF's own joint "
+        "friction on other arms)"
     )
-    f.add_argument("--coulomb", type=nonnegative, default=0.0, help="joint Coulomb friction [N m]")
+    f.add_argument(
+        "--viscous",
+        type=nonnegative,
+        default=None,
+        help="joint viscous friction of the true plant, every joint [N m s/rad] (default: "
+        "the URDF's <dynamics damping>; none on the paper arm)",
+    )
+    f.add_argument(
+        "--coulomb",
+        type=nonnegative,
+        default=None,
+        help="joint Coulomb friction of the true plant, every joint [N m] (default: the "
+        "URDF's <dynamics friction>; none on the paper arm)",
+    )
     f.add_argument(
         "--encoder-counts",
         type=positive_int,

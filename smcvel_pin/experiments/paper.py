@@ -38,7 +38,7 @@ from ..exceptions import (
 )
 from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
-from ..model.robots import load_robot
+from ..model.robots import load_robot, robot_spec
 from ..sim import (
     BACKENDS,
     PaperReference,
@@ -66,8 +66,9 @@ class PaperExperiment:
             sinusoidal reference, :meth:`~smcvel_pin.sim.references.SinusoidReference.for_robot`).
         payload: point mass at the tool of the true plant [kg].
         inertia_scale: factor on link masses and inertias of the true plant.
-        viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m] (the paper
-            names uncompensated friction; none by default).
+        viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m], one value
+            for every joint (the paper names uncompensated friction); None (default): the
+            URDF's own ``<dynamics damping friction>`` (none on the paper arm).
         motor: the motor data of the true plant.
         drive: how commands reach the motors (torque drive, no voltage limit).
         gains: Kv, Ki of eq. (5).
@@ -81,8 +82,8 @@ class PaperExperiment:
     robot: str = "dd3dof"
     payload: float = 3.0
     inertia_scale: float = 1.5
-    viscous: float = 0.0
-    coulomb: float = 0.0
+    viscous: float | None = None
+    coulomb: float | None = None
     motor: MotorParameters = field(default_factory=MotorParameters)
     drive: Drive = field(default_factory=Drive)
     gains: VelocityGains = PAPER_VELOCITY_GAINS
@@ -92,11 +93,13 @@ class PaperExperiment:
     backend: str = "auto"
 
     def __post_init__(self) -> None:
+        object.__setattr__(self, "robot", robot_spec(self.robot))  # a .urdf: its full path
         val.choice(self.backend, "backend", BACKENDS)
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
-        val.scalar(self.viscous, "viscous", minimum=0.0, unit="N m s/rad")
-        val.scalar(self.coulomb, "coulomb", minimum=0.0, unit="N m")
+        for name, unit in (("viscous", "N m s/rad"), ("coulomb", "N m")):
+            if getattr(self, name) is not None:
+                val.scalar(getattr(self, name), name, minimum=0.0, unit=unit)
         for name, kind in (
             ("motor", MotorParameters),
             ("drive", Drive),
@@ -145,7 +148,7 @@ class PaperExperiment:
 
     def reference(self, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
         """The velocity reference and the start pose q0 [rad] (at rest)."""
-        if nominal.name == "dd3dof":
+        if nominal.is_paper_arm:  # the paper's arm by its URDF, not by its name
             return PaperReference(), np.zeros(3)
         return SinusoidReference.for_robot(nominal)
 

@@ -181,6 +181,49 @@ class RobotModel:
     def package_dirs(self) -> tuple[str, ...]:
         return () if self._source is None else self._source.package_dirs
 
+    @property
+    def urdf_path(self) -> str | None:
+        """The absolute path of the URDF this model was loaded from (None: built in code)."""
+        return None if self._source is None else self._source.path
+
+    @property
+    def is_paper_arm(self) -> bool:
+        """True when loaded from the paper arm's URDF (``urdf/dd3dof.urdf``), whatever its
+        name: it then gets the paper's references."""
+        return self.urdf_path == str(self.paper_arm_path().resolve())
+
+    def source(self) -> dict[str, Any] | None:
+        """How to load this arm again (JSON): its URDF, package folders, locked joints,
+        tool frame and name; None for a model built in code. A log keeps it, so that a
+        replay draws the arm that was simulated (:meth:`from_source`)."""
+        if self._source is None:
+            return None
+        return {
+            "urdf": self._source.path,
+            "package_dirs": list(self._source.package_dirs),
+            "locked_joints": list(self._source.locked_joints),
+            "tool_frame": self.tool_frame,
+            "name": self.name,
+        }
+
+    @classmethod
+    @val.known_keywords
+    def from_source(cls, source: dict[str, Any]) -> RobotModel:
+        """The arm of :meth:`source` (the nominal one: perturbations are not kept)."""
+        try:
+            return cls.from_urdf(
+                source["urdf"],
+                tool_frame=source["tool_frame"],
+                package_dirs=source["package_dirs"],
+                locked_joints=source["locked_joints"],
+                name=source["name"],
+            )
+        except (KeyError, TypeError) as exc:
+            raise InvalidInputError(
+                f"a robot source needs urdf, package_dirs, locked_joints, tool_frame and "
+                f"name, got {source!r}"
+            ) from exc
+
     def __getstate__(self) -> dict[str, Any]:
         state = self.__dict__.copy()
         del state["data"]
@@ -427,8 +470,9 @@ def _load_visual(source: _UrdfSource) -> pin.GeometryModel | None:
         visual = pin.buildGeomFromUrdf(
             full, source.path, pin.GeometryType.VISUAL, package_dirs=list(source.package_dirs)
         )
-    except (RuntimeError, ValueError):
-        return None  # meshes missing: the dynamics still work, viewers draw nothing
+    except (RuntimeError, ValueError) as exc:  # the dynamics still work
+        val.warn_user(f"the visual meshes of {source.path} could not be loaded ({exc})")
+        return None
     return _reduced(full, source, visual)[1]
 
 

@@ -12,7 +12,7 @@ import importlib.metadata
 import sys
 from dataclasses import dataclass
 from pathlib import Path
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from .._validation import known_keywords
 from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
@@ -97,6 +97,15 @@ def paper_arm_urdf() -> Path:
     )
 
 
+def robot_spec(name: Any, base: str | Path | None = None) -> Any:
+    """``name`` as kept in an experiment or a study: a .urdf path made absolute (relative to
+    ``base``, default the working folder, so that it means the same file anywhere later),
+    anything else unchanged."""
+    if isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf")):
+        return str((Path(base or ".") / name).resolve())
+    return name
+
+
 @known_keywords
 def load_robot(name: str | Path) -> RobotModel:
     """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
@@ -130,6 +139,7 @@ def load_robot(name: str | Path) -> RobotModel:
 
 __all__ = [
     "EXAMPLE_ROBOTS",
+    "robot_spec",
     "PAPER_ARM_NAMES",
     "ExampleRobot",
     "example_robot_data_dir",

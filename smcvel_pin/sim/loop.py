@@ -23,7 +23,9 @@ Each says when (time and step) and carries the result recorded up to there.
 The loop works on Python floats (see :mod:`smcvel_pin.sim.plant`); per-step records go
 into flat lists that are turned into arrays, checked and folded into the metrics once per
 chunk of steps (4096 by default), and the chunk's log rows become arrays too, so memory
-grows with the log's arrays only. The chunk size changes nothing in the results.
+grows with the log's arrays only. The chunk size changes no state and no log value; the
+metrics that are sums over the trip (L2_T, rms, energy, chattering) are summed chunk by
+chunk, so another chunk size can move them in the last bits (about 1e-16 relative).
 """
 
 from __future__ import annotations
@@ -79,7 +81,8 @@ def simulate(
     """Run the closed loop from t = 0 and return its log and metrics.
 
     Args:
-        plant: the true plant (its state is reset to (q0, v0) and zero current).
+        plant: the true plant (its state is reset to (q0, v0), with zero current or the
+            holding current of ``settings.initial_current``).
         controller: any :class:`~smcvel_pin.control.Controller`.
         reference: the velocity reference (its nv must match).
         settings: step, duration, controller period, integrator, log rate, seed.

@@ -109,6 +109,7 @@ def _build_log(
             "voltage_limit": plant.drive.voltage_limit,
             "motor": plant.motor_parameters.as_dict() if plant.drive.uses_motor else None,
             "perturbation": None if perturbation is None else perturbation.as_dict(),
+            "robot": plant.robot.source(),  # the URDF, so that a replay draws this arm
             "backend": backend,
         },
     )

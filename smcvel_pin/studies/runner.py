@@ -169,7 +169,7 @@ def _reference(study: Study, nominal: RobotModel) -> tuple[Reference, np.ndarray
     ref = study.reference
     kind = ref["kind"]
     if kind == "default":
-        kind = "paper" if nominal.name == "dd3dof" else "sinusoid"
+        kind = "paper" if nominal.is_paper_arm else "sinusoid"
     if kind == "paper":
         if nominal.nv != 3:
             raise StudyError(

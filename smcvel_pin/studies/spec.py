@@ -38,6 +38,7 @@ from .. import _validation as val
 from .._validation import known_keywords
 from ..exceptions import SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
+from ..model.robots import robot_spec
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import SimulationSettings
 from . import controllers as registry
@@ -260,7 +261,7 @@ class Study:
             raise StudyError(
                 f"[study] robot must be a robot name or a .urdf path, got {self.robot!r}"
             )
-        object.__setattr__(self, "robot", str(self.robot))
+        object.__setattr__(self, "robot", str(robot_spec(self.robot)))
         object.__setattr__(self, "controllers", _controllers(self.controllers))
         for key, minimum in (("samples", 1), ("seed", 0)):
             v = getattr(self, key)
@@ -407,6 +408,9 @@ class Study:
             data = toml.loads(text)
         except toml.TOMLDecodeError as exc:
             raise StudyError(f"{path}: not valid TOML: {exc}") from exc
+        head = data.get("study")
+        if isinstance(head, dict) and "robot" in head:  # a .urdf relative to this file
+            data["study"] = {**head, "robot": robot_spec(head["robot"], path.parent)}
         try:
             study = cls.from_dict(data)
         except StudyError as exc:

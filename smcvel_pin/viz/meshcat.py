@@ -23,7 +23,6 @@ import signal
 import subprocess
 import sys
 import time
-import warnings
 import weakref
 import webbrowser
 from collections.abc import Callable
@@ -38,16 +37,8 @@ import zmq
 from .. import _validation as val
 from ..exceptions import InvalidInputError, SmcvelError
 from ..model.robot import RobotModel
-from .html import (
-    PATHS,
-    _polish,
-    _positive,
-    _samples,
-    _Scene,
-    check_trajectory,
-    log_trajectory,
-    resample,
-)
+from .html import PATHS, _polish, _Scene
+from .trajectory import _positive, _samples, check_trajectory, log_trajectory, resample
 
 #: Points kept in a live trail; seconds to wait for the meshcat server.
 MAX_TRAIL_POINTS, SERVER_TIMEOUT = 5000, 30.0
@@ -281,7 +272,7 @@ class ArmViewer:
             self._window.request(b"wait", timeout=math.inf if timeout is None else timeout)
             return True
         except ServerTimeoutError:
-            warnings.warn("no browser in time; that server answers again once one is", stacklevel=2)
+            val.warn_user("no browser in time; that server answers again once one is")
             return False
         finally:  # it answers "wait" outside its event handler: use a fresh socket
             self._window.connect_zmq()

@@ -151,3 +151,22 @@ def test_ctrl_c_is_one_line(monkeypatch, capsys) -> None:  # type: ignore[no-unt
     monkeypatch.setattr(cli.tools, "cmd_info", interrupted)
     assert cli.main(["info"]) == 130
     assert capsys.readouterr().err == "smcvel-pin: interrupted\n"
+
+
+def test_a_reader_that_leaves_is_not_an_error(tmp_path: Path) -> None:
+    """`smcvel-pin ... | head -1`: a pipe whose reader has gone is no error of the user's."""
+    import os
+    import subprocess
+
+    from badutil import _command
+
+    read, write = os.pipe()
+    os.close(read)  # every write now fails with EPIPE, at once
+    try:
+        proc = subprocess.run(
+            [*_command(), "info"], cwd=tmp_path, stdout=write, stderr=subprocess.PIPE, text=True
+        )
+    finally:
+        os.close(write)
+    assert proc.returncode == 0, proc.stderr
+    assert proc.stderr == ""

@@ -14,7 +14,7 @@ import pytest
 
 from smcvel_pin import LogFormatError, SimulationLog
 from smcvel_pin.sim.log import csv_metadata_path
-from smcvel_pin.viz.html import log_trajectory
+from smcvel_pin.viz.trajectory import log_trajectory
 
 
 def _npz(log: SimulationLog, folder: Path) -> dict[str, np.ndarray]:

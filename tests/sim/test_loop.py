@@ -300,7 +300,8 @@ def test_progress_is_reported(arm: RobotModel) -> None:
 
 @pytest.mark.parametrize("chunk", [1, 7, 333])
 def test_the_chunk_size_changes_nothing(arm: RobotModel, chunk: int) -> None:
-    """Records, checks, metrics and the log are handled per chunk: any size gives the same."""
+    """Records, checks, metrics and the log are handled per chunk: any size gives the same
+    states and log bit for bit, and the summed metrics to round-off."""
     s = SimulationSettings(step=1e-5, duration=0.01, log_rate=10_000.0)
 
     def run(c: int):  # type: ignore[no-untyped-def]

@@ -27,13 +27,11 @@ from smcvel_pin.viz import html
 from smcvel_pin.viz.html import (
     GHOST_OPACITY,
     PATHS,
-    check_trajectory,
     export_html,
     export_log_html,
-    log_trajectory,
     read_html_commands,
-    resample,
 )
+from smcvel_pin.viz.trajectory import check_trajectory, log_trajectory, resample
 
 OFFLINE = re.compile(r"<script[^>]*\bsrc=|<link\b|<img\b|<iframe\b", re.I)
 

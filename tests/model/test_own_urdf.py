@@ -1,0 +1,147 @@
+"""A researcher's own URDF through every entry point: the arm is known by its file, not by
+its name (the paper's references only for the paper's URDF, a log replayed on the arm that
+was simulated, a study's relative path read from the study's folder), and a URDF's own
+joint friction reaches the true plant in ``paper`` as in studies."""
+
+from __future__ import annotations
+
+import re
+import warnings
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from smcvel_pin import (
+    InverseDynamicsVelocityController,
+    PaperExperiment,
+    PaperReference,
+    Plant,
+    RobotModel,
+    SimulationSettings,
+    SinusoidReference,
+    simulate,
+)
+from smcvel_pin.exceptions import UnknownNameError
+from smcvel_pin.model.robots import robot_spec
+from smcvel_pin.studies import load_study
+from smcvel_pin.viz.trajectory import log_trajectory
+
+PAPER_URDF = RobotModel.paper_arm_path()
+
+
+def _copy(folder: Path, name: str, edit=lambda s: s) -> Path:  # type: ignore[no-untyped-def]
+    path = folder / name
+    path.write_text(edit(PAPER_URDF.read_text()))
+    return path
+
+
+def _longer(text: str) -> str:
+    """The paper arm with its last link's tool 0.5 m further out (same robot name)."""
+    pattern = r'(<joint name="tool_joint".*?<origin xyz=")([^ ]+)'
+    text, n = re.subn(pattern, _shift, text, count=1, flags=re.S)
+    assert n == 1
+    return text
+
+
+def _shift(m: re.Match[str]) -> str:
+    return m.group(1) + str(float(m.group(2)) + 0.5)
+
+
+def test_the_paper_arm_is_known_by_its_file(tmp_path: Path) -> None:
+    assert RobotModel.paper_arm().is_paper_arm
+    assert not RobotModel.example_robot("ur5").is_paper_arm
+    copy = RobotModel.from_urdf(_copy(tmp_path, "dd3dof.urdf"))  # same name, another file
+    assert copy.name == "dd3dof" and not copy.is_paper_arm
+    exp = PaperExperiment(robot=str(_copy(tmp_path, "mine.urdf")))
+    ref, q0 = exp.reference(exp.nominal())
+    assert isinstance(ref, SinusoidReference)  # not the paper's, whatever the name
+    ref, q0 = PaperExperiment().reference(RobotModel.paper_arm())
+    assert isinstance(ref, PaperReference) and not q0.any()
+
+
+def test_paper_keeps_a_urdfs_own_joint_friction() -> None:
+    exp = PaperExperiment(robot="xarm7")  # its URDF: damping 10, 10, 5, 5, 5, 2, 2; friction 1
+    nominal = exp.nominal()
+    plant = exp.plant(nominal)
+    assert plant.viscous == nominal.model.damping.tolist() == [10, 10, 5, 5, 5, 2, 2]
+    assert plant.coulomb == [1.0] * 7
+    replaced = PaperExperiment(robot="xarm7", viscous=0.5, coulomb=0.0).plant(nominal)
+    assert replaced.viscous == [0.5] * 7 and replaced.coulomb == [0.0] * 7
+    paper = PaperExperiment().plant(RobotModel.paper_arm())  # the paper: no friction
+    assert paper.viscous == [0.0] * 3 and paper.coulomb == [0.0] * 3
+
+
+def test_a_log_is_replayed_on_the_arm_that_was_simulated(tmp_path: Path) -> None:
+    path = _copy(tmp_path, "long.urdf", _longer)
+    arm = RobotModel.from_urdf(path)
+    shipped = RobotModel.paper_arm()
+    assert arm.name == shipped.name == "dd3dof"
+    s = SimulationSettings(duration=0.002)
+    log = simulate(
+        Plant(arm), InverseDynamicsVelocityController.paper(arm), PaperReference(), s
+    ).log
+    saved = tmp_path / "run.npz"
+    log.save(saved)
+    robot = log_trajectory(saved)[0]
+    assert robot.urdf_path == str(path.resolve())
+    q0 = np.zeros(3)
+    assert robot.tool_position(q0)[0] == pytest.approx(shipped.tool_position(q0)[0] + 0.5)
+    path.unlink()  # the file is gone: the name alone is looked up (the shipped arm here)
+    assert log_trajectory(saved)[0].urdf_path == str(PAPER_URDF.resolve())
+
+
+def test_a_log_of_an_unknown_arm_says_how_to_replay_it(tmp_path: Path) -> None:
+    path = _copy(tmp_path, "mine.urdf", lambda s: s.replace('name="dd3dof"', 'name="mine"', 1))
+    arm = RobotModel.from_urdf(path)
+    s = SimulationSettings(duration=0.002)
+    log = simulate(
+        Plant(arm), InverseDynamicsVelocityController.paper(arm), PaperReference(), s
+    ).log
+    path.unlink()
+    with pytest.raises(
+        UnknownNameError, match=r"is gone\); pass the robot \(robot=\.\.\. or --robot"
+    ):
+        log_trajectory(log)
+
+
+def test_a_studys_urdf_path_is_read_from_the_studys_folder(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    (tmp_path / "urdf").mkdir()
+    (tmp_path / "studies").mkdir()
+    urdf = _copy(tmp_path / "urdf", "mine.urdf")
+    toml = tmp_path / "studies" / "mine.toml"
+    toml.write_text('[study]\nrobot = "../urdf/mine.urdf"\n[controllers.id]\n')
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    monkeypatch.chdir(elsewhere)
+    study = load_study(toml)
+    assert study.robot == str(urdf.resolve())  # absolute: a report reads it from anywhere
+    assert PaperExperiment(robot="../urdf/mine.urdf").robot == str(
+        (elsewhere / "../urdf/mine.urdf").resolve()
+    )
+    assert robot_spec("ur5") == "ur5"
+
+
+def test_a_warning_points_at_the_users_line(tmp_path: Path) -> None:
+    from smcvel_pin.viz import export_html
+
+    bare = RobotModel(RobotModel.paper_arm().model)  # built in code: no visual geometry
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        export_html(bare, [0.0, 0.1], np.zeros((2, 3)), path=tmp_path / "a.html")
+    assert [w.filename for w in seen] == [__file__]
+
+
+def test_a_missing_mesh_is_named_where_the_user_draws(tmp_path: Path) -> None:
+    mesh = '<geometry><mesh filename="package://nowhere/arm.stl"/></geometry>'
+    path = _copy(
+        tmp_path,
+        "meshed.urdf",
+        lambda s: s.replace('<geometry><box size="0.05 0.05 0.12"/></geometry>', mesh, 1),
+    )
+    arm = RobotModel.from_urdf(path)
+    with pytest.warns(
+        UserWarning, match=r"visual meshes of .*meshed.urdf could not be loaded"
+    ) as seen:
+        assert arm.visual_model is None
+    assert seen[0].filename == __file__
