@@ -34,6 +34,12 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
         default="dd3dof",
         help="the arm: dd3dof (the paper's), " + ", ".join(robot_names()[1:]) + " or a .urdf",
     )
+    g.add_argument(
+        "--tool-frame",
+        default=None,
+        help="the frame the payload is attached to (default: the robot's tool; a URDF's "
+        "last frame)",
+    )
     g.add_argument("--payload", type=nonnegative, default=3.0, help="payload at the tool [kg]")
     g.add_argument("--inertia-scale", type=positive, default=1.5, help="true/nominal link inertia")
     g.add_argument("--delta", type=positive, default=1e-3, help="boundary layer of eq. 56")
@@ -143,6 +149,7 @@ def experiment(args: argparse.Namespace) -> Any:
         gains, smc = load_design(args.gains, period)[:2]
     return PaperExperiment(
         robot=args.robot,
+        tool_frame=args.tool_frame,
         payload=args.payload,
         inertia_scale=args.inertia_scale,
         viscous=args.viscous,

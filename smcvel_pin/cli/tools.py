@@ -8,6 +8,7 @@ from pathlib import Path
 from typing import Any
 
 from .._io import check_output_file
+from ..exceptions import InvalidInputError
 from ..model.robots import robot_names
 from .args import positive
 
@@ -26,13 +27,33 @@ def cmd_viz(args: argparse.Namespace) -> int:
     from ..sim.log import SimulationLog
 
     if args.html is not None:
+        live = [
+            f
+            for f, on in (
+                ("--speed", args.speed != 1.0),
+                ("--wait", args.wait),
+                ("--zmq-url", args.zmq_url is not None),
+            )
+            if on
+        ]
+        if live:
+            raise InvalidInputError(
+                f"{', '.join(live)}: for the live viewer, not --html (its page has its own "
+                "play controls; --once plays it once)"
+            )
         check_output_file(args.html, "--html")
     log = SimulationLog.load(args.log)
     if args.html is not None:
         from ..viz.html import export_log_html
 
         path = export_log_html(
-            log, args.html, robot=args.robot, fps=args.fps, ghost=args.ghost, trail=args.trail
+            log,
+            args.html,
+            robot=args.robot,
+            fps=args.fps,
+            ghost=args.ghost,
+            trail=args.trail,
+            loop=not args.once,
         )
         print(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")
         if args.open:
@@ -85,6 +106,10 @@ def add_parsers(sub: Any, defaults: Any) -> None:
     v.add_argument("--no-trail", dest="trail", action="store_false", help="no tool trails")
     v.add_argument("--open", action="store_true", help="open the page in the web browser")
     v.add_argument("--wait", action="store_true", help="wait for a browser before replaying")
-    v.add_argument("--once", action="store_true", help="exit after the replay (default: hold)")
+    v.add_argument(
+        "--once",
+        action="store_true",
+        help="exit after the replay (default: hold); with --html, a page that plays once",
+    )
     v.add_argument("--zmq-url", default=None, help="use a running meshcat server at this address")
     v.set_defaults(func=cmd_viz)

@@ -64,6 +64,8 @@ class PaperExperiment:
         robot: the arm: "dd3dof" (the paper's, with its references) or any name or .urdf
             that :func:`~smcvel_pin.model.robots.load_robot` knows (with the default
             sinusoidal reference, :meth:`~smcvel_pin.sim.references.SinusoidReference.for_robot`).
+        tool_frame: the frame the payload is attached to (None: the robot's tool; see
+            :func:`~smcvel_pin.model.robots.load_robot`).
         payload: point mass at the tool of the true plant [kg].
         inertia_scale: factor on link masses and inertias of the true plant.
         viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m], one value
@@ -80,6 +82,7 @@ class PaperExperiment:
     """
 
     robot: str = "dd3dof"
+    tool_frame: str | None = None
     payload: float = 3.0
     inertia_scale: float = 1.5
     viscous: float | None = None
@@ -144,7 +147,7 @@ class PaperExperiment:
 
     def nominal(self) -> RobotModel:
         """The nominal model the controllers believe in."""
-        return load_robot(self.robot)
+        return load_robot(self.robot, tool_frame=self.tool_frame)
 
     def reference(self, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
         """The velocity reference and the start pose q0 [rad] (at rest)."""
@@ -170,6 +173,7 @@ class PaperExperiment:
     def as_dict(self) -> dict[str, Any]:
         return {
             "robot": self.robot,
+            "tool_frame": self.tool_frame,
             "payload": self.payload,
             "inertia_scale": self.inertia_scale,
             "viscous": self.viscous,

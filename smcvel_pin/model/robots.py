@@ -107,19 +107,23 @@ def robot_spec(name: Any, base: str | Path | None = None) -> Any:
 
 
 @known_keywords
-def load_robot(name: str | Path) -> RobotModel:
+def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel:
     """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
-    ("ur5", "panda", ...; see :func:`example_robot_names`) or the path of a .urdf file."""
+    ("ur5", "panda", ...; see :func:`example_robot_names`) or the path of a .urdf file.
+
+    ``tool_frame``: the frame a payload is attached to, instead of the robot's own (the
+    shipped arms' tool, a URDF's last frame, which for a URDF without a tip link is the
+    last joint's)."""
     from .robot import RobotModel
 
     if isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf")):
-        return RobotModel.from_urdf(name)
+        return RobotModel.from_urdf(name, tool_frame=tool_frame)
     if not isinstance(name, str):
         raise InvalidInputError(f"robot must be a name or a .urdf path, got {name!r}")
     if name in PAPER_ARM_NAMES:
         path = paper_arm_urdf()
         return RobotModel.from_urdf(
-            path, tool_frame="tool", package_dirs=[path.parent], name="dd3dof"
+            path, tool_frame=tool_frame or "tool", package_dirs=[path.parent], name="dd3dof"
         )
     entry = EXAMPLE_ROBOTS.get(name)
     if entry is None:
@@ -130,7 +134,7 @@ def load_robot(name: str | Path) -> RobotModel:
     # their URDFs say package://example-robot-data/robots/...: resolve against share/
     return RobotModel.from_urdf(
         root / entry.urdf,
-        tool_frame=entry.tool_frame,
+        tool_frame=tool_frame or entry.tool_frame,
         package_dirs=[root.parent.parent],
         locked_joints=entry.locked_joints,
         name=name,

@@ -25,10 +25,12 @@ there: a registered factory is shipped as its import path (a factory defined in
 
 from __future__ import annotations
 
+import contextlib
+import contextvars
 import functools
 import importlib
 import inspect
-from collections.abc import Callable, Mapping
+from collections.abc import Callable, Iterator, Mapping
 from dataclasses import dataclass, fields
 from typing import Any
 
@@ -160,6 +162,24 @@ _register_baselines()
 def controller_names() -> tuple[str, ...]:
     """The registered controller types."""
     return tuple(sorted(_REGISTRY))
+
+
+#: Whether a ControllerSpec finds its factory (False only to read saved rows: see
+#: :func:`factories_unchecked`).
+CHECK_FACTORIES: contextvars.ContextVar[bool] = contextvars.ContextVar(
+    "check_factories", default=True
+)
+
+
+@contextlib.contextmanager
+def factories_unchecked() -> Iterator[None]:
+    """Build studies without importing their controllers' factories (a report that
+    simulates nothing reads a study whose factory may not be importable here)."""
+    token = CHECK_FACTORIES.set(False)
+    try:
+        yield
+    finally:
+        CHECK_FACTORIES.reset(token)
 
 
 def resolve(kind: str, where: str) -> ControllerEntry:

@@ -23,9 +23,10 @@ import numpy as np
 from .._io import write_json
 from .._validation import known_keywords
 from ..exceptions import StudyError
+from .controllers import factories_unchecked
 from .parameters import PARAMETERS
 from .runner import prepare, simulate_point
-from .spec import Study, factories_unchecked
+from .spec import Study
 from .store import read_metadata, read_rows
 
 REPORT_DIR = "report"

@@ -114,7 +114,7 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
     """Load the robot and check what needs it (per-joint lengths, the reference, each
     controller built once on the nominal model, the backend option), before any run."""
     try:
-        nominal = load_robot(study.robot)
+        nominal = load_robot(study.robot, tool_frame=study.tool_frame)
     except SmcvelError as exc:
         raise StudyError(f"[study] robot: {exc}") from exc
     n = nominal.nv

@@ -2,7 +2,8 @@
 
 The file's tables (every one optional but ``[controllers]``; defaults: the paper's)::
 
-    [study]            name, description, robot, seed, samples (random draws per grid point)
+    [study]            name, description, robot, tool_frame, seed, samples (random draws
+                       per grid point)
     [reference]        kind = "default" | "paper" | "sinusoid"; speed_fraction, max_speed
     [settings]         step [s], controller_period [s], duration [s], integrator,
                        max_speed [rad/s], backend (passed to simulate(); unset by default),
@@ -24,12 +25,10 @@ normalized tables back (what result metadata records and what workers receive).
 
 from __future__ import annotations
 
-import contextlib
-import contextvars
 import dataclasses
 import json
 import math
-from collections.abc import Iterator, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
 from typing import Any
@@ -63,7 +62,7 @@ TABLES = (
     "controllers",
     "uncertainty",
 )
-_STUDY_KEYS = ("name", "description", "robot", "seed", "samples")
+_STUDY_KEYS = ("name", "description", "robot", "tool_frame", "seed", "samples")
 _REFERENCE_KINDS = ("default", "paper", "sinusoid")
 _REFERENCE_KEYS = ("kind", "speed_fraction", "max_speed")
 _DRIVE_KEYS = ("kind", "voltage_limit")
@@ -149,22 +148,6 @@ class StudySettings:
         }
 
 
-#: Whether a ControllerSpec finds its factory (False only to read saved rows: see
-#: :func:`factories_unchecked`).
-_RESOLVE: contextvars.ContextVar[bool] = contextvars.ContextVar("resolve", default=True)
-
-
-@contextlib.contextmanager
-def factories_unchecked() -> Iterator[None]:
-    """Build studies without importing their controllers' factories (a report that
-    simulates nothing reads a study whose factory may not be importable here)."""
-    token = _RESOLVE.set(False)
-    try:
-        yield
-    finally:
-        _RESOLVE.reset(token)
-
-
 @known_keywords
 @dataclass(frozen=True)
 class ControllerSpec:
@@ -185,7 +168,7 @@ class ControllerSpec:
         object.__setattr__(
             self, "options", dict(_table(self.options, f"[controllers.{self.label}]"))
         )
-        if _RESOLVE.get():
+        if registry.CHECK_FACTORIES.get():
             entry = registry.resolve(kind, f"[controllers.{self.label}]")
             registry.check_options(entry, self.options, f"[controllers.{self.label}]")
 
@@ -221,7 +204,9 @@ class Study:
     """A robustness study: a robot, its controllers, the uncertainty, the run settings.
 
     Attributes:
-        robot: "dd3dof" (the paper's arm), an example-robot-data name or a .urdf path.
+        robot: "dd3dof" (the paper's arm), an example-robot-data name or a .urdf path
+            (in a TOML, relative to its folder).
+        tool_frame: the frame payloads are attached to (None: the robot's tool).
         controllers: labels, or :class:`ControllerSpec`, or a mapping label -> options.
         grid: parameter -> values (or ``{start, stop, num}``); the runs cover every point.
         random: parameter -> distribution (:class:`Uniform`, :class:`Normal` or its table).
@@ -255,6 +240,7 @@ class Study:
     reference: Mapping[str, Any] = field(default_factory=dict)
     name: str = "study"
     description: str = ""
+    tool_frame: str | None = None
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, str | Path) or not str(self.robot):
@@ -262,6 +248,10 @@ class Study:
                 f"[study] robot must be a robot name or a .urdf path, got {self.robot!r}"
             )
         object.__setattr__(self, "robot", str(robot_spec(self.robot)))
+        if self.tool_frame is not None and not (
+            isinstance(self.tool_frame, str) and self.tool_frame
+        ):
+            raise StudyError(f"[study] tool_frame must be a frame's name, got {self.tool_frame!r}")
         object.__setattr__(self, "controllers", _controllers(self.controllers))
         for key, minimum in (("samples", 1), ("seed", 0)):
             v = getattr(self, key)
@@ -390,6 +380,7 @@ class Study:
             reference=data.get("reference", {}),
             name=str(head.get("name", "study")),
             description=str(head.get("description", "")),
+            tool_frame=head.get("tool_frame"),
         )
 
     @classmethod
@@ -427,6 +418,7 @@ class Study:
                 "name": self.name,
                 "description": self.description,
                 "robot": self.robot,
+                **({} if self.tool_frame is None else {"tool_frame": self.tool_frame}),
                 "seed": self.seed,
                 "samples": self.samples,
             },

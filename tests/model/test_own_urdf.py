@@ -145,3 +145,37 @@ def test_a_missing_mesh_is_named_where_the_user_draws(tmp_path: Path) -> None:
     ) as seen:
         assert arm.visual_model is None
     assert seen[0].filename == __file__
+
+
+def _tipless(folder: Path) -> Path:
+    """The paper arm without its tool link: the last frame is then joint 3's link."""
+    text = PAPER_URDF.read_text()
+    start = text.index('<joint name="tool_joint"')
+    end = text.index("</link>", start) + len("</link>")  # the joint and the tool link
+    path = folder / "tipless.urdf"
+    path.write_text(text[:start] + text[end:])
+    return path
+
+
+def test_the_payloads_frame_is_chosen_everywhere(tmp_path: Path) -> None:
+    """A URDF without a tip link puts the payload at its last joint unless told: the tool
+    frame is an option of load_robot, the experiment, the CLI and a study."""
+    from smcvel_pin import cli
+    from smcvel_pin.model.robots import load_robot
+    from smcvel_pin.studies import Study, prepare
+
+    path = _tipless(tmp_path)
+    assert load_robot(path).tool_frame == "link3"
+    assert load_robot(path, tool_frame="joint2").tool_frame == "joint2"
+    assert load_robot("dd3dof", tool_frame="link2").tool_frame == "link2"
+    exp = PaperExperiment(robot=str(path), tool_frame="link2")
+    assert exp.nominal().tool_frame == "link2" and exp.as_dict()["tool_frame"] == "link2"
+    study = Study(robot=str(path), tool_frame="link2", controllers={"id": {}})
+    assert prepare(study).nominal.tool_frame == "link2"
+    assert Study.from_dict(study.to_dict()) == study
+    assert "tool_frame" not in Study(controllers={"id": {}}).to_dict()["study"]  # old files
+    with pytest.raises(UnknownNameError, match="tool frame 'hand' is not in model"):
+        PaperExperiment(robot=str(path), tool_frame="hand").nominal()
+    out = tmp_path / "out"
+    argv = ["paper", "--robot", str(path), "--tool-frame", "link2", "--duration", "0.002"]
+    assert cli.main([*argv, "--out", str(out), "--quiet", "--no-figures"]) == 0

@@ -207,6 +207,14 @@ def test_cli_viz_once_and_html(arm, tmp_path, capsys):
     assert "wrote" in capsys.readouterr().out and html.is_file()
     assert cli.main(["viz", path, "--robot", "ur5", "--html", str(html)]) == 2
     assert "q has 3 columns, robot 'ur5' has nq = 6" in capsys.readouterr().err
+    pages = {}
+    for flags in ([], ["--once"]):  # --once: a page that plays once
+        pages[len(flags)] = page = tmp_path / f"page{len(flags)}.html"
+        assert cli.main(["viz", path, "--html", str(page), *flags]) == 0
+    assert pages[0].read_bytes() != pages[1].read_bytes()
+    assert cli.main(["viz", path, "--html", str(html), "--speed", "2", "--wait"]) == 2
+    err = capsys.readouterr().err
+    assert "--speed, --wait: for the live viewer, not --html" in err
 
 
 # ---------------------------------------------------------------------------- browser
