@@ -41,6 +41,10 @@ def test_cli_sweep_and_info(tmp_path, capsys) -> None:  # type: ignore[no-untype
     assert [r["value"] for r in rows] == [1e-5, 1e-4]
     assert cli.main(["info", "ur5"]) == 0
     assert "ur5: nq = 6" in capsys.readouterr().out
+    assert cli.main(["info", "xarm7"]) == 0  # what the true plant will get from its URDF
+    out = capsys.readouterr().out
+    assert "joint1 (RZ)" in out
+    assert "URDF joint friction: viscous [N m s/rad] 10, 10, 5, 5, 5, 2, 2; Coulomb" in out
 
 
 @pytest.mark.parametrize(

@@ -267,11 +267,18 @@ class RobotModel:
 
     def summary(self) -> str:
         """A few lines describing the model."""
+
+        def row(values: Any) -> str:
+            return ", ".join(f"{x:.4g}" for x in values)
+
+        kinds = [j.shortname().removeprefix("JointModel") for j in self.model.joints[1:]]
         lines = [
             f"{self.name}: nq = {self.nq}, nv = {self.nv}, tool frame {self.tool_frame!r}",
-            "joints: " + ", ".join(self.joint_names),
-            "link masses [kg]: " + ", ".join(f"{m:.4g}" for m in self.link_masses),
-            "armature [kg m^2]: " + ", ".join(f"{a:.4g}" for a in self.armature),
+            "joints: " + ", ".join(f"{n} ({k})" for n, k in zip(self.joint_names, kinds)),
+            f"URDF joint friction: viscous [N m s/rad] {row(self.model.damping)}; Coulomb "
+            f"[N m] {row(self.model.friction)}",
+            f"link masses [kg]: {row(self.link_masses)}",
+            f"armature [kg m^2]: {row(self.armature)}",
         ]
         if self.perturbation is not None:
             p = self.perturbation

@@ -82,7 +82,8 @@ class StudyRun:
             lines.append(
                 f"{self.backend} on {self.workers} worker(s): {self.wall_time:.1f} s wall "
                 f"(+{self.startup_time:.1f} s start-up), runs' own time {self.run_time:.1f} s, "
-                f"overhead {100 * self.overhead:.1f} % (wall x workers / run time - 1)"
+                f"overhead {100 * self.overhead:.1f} % (wall x workers / run time - 1"
+                + ("; runs this short are mostly start-up)" if self.run_time < 1.0 else ")")
             )
         if self.ran and self.python_loop:
             names = ", ".join(self.python_loop)
