@@ -196,7 +196,8 @@ class Plant:
         :meth:`configure` must be called first (it picks the integrator's step).
 
         Raises:
-            DimensionError: u has not nv entries (only its length is checked, per step).
+            DimensionError: u has not nv entries; InvalidInputError: u holds other than
+            numbers (the state is left as it was).
         """
         try:
             size = len(u)
@@ -206,7 +207,10 @@ class Plant:
             ) from None
         if size != self.n:
             raise DimensionError(f"the command has {size} entries; the plant has nv = {self.n}")
-        self._advance(u)
+        try:
+            self._advance(u)
+        except TypeError as exc:  # raised by the drive's first product, before any update
+            raise InvalidInputError(f"the command must be {self.n} numbers, got {u!r}") from exc
 
     def _advance(self, u: list[float]) -> None:
         """The integrator's step (set by :meth:`configure`), without the check of u."""

@@ -264,6 +264,11 @@ NEWCOMER_CASES: dict[str, tuple[Callable[[], Any], type, str]] = {
         InvalidInputError,
         r"the command must be a list of 3 numbers, got 3.0",
     ),
+    "strings for a command": (
+        lambda: _configured_plant().step(["1", "2", "3"]),
+        InvalidInputError,
+        r"the command must be 3 numbers, got \['1', '2', '3'\]",
+    ),
     "a step the default log rate does not fit": (
         lambda: SimulationSettings(step=3e-5, duration=0.3),
         InvalidInputError,
@@ -294,3 +299,16 @@ def test_samples_may_be_extrapolated_on_request() -> None:
     assert ref.end is None
     assert _run(ConstantCommand(3), ref, duration=0.02).completed
     assert SampledReference([0.0, 0.01], np.zeros((2, 3))).end == 0.01
+
+
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+@pytest.mark.parametrize("drive", ["torque", "ideal"])
+def test_a_command_of_strings_leaves_the_plant_as_it_was(integrator: str, drive: str) -> None:
+    plant = Plant(RobotModel.paper_arm(), drive=Drive(drive))
+    plant.configure(1e-5, integrator)
+    plant.reset([0.1, 0.2, 0.3], [0.5, -0.5, 1.0])
+    plant.step([1.0, 2.0, 3.0])
+    before = (list(plant.q), list(plant.v), list(plant.i), list(plant.torque))
+    with pytest.raises(InvalidInputError, match="must be 3 numbers"):
+        plant.step(["1", "2", "3"])
+    assert (plant.q, plant.v, plant.i, plant.torque) == before
