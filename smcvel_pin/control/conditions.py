@@ -51,7 +51,12 @@ def check_gain_conditions(
         b = λmax(C) β1 − λmax(C) β + γ1 − γ + p,
 
     is positive definite. (The printed bound uses λmax(C) in the (2, 2) entry; a strict
-    bound of −p ξᵀCξ would use λmin(C). They agree for the paper's C = 60 I.)
+    bound of −p ξᵀCξ would use λmin(C). They agree for the paper's C = 60 I.) p is free:
+    p = λmax(C)(β − β1) + γ − γ1 zeroes b, and Q is then positive definite for any β > β1.
+
+    These are the paper's conditions, not a certificate: the proof behind them uses
+    eq. (44), which the closed loop does not obey, and two bounds that do not hold in
+    general (README, *Where the printed law comes from*).
     """
     a1 = val.scalar(alpha1, "alpha1", minimum=0.0)
     b1 = val.scalar(beta1, "beta1", minimum=0.0)

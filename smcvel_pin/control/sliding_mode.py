@@ -17,8 +17,14 @@ Two readings of eq. (46), chosen by ``law``:
   z''' + Kv z'' − Ki C z = 0, which has a positive real root. Only the high gain of the
   switching term (≈ α/δ near s = 0) masks the instability; with a wide boundary layer
   (large δ) this law diverges.
-- ``"reduced"``: u_sl = Δu_sl alone, i.e. eq. (7) plus the robust term; stable for
-  any δ > 0.
+- ``"reduced"``: u_sl = Δu_sl alone, i.e. eq. (7) plus the robust term: its linear
+  part is Hurwitz for any δ > 0 (in continuous time; sampled at h with δ = 0.001 it
+  chatters as the printed law does).
+
+Why the print has −Ki s1: to cancel the −Ki s1 of eq. (44), which rests on eq. (43)'s
+"q_r satisfies eq. 7". It does not: on the exact model ṡ = (C − Kv) q̃̇ − Ki ξ − u_sl, so
+neither reading gives the ṡ = −Kv s − Δu_sl the proof of Theorem 1 uses (that would be
+u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl). README, *Where the printed law comes from*.
 
 Eq. (47) prints β|q̇|, while the proof (eqs. 33, 49-51) bounds the uncertainty with the
 velocity error; ``beta_on="error"`` (default) uses β|q̃̇|, ``beta_on="velocity"`` the print.

@@ -26,7 +26,9 @@ so the current equation is linear with constant input and is integrated *exactly
 This stays exact for any h (no stability limit at h = 2L/R, no accuracy loss at h = L/R).
 The torque applied over the step uses the exact mean current over the step,
 ī = i∞ + (i_k − i∞)(1 − e^(−hR/L)) / (hR/L). With the RK4 integrator the current is
-advanced by the integrating-factor (Lawson) RK4 scheme, exact on this linear part too.
+advanced by the integrating-factor (Lawson) RK4 scheme: exact on the decay −(R/L) i,
+fourth-order on the forcing (V − Kb q̇)/L (so, unlike the Euler path's update, not exact
+for a held voltage at large h).
 The update is written once, in :class:`smcvel_pin.sim.plant.Plant`; this module holds the
 motor data, the drives' coefficients and the exact decay factors.
 

@@ -233,8 +233,9 @@ def test_paper_law_grows_at_the_predicted_rate_where_the_reduced_law_decays(
 
 
 def test_gain_conditions_eq34_eq52() -> None:
-    # The printed Q (eq. 52) has the cross term lambda(C) (beta1 - beta): it is positive
-    # definite only when beta is barely above beta1 (here by 0.01).
+    # The printed Q (eq. 52) has the cross term lambda(C) (beta1 - beta) + gamma1 - gamma + p:
+    # with p = 1 it is positive definite only when beta is barely above beta1 (by 0.01
+    # here); the free weight p = lambda (beta - beta1) + gamma - gamma1 clears the cross term.
     ok = check_gain_conditions(700, 1649.99, 7.0, 1.0, 60.0, 750.0, 1650.0, 7.5)
     assert ok.alpha_ok and ok.q_positive_definite and ok.ok
     b = 60 * 1649.99 - 60 * 1650 + 7.0 - 7.5 + 1.0
@@ -244,6 +245,9 @@ def test_gain_conditions_eq34_eq52() -> None:
     assert not bad_alpha.alpha_ok and not bad_alpha.ok
     bad_q = check_gain_conditions(700, 1600, 7.0, 1.0, 60.0, 750.0, 1650.0, 7.5)
     assert not bad_q.q_positive_definite and bad_q.eigenvalues[0] < 0
+    p = 60 * (1650 - 1600) + 7.5 - 7.0  # the same gains and bounds with the free weight p
+    weighted = check_gain_conditions(700, 1600, 7.0, p, 60.0, 750.0, 1650.0, 7.5)
+    assert weighted.ok and weighted.Q[0, 1] == 0.0
 
 
 # ---------------------------------------------------------------- bad input
