@@ -100,15 +100,16 @@ namespace smcvel
       Vector xi_;
     };
 
-    // SlidingModeCompensatedController.step and _record; joint table: Kv, Ki − ks1,
-    // ks1·C, C, α, β, γ, δ, q0, then Ki and ks1 (for the signals); parameters: Tc/2,
+    // SlidingModeCompensatedController.step and _record; joint table: Kv + a_e,
+    // Ki + a_ξ − ks1, ks1·C, C, α, β, γ, δ, q0, then Ki, ks1, Kv, a_e, a_ξ (for the
+    // signals: u_sl = a_e q̃̇ + a_ξ ξ − ks1 s1 + Δu_sl); parameters: Tc/2,
     // β on the error (1) or on the velocity (0), the switching code.
     // Signals: xi, zeta, s, s1, v, du_sl, u_sl, a, tau.
     class SlidingMode final : public ModelBased
     {
     public:
       SlidingMode(const ControllerSpec & s, WorkspacePtr m)
-      : ModelBased(s, 11, 3, 9, std::move(m))
+      : ModelBased(s, 14, 3, 9, std::move(m))
       , half_period_(s.params[0])
       , on_error_(s.params[1] != 0.0)
       , switching_(static_cast<std::int64_t>(s.params[2]))
@@ -143,7 +144,8 @@ namespace smcvel
         if (sig != nullptr)
           for (int j = 0; j < n; ++j)
           {
-            const double c = t(j, 3), kv = t(j, 0), ki = t(j, 9), ks1 = t(j, 10);
+            const double c = t(j, 3), ki = t(j, 9), ks1 = t(j, 10), kv = t(j, 11);
+            const double ae = t(j, 12), ax = t(j, 13);
             const double s1 = xi_[j] + c * zeta_[j]; // eq. 41
             row(sig, 0)[j] = xi_[j];
             row(sig, 1)[j] = zeta_[j];
@@ -151,7 +153,7 @@ namespace smcvel
             row(sig, 3)[j] = s1;
             row(sig, 4)[j] = ref[n + j] + kv * e_[j] + ki * xi_[j]; // eq. 5
             row(sig, 5)[j] = du_[j];
-            row(sig, 6)[j] = du_[j] - ks1 * s1; // eq. 46
+            row(sig, 6)[j] = du_[j] - ks1 * s1 + (ae * e_[j] + ax * xi_[j]); // eq. 46
             row(sig, 7)[j] = acc_[j];
             row(sig, 8)[j] = u[j];
           }

@@ -51,10 +51,16 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
             choices=LAWS,
             nargs="+",
             default=["paper"],
-            help="reading(s) of eq. 46, one run each",
+            help="law(s) for u_sl (paper, reduced, theorem: see --law of paper), one run each",
         )
     else:
-        g.add_argument("--law", choices=LAWS, default="paper", help="reading of eq. 46")
+        g.add_argument(
+            "--law",
+            choices=LAWS,
+            default="paper",
+            help="u_sl: paper (eq. 46 as printed), reduced (without its -Ki s1) or theorem "
+            "(the law Theorem 1's proof covers)",
+        )
     g.add_argument(
         "--switching",
         choices=sorted(SWITCHING_FUNCTIONS),

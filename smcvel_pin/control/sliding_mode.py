@@ -10,7 +10,7 @@ with φ the switching function, by default the continuous sign of eq. (56),
 φ(s) = s / (|s| + δ). Eq. (30) is one RNEA call on the nominal model at
 (q, q̇, v + u_sl).
 
-Two readings of eq. (46), chosen by ``law``:
+Three laws for u_sl, chosen by ``law``:
 
 - ``"paper"`` (as printed): u_sl = −Ki s1 + Δu_sl. Since s1 = ξ + C∫ξ, the −Ki s1
   cancels the Ki ξ inside v and leaves −Ki C ∫ξ: with z = ∫ξ the linear part becomes
@@ -21,10 +21,13 @@ Two readings of eq. (46), chosen by ``law``:
   part is Hurwitz for any δ > 0 (in continuous time; sampled at h with δ = 0.001 it
   chatters as the printed law does).
 
+- ``"theorem"``: u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl, the law whose surface obeys the
+  ṡ = −Kv s − Δu_sl + f that the proof of Theorem 1 uses (not in the paper).
+
 Why the print has −Ki s1: to cancel the −Ki s1 of eq. (44), which rests on eq. (43)'s
 "q_r satisfies eq. 7". It does not: on the exact model ṡ = (C − Kv) q̃̇ − Ki ξ − u_sl, so
-neither reading gives the ṡ = −Kv s − Δu_sl the proof of Theorem 1 uses (that would be
-u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl). README, *Where the printed law comes from*.
+neither reading of eq. (46) gives the proof's ṡ; ``"theorem"`` does. README, *Where the
+printed law comes from*.
 
 Eq. (47) prints β|q̇|, while the proof (eqs. 33, 49-51) bounds the uncertainty with the
 velocity error; ``beta_on="error"`` (default) uses β|q̃̇|, ``beta_on="velocity"`` the print.
@@ -47,8 +50,8 @@ from .switching import SWITCHING_FUNCTIONS, switching_function
 
 Gain = float | Sequence[float]
 
-#: Readings of eq. (46).
-LAWS = ("paper", "reduced")
+#: Laws for u_sl: eq. (46) as printed, without its −Ki s1, and the one Theorem 1 covers.
+LAWS = ("paper", "reduced", "theorem")
 #: What β multiplies in eq. (47).
 BETA_ON = ("error", "velocity")
 
@@ -66,7 +69,8 @@ class SlidingModeGains:
         gamma: gain on |ξ| in [1/s²], >= 0.
         delta: boundary-layer width δ of φ in [rad/s], > 0 (unused by ``"sign"``).
         switching: φ, one of "eq56" (default), "sat", "tanh", "sign".
-        law: "paper" (eq. 46 as printed, default) or "reduced" (u_sl = Δu_sl).
+        law: "paper" (eq. 46 as printed, default), "reduced" (u_sl = Δu_sl) or "theorem"
+            (u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl).
         beta_on: "error" (β|q̃̇|, default) or "velocity" (β|q̇| as printed in eq. 47).
     """
 
@@ -140,8 +144,13 @@ class SlidingModeCompensatedController(ModelBasedController):
         self._c, self._alpha, self._beta, self._gamma, self._delta = (
             gain_vector(getattr(smc, k), n, k) for k in names
         )
-        # the coefficient of s1 in u_sl: Ki for the printed law, 0 for the reduced one
+        # u_sl = a_e q̃̇ + a_ξ ξ − ks1 s1 + Δu_sl: (0, 0, Ki) as printed, (0, 0, 0) reduced,
+        # (C, Kv C − Ki, 0) for the theorem's law
         self._ks1 = list(self._ki) if smc.law == "paper" else [0.0] * n
+        theorem = smc.law == "theorem"
+        self._ae = list(self._c) if theorem else [0.0] * n
+        self._ax = [kv * c - ki for kv, c, ki in zip(self._kv, self._c, self._ki, strict=True)]
+        self._ax = self._ax if theorem else [0.0] * n
         self._zeta = [0.0] * n
         self._xi_prev = [0.0] * n
 
@@ -156,14 +165,15 @@ class SlidingModeCompensatedController(ModelBasedController):
         super().reset(t0, q0, v0, period)
         assert self.period is not None
         n = self.nv
-        # v + u_sl = q̈_d + Kv q̃̇ + Ki ξ − ks1 (ξ + C ζ) + Δu_sl
-        #          = q̈_d + Kv q̃̇ + (Ki − ks1) ξ − ks1 C ζ + Δu_sl      (ζ = ∫ξ)
-        # folded so that the printed law's Ki ξ − Ki ξ cancels exactly. Per joint: Kv,
-        # Ki − ks1, ks1·C, C, α, β, γ, δ, q0, where q̇_d, q̈_d, ψ_d are in the reference row
+        # v + u_sl = q̈_d + Kv q̃̇ + Ki ξ + a_e q̃̇ + a_ξ ξ − ks1 (ξ + C ζ) + Δu_sl
+        #          = q̈_d + (Kv + a_e) q̃̇ + (Ki + a_ξ − ks1) ξ − ks1 C ζ + Δu_sl  (ζ = ∫ξ)
+        # folded so that the printed law's Ki ξ − Ki ξ cancels exactly. Per joint: Kv + a_e,
+        # Ki + a_ξ − ks1, ks1·C, C, α, β, γ, δ, q0, where q̇_d, q̈_d, ψ_d are in the
+        # reference row
         self._joint = [
             (
-                self._kv[j],
-                self._ki[j] - self._ks1[j],
+                self._kv[j] + self._ae[j],
+                self._ki[j] + self._ax[j] - self._ks1[j],
                 self._ks1[j] * self._c[j],
                 self._c[j],
                 self._alpha[j],
@@ -207,7 +217,12 @@ class SlidingModeCompensatedController(ModelBasedController):
         """The signals of the step (eqs. 5, 41, 46) from its intermediate values."""
         e, xi, zeta, s, du = (list(x) for x in zip(*parts, strict=True))
         s1 = [x + c * z for x, c, z in zip(xi, self._c, zeta, strict=True)]
-        u_sl = [d - k * y for d, k, y in zip(du, self._ks1, s1, strict=True)]
+        u_sl = [
+            d - k * y + (a * x + b * z)
+            for d, k, y, a, x, b, z in zip(
+                du, self._ks1, s1, self._ae, e, self._ax, xi, strict=True
+            )
+        ]
         n = self.nv
         v = [ref[n + j] + self._kv[j] * e[j] + self._ki[j] * xi[j] for j in range(n)]
         self._signals = {

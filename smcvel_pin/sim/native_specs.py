@@ -148,8 +148,11 @@ def controller_spec(controller: Controller) -> dict[str, Any]:
     c: Any = controller
     if kind == "id":  # (Kv, Ki, q0, jv, ja, jp)
         joint = [row[:3] for row in c._joint]
-    elif kind == "smc":  # (Kv, Ki − ks1, ks1 C, C, α, β, γ, δ, q0, jv, ja, jp)
-        joint = [(*row[:9], c._ki[j], c._ks1[j]) for j, row in enumerate(c._joint)]
+    elif kind == "smc":  # (Kv + a_e, Ki + a_ξ − ks1, ks1 C, C, α, β, γ, δ, q0, jv, ja, jp)
+        joint = [
+            (*row[:9], c._ki[j], c._ks1[j], c._kv[j], c._ae[j], c._ax[j])
+            for j, row in enumerate(c._joint)
+        ]
         params = [
             c._half_period,
             1.0 if c.smc.beta_on == "error" else 0.0,

@@ -130,13 +130,17 @@ def _smc_formula(robot, ctrl, q0, zeta, q, v, ref, law):  # type: ignore[no-unty
     s = e + c * xi  # eq. 35
     s1 = xi + c * zeta  # eq. 41
     du = (al + be * np.abs(e) + ga * np.abs(xi)) * s / (np.abs(s) + de)  # eqs. 47, 56
-    u_sl = -ki * s1 + du if law == "paper" else du  # eq. 46
+    u_sl = {  # eq. 46 as printed, without -Ki s1, and the law Theorem 1's proof covers
+        "paper": -ki * s1 + du,
+        "reduced": du,
+        "theorem": c * e + (kv * c - ki) * xi + du,
+    }[law]
     vv = ref.acceleration + kv * e + ki * xi  # eq. 5
     M, C, g = robot.mass_matrix(q), robot.coriolis_matrix(q, v), robot.gravity(q)
     return M @ (vv + u_sl) + C @ v + g, u_sl, s, s1  # eq. 30
 
 
-@pytest.mark.parametrize("law", ["paper", "reduced"])
+@pytest.mark.parametrize("law", ["paper", "reduced", "theorem"])
 def test_smc_matches_the_formulas_on_random_inputs(
     arm: RobotModel, rng: np.random.Generator, law: str
 ) -> None:
@@ -275,7 +279,7 @@ def test_gain_conditions_eq34_eq52() -> None:
         (
             lambda r: SlidingModeGains(law="textbook"),
             UnknownNameError,
-            "unknown law 'textbook'; known: paper, reduced",
+            "unknown law 'textbook'; known: paper, reduced, theorem",
         ),
         (
             lambda r: SlidingModeGains(switching="sigmoid"),

@@ -8,7 +8,7 @@ the surface s = q̃̇ + Cξ obeys ṡ = (C − Kv) q̃̇ − Ki ξ − u_sl, wha
 - the printed law (u_sl = −Ki s1 + Δu_sl): ṡ = (C − Kv) q̃̇ + Ki C ζ − Δu_sl;
 - the reduced law (u_sl = Δu_sl): ṡ = (C − Kv) q̃̇ − Ki ξ − Δu_sl;
 - neither obeys the paper's eq. (44) with its eq. (46), ṡ = −Kv s − Δu_sl, on which the
-  proof of Theorem 1 rests; u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl does.
+  proof of Theorem 1 rests; law="theorem", u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl, does.
 
 C ≠ Kv here (the paper's C = Kv = 60 would hide the first term), δ = 1 keeps φ smooth,
 and the run starts off the surface (q̇(0) ≠ q̇_d(0)).
@@ -23,7 +23,6 @@ import pytest
 
 from smcvel_pin import (
     Drive,
-    ModelBasedController,
     PaperReference,
     Plant,
     RobotModel,
@@ -38,27 +37,13 @@ KV, KI, C, ALPHA, BETA, GAMMA, DELTA = 60.0, 900.0, 25.0, 5.0, 2.0, 1.0, 1.0
 H = 1e-5
 
 
-class TheoremLaw(ModelBasedController):
-    """u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl: the law whose surface obeys ṡ = −Kv s − Δu_sl."""
-
-    def step(self, t: float, q: Any, v: Any, qa: Any, va: Any, ref: Any) -> Any:
-        n = self.nv
-        acc = []
-        for j in range(n):
-            e = ref[j] - v[j]
-            xi = ref[2 * n + j] - q[j] + float(self.q0[j])
-            s = e + C * xi
-            du = (ALPHA + BETA * abs(e) + GAMMA * abs(xi)) * s / (abs(s) + DELTA)
-            v_j = ref[n + j] + KV * e + KI * xi  # eq. 5
-            acc.append(v_j + C * e + (KV * C - KI) * xi + du)
-        return self.torque_for(qa, va, acc)
-
-
-def _run(controller: Any) -> Any:
+def _run(controller: Any, backend: str = "auto") -> Any:
     arm = RobotModel.paper_arm()
     plant = Plant(arm, drive=Drive("ideal"))
     s = SimulationSettings(step=H, duration=0.02, log_rate=1.0 / H, integrator="rk4")
-    return simulate(plant, controller, PaperReference(), s, v0=[1.0, -1.0, 0.5]).log
+    return simulate(
+        plant, controller, PaperReference(), s, v0=[1.0, -1.0, 0.5], backend=backend
+    ).log
 
 
 def _surface(log: Any) -> dict[str, np.ndarray]:
@@ -93,6 +78,8 @@ def test_neither_reading_of_eq46_gives_the_surface_dynamics_of_the_proof(law: st
     assert _misfit(x["ds"], theorem) > 0.1
 
 
-def test_the_law_the_theorem_covers_has_the_proofs_surface_dynamics() -> None:
-    x = _surface(_run(TheoremLaw(RobotModel.paper_arm())))
+@pytest.mark.parametrize("backend", ["python", "auto"])
+def test_the_law_the_theorem_covers_has_the_proofs_surface_dynamics(backend: str) -> None:
+    """law="theorem": u_sl = C q̃̇ + (Kv C − Ki) ξ + Δu_sl (on either loop)."""
+    x = _surface(_run(_paper_gains("theorem"), backend))
     assert _misfit(x["ds"], -KV * x["s"] - x["du"]) < 1e-3

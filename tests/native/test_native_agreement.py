@@ -13,6 +13,7 @@ from nativeutil import compare, needs_native, run
 
 from smcvel_pin import RobotModel
 from smcvel_pin.control import (
+    LAWS,
     PAPER_VELOCITY_GAINS,
     InverseDynamicsVelocityController,
     SlidingModeCompensatedController,
@@ -80,7 +81,7 @@ def test_voltage_drive_with_nominal_motor(arm: RobotModel) -> None:
 
 
 @pytest.mark.parametrize("switching", ["eq56", "sat", "tanh", "sign"])
-@pytest.mark.parametrize("law", ["paper", "reduced"])
+@pytest.mark.parametrize("law", LAWS)
 def test_every_law_and_switching_function(arm: RobotModel, law: str, switching: str) -> None:
     smc = SlidingModeGains(delta=0.01, law=law, switching=switching)
     compare(smc_setup(arm, smc=smc), SHORT)
