@@ -425,7 +425,7 @@ def inner_step(rs: RobotSetup, cfg: BenchConfig) -> Timed:
         if k0 + n > rows:  # out of tabulated rows: start the trip again
             reset()
             k0 = 0
-        step, control = plant.step, ctrl.step
+        step, control = plant._advance, ctrl.step  # as simulate(): the command is its own
         q, v, qa, va = plant.q, plant.v, plant.qa, plant.va  # updated in place by step()
         for k in range(k0, k0 + n):
             step(control(k * h, q, v, qa, va, ref_rows[k]))

@@ -215,7 +215,7 @@ def step_function(controller: Controller) -> StepFunction:
         from ..sim.references import ReferenceSample
 
         r = np.array(ref)
-        sample = ReferenceSample(r[:n], r[n : 2 * n], r[2 * n :])
+        sample = ReferenceSample._make((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
         out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
         if out.shape != (n,):
             raise CommandShapeError(f"{name}.compute returned shape {out.shape}, expected ({n},)")

@@ -39,6 +39,7 @@ import control
 import numpy as np
 
 from .. import _validation as val
+from ..control.sliding_mode import LAWS
 from ..exceptions import InvalidInputError
 
 
@@ -47,9 +48,11 @@ class LoopGains(NamedTuple):
     """The loop's gains per unit of plant gain λ.
 
     Attributes:
-        high: Kv + k, on the velocity error [1/s].
-        low: Ki − k_s1 + k C, on ξ [1/s²].
-        integral: k_s1 C, on ζ = ∫ξ [1/s³] (0 for the reduced law).
+        high: Kv + a_e + k, on the velocity error [1/s].
+        low: Ki + a_ξ − k_s1 + k C, on ξ [1/s²].
+        integral: k_s1 C, on ζ = ∫ξ [1/s³] (0 but for the printed law).
+    (u_sl = a_e q̃̇ + a_ξ ξ − k_s1 s1 + Δu_sl: (0, 0, Ki) for "paper", all 0 for "reduced",
+    (C, Kv C − Ki, 0) for "theorem".)
     """
 
     high: float
@@ -60,9 +63,11 @@ class LoopGains(NamedTuple):
     @val.known_keywords
     def of(cls, kv: float, ki: float, c: float, k: float, law: str = "reduced") -> LoopGains:
         """From Kv [1/s], Ki [1/s²], C [1/s], the layer's gain k [1/s²·s/rad... = 1/s] and
-        the law ("paper" or "reduced")."""
+        the law ("paper", "reduced" or "theorem")."""
+        val.choice(law, "law", LAWS)
         ks1 = ki if law == "paper" else 0.0
-        return cls(kv + k, ki - ks1 + k * c, ks1 * c)
+        ae, ax = (c, kv * c - ki) if law == "theorem" else (0.0, 0.0)
+        return cls(kv + ae + k, ki + ax - ks1 + k * c, ks1 * c)
 
 
 @val.known_keywords

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import inspect
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -110,11 +110,7 @@ _DESIGN_OPTIONS = tuple(
 
 def _periods(value: Any, settings: StudySettings) -> list[float]:
     """The controller periods [s], each a whole multiple of the study's step h."""
-    many = (
-        value
-        if isinstance(value, Sequence | np.ndarray) and not isinstance(value, str)
-        else [value]
-    )
+    many = list(value) if isinstance(value, Iterable) and not isinstance(value, str) else [value]
     if len(many) == 0:
         raise InvalidInputError("give at least one controller period")
     out = []
@@ -122,7 +118,12 @@ def _periods(value: Any, settings: StudySettings) -> list[float]:
         name = "controller_period" if len(many) == 1 else f"controller_periods[{k}]"
         T = val.scalar(T, name, minimum=0.0, strict=True, unit="s")
         try:
-            SimulationSettings(step=settings.step, duration=settings.duration, controller_period=T)
+            SimulationSettings(  # logged as a study logs: t = 0 and T only
+                step=settings.step,
+                duration=settings.duration,
+                controller_period=T,
+                log_rate=1.0 / settings.duration,
+            )
         except SmcvelError as exc:
             if len(many) == 1:
                 raise

@@ -38,7 +38,7 @@ from ..exceptions import (
 )
 from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
-from ..model.robots import load_robot, robot_spec
+from ..model.robots import load_robot, robot_spec, tool_frame_name
 from ..sim import (
     BACKENDS,
     PaperReference,
@@ -64,8 +64,6 @@ class PaperExperiment:
         robot: the arm: "dd3dof" (the paper's, with its references) or any name or .urdf
             that :func:`~smcvel_pin.model.robots.load_robot` knows (with the default
             sinusoidal reference, :meth:`~smcvel_pin.sim.references.SinusoidReference.for_robot`).
-        tool_frame: the frame the payload is attached to (None: the robot's tool; see
-            :func:`~smcvel_pin.model.robots.load_robot`).
         payload: point mass at the tool of the true plant [kg].
         inertia_scale: factor on link masses and inertias of the true plant.
         viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m], one value
@@ -79,10 +77,11 @@ class PaperExperiment:
         sensing: encoders, noise and delay before the controllers (exact by default).
         backend: the simulation loop, "auto" (native when built, default), "native",
             "hybrid" or "python" (see :func:`~smcvel_pin.sim.loop.simulate`).
+        tool_frame: the frame the payload is attached to (None: the robot's tool; see
+            :func:`~smcvel_pin.model.robots.load_robot`).
     """
 
     robot: str = "dd3dof"
-    tool_frame: str | None = None
     payload: float = 3.0
     inertia_scale: float = 1.5
     viscous: float | None = None
@@ -94,9 +93,11 @@ class PaperExperiment:
     settings: SimulationSettings = field(default_factory=SimulationSettings)
     sensing: Sensing = field(default_factory=Sensing)
     backend: str = "auto"
+    tool_frame: str | None = None  # last: the positional order of the fields above stays
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", robot_spec(self.robot))  # a .urdf: its full path
+        tool_frame_name(self.tool_frame)
         val.choice(self.backend, "backend", BACKENDS)
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)

@@ -99,7 +99,7 @@ class RobotModel:
         self.perturbation = perturbation
         if tool_frame is None:
             tool_frame = model.frames[len(model.frames) - 1].name
-        if not model.existFrame(tool_frame):
+        if not isinstance(tool_frame, str) or not model.existFrame(tool_frame):
             names = sorted({f.name for f in model.frames})
             raise UnknownNameError(
                 f"tool frame {tool_frame!r} is not in model {self.name!r}; "
@@ -135,9 +135,8 @@ class RobotModel:
             raise ModelNotFoundError(f"URDF file {str(path)!r} does not exist")
         if package_dirs is None:
             package_dirs = [path.resolve().parent, *path.resolve().parents]
-        source = _UrdfSource(
-            str(path.resolve()), tuple(str(p) for p in package_dirs), tuple(locked_joints)
-        )
+        dirs = tuple(str(Path(p).resolve()) for p in package_dirs)  # a log replays anywhere
+        source = _UrdfSource(str(path.resolve()), dirs, tuple(locked_joints))
         model = _reduced(_parse_urdf(source.path), source)[0]
         return cls(model, name=name or model.name, tool_frame=tool_frame, source=source)
 
@@ -173,8 +172,9 @@ class RobotModel:
     def visual_model(self) -> pin.GeometryModel | None:
         """The visual ``GeometryModel`` for viewers (loaded from the URDF on first use), or
         None when there is none (meshes missing: the dynamics still work)."""
-        if self._visual is None and self._source is not None:
+        if self._visual is None and self._source is not None and not getattr(self, "_no_mesh", 0):
             self._visual = _load_visual(self._source)
+            self._no_mesh = self._visual is None  # warned once, not tried again
         return self._visual
 
     @property

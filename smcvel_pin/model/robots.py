@@ -106,6 +106,13 @@ def robot_spec(name: Any, base: str | Path | None = None) -> Any:
     return name
 
 
+def tool_frame_name(value: Any) -> str | None:
+    """A tool frame option: None (the robot's own) or a frame's name."""
+    if value is not None and not (isinstance(value, str) and value):
+        raise InvalidInputError(f"tool_frame must be a frame's name (or None), got {value!r}")
+    return value
+
+
 @known_keywords
 def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel:
     """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
@@ -116,6 +123,7 @@ def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel
     last joint's)."""
     from .robot import RobotModel
 
+    tool_frame_name(tool_frame)
     if isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf")):
         return RobotModel.from_urdf(name, tool_frame=tool_frame)
     if not isinstance(name, str):
@@ -144,6 +152,7 @@ def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel
 __all__ = [
     "EXAMPLE_ROBOTS",
     "robot_spec",
+    "tool_frame_name",
     "PAPER_ARM_NAMES",
     "ExampleRobot",
     "example_robot_data_dir",

@@ -82,7 +82,11 @@ SIGNALS: dict[str, tuple[str, str]] = {
     "s1": ("s1 = ξ + C ζ (eq. 41)", "rad"),
     "v": ("v = q̈_d + Kv q̃̇ + Ki ξ, the inverse-dynamics acceleration (eq. 5)", "rad/s²"),
     "du_sl": ("Δu_sl = [α + β|q̃̇| + γ|ξ|] φ(s), the switching term (eq. 47)", "rad/s²"),
-    "u_sl": ("u_sl = −Ki s1 + Δu_sl (eq. 46; Δu_sl alone for law 'reduced')", "rad/s²"),
+    "u_sl": (
+        "u_sl = −Ki s1 + Δu_sl (eq. 46; law 'reduced': Δu_sl; law 'theorem': "
+        "C q̃̇ + (Kv C − Ki) ξ + Δu_sl)",
+        "rad/s²",
+    ),
     "a": ("the acceleration given to RNEA on the nominal model (SMC: v + u_sl)", "rad/s²"),
     "tau": ("the torque computed, τ = RNEA(q, q̇, a): the same as `command`", "N·m"),
     "sat": ("sat(s/Φ), the boundary-layer term of bl-smc", ""),

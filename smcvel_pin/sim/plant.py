@@ -118,8 +118,11 @@ class Plant:
         return state
 
     def __setstate__(self, state: dict[str, Any]) -> None:
+        state.pop("step", None)  # an older version's integrator, where _advance is now
         self.__dict__.update(state)
         self._setup()
+        if self.h is not None and "_advance" not in state:
+            self.configure(self.h, self.integrator)
 
     def __repr__(self) -> str:
         return (

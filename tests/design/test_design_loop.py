@@ -10,6 +10,7 @@ import pytest
 from scipy.linalg import expm
 
 from smcvel_pin.design import LoopGains, boundary_layer_margins
+from smcvel_pin.exceptions import InvalidInputError
 
 TAU = 1e-3 / 1.26  # L/R of the default motor [s]
 PAPER = {"kv": 60.0, "ki": 900.0, "c": 60.0, "switching_gain": 750.0}
@@ -88,3 +89,30 @@ def test_a_sensing_delay_costs_phase():
     now = boundary_layer_margins(1.0, TAU, 1e-4, delta=0.3, **PAPER)
     late = boundary_layer_margins(1.0, TAU, 1e-4, delta=0.3, delay=1, **PAPER)
     assert late.phase_margin < now.phase_margin - 5 and late.gain_margin < now.gain_margin
+
+
+@pytest.mark.parametrize(
+    ("law", "expected"),
+    [
+        ("paper", (60.0 + 5.0, 900.0 - 900.0 + 5.0 * 40.0, 900.0 * 40.0)),
+        ("reduced", (60.0 + 5.0, 900.0 + 5.0 * 40.0, 0.0)),
+        ("theorem", (60.0 + 40.0 + 5.0, 60.0 * 40.0 + 5.0 * 40.0, 0.0)),
+    ],
+)
+def test_the_loop_gains_of_each_law(law: str, expected: tuple[float, float, float]) -> None:
+    """Inside the layer (φ ≈ s/δ, gain k): v + u_sl's coefficients on q̃̇, ξ and ζ, from
+    u_sl = a_e q̃̇ + a_ξ ξ − k_s1 s1 + k s (Kv = 60, Ki = 900, C = 40, k = 5)."""
+    assert tuple(LoopGains.of(60.0, 900.0, 40.0, 5.0, law)) == pytest.approx(expected)
+
+
+def test_run_design_takes_any_study_step_and_any_iterable_of_periods() -> None:
+    """The periods are checked as a study runs them (logged at t = 0 and T), not at the
+    1 kHz log a step of 3e-4 s does not fit."""
+    from smcvel_pin.design.report import _periods
+    from smcvel_pin.studies import StudySettings
+
+    settings = StudySettings(step=3e-4, duration=0.03)
+    assert _periods({9e-4}, settings) == [9e-4]
+    assert _periods((x for x in (3e-4, 6e-4)), settings) == [3e-4, 6e-4]
+    with pytest.raises(InvalidInputError, match="whole multiple of the step h = 0.0003 s"):
+        _periods(1e-3, settings)

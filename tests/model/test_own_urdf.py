@@ -179,3 +179,29 @@ def test_the_payloads_frame_is_chosen_everywhere(tmp_path: Path) -> None:
     out = tmp_path / "out"
     argv = ["paper", "--robot", str(path), "--tool-frame", "link2", "--duration", "0.002"]
     assert cli.main([*argv, "--out", str(out), "--quiet", "--no-figures"]) == 0
+
+
+def test_review_mends(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-untyped-def]
+    """What the review of this change found: positional fields kept, the tool frame
+    checked, package folders kept absolute, a failed mesh load warned once."""
+    from smcvel_pin.exceptions import InvalidInputError
+
+    exp = PaperExperiment("dd3dof", 2.0, 1.25)  # the fields' positional order is kept
+    assert (exp.payload, exp.inertia_scale, exp.tool_frame) == (2.0, 1.25, None)
+    for bad in (3.0, ""):
+        with pytest.raises(InvalidInputError, match="tool_frame must be a frame's name"):
+            PaperExperiment(tool_frame=bad)
+    monkeypatch.chdir(PAPER_URDF.parent)
+    arm = RobotModel.from_urdf(PAPER_URDF.name, package_dirs=["."])
+    assert arm.source()["package_dirs"] == [str(PAPER_URDF.parent.resolve())]
+    mesh = '<geometry><mesh filename="package://nowhere/arm.stl"/></geometry>'
+    path = _copy(
+        tmp_path,
+        "meshed.urdf",
+        lambda s: s.replace('<geometry><box size="0.05 0.05 0.12"/></geometry>', mesh, 1),
+    )
+    meshed = RobotModel.from_urdf(path)
+    with warnings.catch_warnings(record=True) as seen:
+        warnings.simplefilter("always")
+        assert meshed.visual_model is None and meshed.visual_model is None
+    assert len(seen) == 1

@@ -140,3 +140,20 @@ def test_the_ideal_drive_has_no_holding_current(arm: RobotModel) -> None:
         for start in ("holding", "zero")
     ]
     assert runs[0] == runs[1]
+
+
+def test_a_plant_pickled_by_the_previous_version_steps_through_the_check() -> None:
+    """Before, configure() bound the integrator to the instance's ``step``; such a pickle
+    must not shadow the checked step."""
+    from smcvel_pin.exceptions import DimensionError
+
+    plant = Plant(RobotModel.paper_arm())
+    plant.configure(1e-5, "rk4")
+    state = plant.__getstate__()
+    state["step"] = state.pop("_advance")
+    old = Plant.__new__(Plant)
+    old.__setstate__(state)
+    assert "step" not in vars(old)
+    with pytest.raises(DimensionError, match="the command has 2 entries"):
+        old.step([0.0, 0.0])
+    old.step([0.0, 0.0, 0.0])
