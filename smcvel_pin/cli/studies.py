@@ -255,6 +255,7 @@ def cmd_design(args: argparse.Namespace) -> int:
         switching=args.switching,
         bandwidth=args.bandwidth,
         max_delta=args.max_delta,
+        law=args.law,
     )
     print(design_text(run))
     if args.verify:
@@ -319,6 +320,13 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
         default="sat",
         help="phi of the design: the saturation, for which the design is exact, or the "
         "paper's eq. 56",
+    )
+    g.add_argument(
+        "--law",
+        choices=("reduced", "theorem"),
+        default="reduced",
+        help="u_sl of the design: reduced (u_sl = delta u_sl) or theorem (the law Theorem "
+        "1's proof covers; never the printed law, unstable inside any layer)",
     )
     g.add_argument(
         "--bandwidth",

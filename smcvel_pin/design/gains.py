@@ -22,9 +22,10 @@
   possible and :class:`InfeasibleDesignError` says which margin fails, by how much, and
   the period that would satisfy it.
 
-The design uses the reduced law (u_sl = Δu_sl): the printed law's hidden root (DESIGN.md
-fact 6) makes its loop unstable for any δ (:func:`~smcvel_pin.design.assess_gains` reports
-it for the paper's hand gains).
+The design uses the reduced law (u_sl = Δu_sl) by default, or ``law="theorem"`` (u_sl =
+C q̃̇ + (Kv C − Ki) ξ + Δu_sl, the one Theorem 1's proof covers); never the printed law, whose
+hidden root (DESIGN.md fact 6) makes its loop unstable for any δ
+(:func:`~smcvel_pin.design.assess_gains` reports it for the paper's hand gains).
 
 The designed φ is the saturation by default, not eq. (56)'s s/(|s| + δ). Both steps above
 are exact for it: the reaching condition α > α₁ holds with the full α as soon as |s| ≥ δ,
@@ -122,6 +123,7 @@ def design_options(
     switching: str = "sat",
     delay: int | None = None,
     max_delta: float | None = None,
+    law: str = "reduced",
 ) -> _Options:
     """The checked options of :func:`design_gains` (same names and meaning), without the
     bounds: :func:`~smcvel_pin.design.run_design` checks them before it estimates any."""
@@ -136,6 +138,12 @@ def design_options(
             "switching 'sign' has no boundary layer to design; use sat, eq56 or tanh"
         )
     val.choice(switching, "switching function", ("sat", "eq56", "tanh"))
+    if law == "paper":
+        raise InvalidInputError(
+            "law 'paper' has a slow unstable root inside any boundary layer; design for "
+            "'reduced' or 'theorem'"
+        )
+    val.choice(law, "law", ("reduced", "theorem"))
     if bandwidth is not None:
         w = val.scalar(bandwidth, "bandwidth", minimum=0.0, strict=True, unit="rad/s")
         velocity_gains, c = VelocityGains.critically_damped(w), 2.0 * w
@@ -168,6 +176,7 @@ def design_gains(
     switching: str = "sat",
     delay: int | None = None,
     max_delta: float | None = None,
+    law: str = "reduced",
 ) -> GainDesign:
     """Design the compensation's gains for the bounds at a controller period (module doc).
 
@@ -189,6 +198,7 @@ def design_gains(
         delay: sensing delay [controller periods], an integer >= 0 (default: the set's
             largest, ``bounds.sensing_delay``).
         max_delta: the widest boundary layer allowed [rad/s], or None.
+        law: "reduced" (default) or "theorem" (module docstring).
 
     Raises:
         InfeasibleDesignError: no δ (<= max_delta) meets the margins at this period.
@@ -206,6 +216,7 @@ def design_gains(
         switching=switching,
         delay=delay,
         max_delta=max_delta,
+        law=law,
     )
     T, m, velocity_gains, auto, c0, limit = o.T, o.m, o.velocity_gains, o.auto, o.c0, o.limit
     req = Requirements(
@@ -222,7 +233,7 @@ def design_gains(
             gamma=m * bounds.gamma1,
             delta=1.0,
             switching=switching,
-            law="reduced",
+            law=law,
         )
         g = _Gains.of(bounds.nv, velocity_gains, base, bounds.tube)
         if not _meets(bounds, T, g, req, math.inf):

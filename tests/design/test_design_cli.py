@@ -29,6 +29,14 @@ def test_design_prints_and_writes(design_file, capsys):
     assert entry["bounds"]["alpha1"] > 0
 
 
+def test_design_for_the_theorem_law_on_the_command_line(tmp_path):
+    args = ["design", "--payload", "0:10", "--law", "theorem", *SMALL]
+    code = main([*args, "--controller-period", "1e-4", "--surface", "60", "--out", str(tmp_path)])
+    assert code == 0
+    (entry,) = json.loads((tmp_path / "design.json").read_text())["designs"]
+    assert entry["smc"]["law"] == "theorem" and entry["assessment"]["meets"] is True
+
+
 def test_paper_takes_the_design(design_file):
     args = build_parser().parse_args(
         ["paper", "--gains", str(design_file), "--controller-period", "1e-4"]

@@ -153,3 +153,30 @@ def test_the_layer_bound_is_where_the_switching_term_outweighs_the_bound(switchi
 
 def test_the_design_is_a_saturation_unless_asked():
     assert design_gains(_bounds(), 1e-4, c=60.0).smc.switching == "sat"
+
+
+def test_a_design_for_the_law_theorem_1_covers():
+    """law="theorem": the same steps on its own loop (Kv + C + k, Kv C + k C); δ is the
+    smallest with the margins for that loop; the printed law is refused by name."""
+    design = design_gains(_bounds(), 1e-4, c=60.0, law="theorem")
+    b, s, T = design.bounds, design.smc, design.controller_period
+    assert s.law == "theorem" and design.assessment.stable
+    edge = s.alpha + s.beta * b.tube.velocity_error + s.gamma * b.tube.position_error
+
+    def margins(delta, lam):
+        return boundary_layer_margins(
+            lam,
+            b.time_constant[0],
+            T,
+            kv=60.0,
+            ki=900.0,
+            c=60.0,
+            switching_gain=edge,
+            delta=delta,
+            law="theorem",
+        )
+
+    assert all(margins(s.delta, lam).meets(2.0, 20.0) for lam in b.loop_gain)
+    assert not all(margins(0.99 * s.delta, lam).meets(2.0, 20.0) for lam in b.loop_gain)
+    with pytest.raises(InvalidInputError, match="law 'paper' has a slow unstable root"):
+        design_gains(_bounds(), 1e-4, law="paper")
