@@ -38,7 +38,7 @@ import functools
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import IO, Any
+from typing import IO, Any, TypeVar
 
 import numpy as np
 
@@ -116,16 +116,17 @@ class BaselineGains:
     """The gains :func:`tuned_gains` gives each baseline, and the numbers behind them.
 
     Attributes:
-        pi, bl_smc, st_smc, tde: the gain dataclasses of the four baselines.
+        pi, bl_smc, st_smc, tde: the gain dataclasses of the four baselines (None for one
+            not asked of :func:`tuned_gains`).
         bound: the uncertainty bound used [rad/s²].
         layer_bandwidth: bl-smc's in-layer bandwidth λ_A [rad/s].
         inertia: m̄ = diag M̂(q0) used by pi [kg·m²].
     """
 
-    pi: PIGravityGains
-    bl_smc: BoundaryLayerGains
-    st_smc: SuperTwistingGains
-    tde: TimeDelayGains
+    pi: PIGravityGains | None
+    bl_smc: BoundaryLayerGains | None
+    st_smc: SuperTwistingGains | None
+    tde: TimeDelayGains | None
     bound: float
     layer_bandwidth: float
     inertia: tuple[float, ...]
@@ -136,10 +137,16 @@ class BaselineGains:
             "bound": self.bound,
             "layer_bandwidth": self.layer_bandwidth,
             "inertia": list(self.inertia),
-            "pi": self.pi.as_dict(),
-            "bl-smc": self.bl_smc.as_dict(),
-            "st-smc": self.st_smc.as_dict(),
-            "tde": self.tde.as_dict(),
+            **{
+                name: gains.as_dict()
+                for name, gains in (
+                    ("pi", self.pi),
+                    ("bl-smc", self.bl_smc),
+                    ("st-smc", self.st_smc),
+                    ("tde", self.tde),
+                )
+                if gains is not None
+            },
         }
 
 
@@ -185,9 +192,13 @@ def layer_bandwidth(config: PaperExperiment, tuning: Tuning | None = None) -> fl
 
 
 def tuned_gains(
-    config: PaperExperiment, nominal: RobotModel, tuning: Tuning | None = None
+    config: PaperExperiment,
+    nominal: RobotModel,
+    tuning: Tuning | None = None,
+    names: Sequence[str] = COMPARE_CONTROLLERS,
 ) -> BaselineGains:
-    """The baselines' gains by the rule of the module docstring, for ``config``."""
+    """The baselines' gains by the rule of the module docstring, for ``config``; only those
+    of ``names`` (a rule's limit on one baseline, bl-smc's λ_A > κ, does not stop another)."""
     tuning = tuning if tuning is not None else Tuning()
     if not isinstance(tuning, Tuning):
         raise InvalidInputError(f"tuning must be a Tuning, got {tuning!r}")
@@ -195,11 +206,16 @@ def tuned_gains(
     wa = layer_bandwidth(config, tuning)
     _, q0 = config.reference(nominal)  # the start pose (q = 0 on the paper's arm)
     inertia = tuple(np.diag(nominal.mass_matrix(q0)).tolist())
+    wanted = set(names)
     return BaselineGains(
-        pi=PIGravityGains.from_velocity_gains(nominal, config.gains, q0),
-        bl_smc=BoundaryLayerGains.from_velocity_gains(config.gains, bound, wa),
-        st_smc=SuperTwistingGains.levant(bound, c=config.smc.c),
-        tde=TimeDelayGains.from_model(nominal, q0),
+        pi=PIGravityGains.from_velocity_gains(nominal, config.gains, q0)
+        if "pi" in wanted
+        else None,
+        bl_smc=BoundaryLayerGains.from_velocity_gains(config.gains, bound, wa)
+        if "bl-smc" in wanted
+        else None,
+        st_smc=SuperTwistingGains.levant(bound, c=config.smc.c) if "st-smc" in wanted else None,
+        tde=TimeDelayGains.from_model(nominal, q0) if "tde" in wanted else None,
         bound=bound,
         layer_bandwidth=wa,
         inertia=inertia,
@@ -225,19 +241,36 @@ def controller_factories(
         val.choice(name, "controller", COMPARE_CONTROLLERS)
     if not isinstance(plant, Plant):
         raise InvalidInputError(f"plant must be a Plant, got {plant!r}")
-    g = tuned_gains(config, nominal, tuning)
-    every: dict[str, Factory] = {
-        "oracle": functools.partial(InverseDynamicsVelocityController, plant.robot, config.gains),
-        "id": functools.partial(InverseDynamicsVelocityController, nominal, config.gains),
-        "smc": functools.partial(
+    g = tuned_gains(config, nominal, tuning, names)
+    every: dict[str, Callable[[], Factory]] = {  # built for the names asked only
+        "oracle": lambda: functools.partial(
+            InverseDynamicsVelocityController, plant.robot, config.gains
+        ),
+        "id": lambda: functools.partial(InverseDynamicsVelocityController, nominal, config.gains),
+        "smc": lambda: functools.partial(
             SlidingModeCompensatedController, nominal, config.gains, config.smc
         ),
-        "pi": functools.partial(PIGravityController, nominal, g.pi),
-        "bl-smc": functools.partial(BoundaryLayerSlidingModeController, nominal, g.bl_smc),
-        "st-smc": functools.partial(SuperTwistingController, nominal, config.gains, g.st_smc),
-        "tde": functools.partial(TimeDelayEstimationController, nominal.nv, g.tde, config.gains),
+        "pi": lambda: functools.partial(PIGravityController, nominal, _tuned(g.pi)),
+        "bl-smc": lambda: functools.partial(
+            BoundaryLayerSlidingModeController, nominal, _tuned(g.bl_smc)
+        ),
+        "st-smc": lambda: functools.partial(
+            SuperTwistingController, nominal, config.gains, _tuned(g.st_smc)
+        ),
+        "tde": lambda: functools.partial(
+            TimeDelayEstimationController, nominal.nv, _tuned(g.tde), config.gains
+        ),
     }
-    return {name: every[name] for name in names}
+    return {name: every[name]() for name in names}
+
+
+_G = TypeVar("_G")
+
+
+def _tuned(gains: _G | None) -> _G:
+    """A baseline's gains, which tuned_gains computed because its name was asked."""
+    assert gains is not None
+    return gains
 
 
 @val.known_keywords

@@ -183,6 +183,11 @@ class DaskBackend:
                 raise SchedulerUnavailableError(
                     f"the scheduler at {address} did not answer within {timeout:g} s ({exc})"
                 ) from exc
+            except Exception as exc:  # something else listens there, and answered garbage
+                raise SchedulerUnavailableError(
+                    f"what answers at {address} is not a Dask scheduler "
+                    f"({type(exc).__name__}: {exc})"
+                ) from exc
             self._own_client = True
         else:
             n = workers or os.cpu_count() or 1

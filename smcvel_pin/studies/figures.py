@@ -15,6 +15,24 @@ from matplotlib.colors import LogNorm, Normalize
 from matplotlib.figure import Figure
 
 COLORS = {"id": "tab:red", "smc": "tab:blue"}
+#: The colours of the other controllers, in order: tab10 without id's and smc's.
+OTHER_COLORS = (
+    "tab:green",
+    "tab:orange",
+    "tab:purple",
+    "tab:brown",
+    "tab:pink",
+    "tab:gray",
+    "tab:olive",
+    "tab:cyan",
+    "black",
+)
+
+
+def colors(labels: Sequence[str]) -> dict[str, str]:
+    """A distinct colour per controller (id red and smc blue, as in the paper's figures)."""
+    others = iter(OTHER_COLORS * (1 + len(labels) // len(OTHER_COLORS)))
+    return {lbl: COLORS[lbl] if lbl in COLORS else next(others) for lbl in labels}
 
 
 def ecdf_figure(
@@ -24,6 +42,7 @@ def ecdf_figure(
     ``diverged[label]`` how many runs diverged."""
     fig = Figure(figsize=(7, 4.2))
     ax = fig.subplots()
+    color = colors(list(samples))
     for label, x in samples.items():
         x = np.sort(np.asarray(x, dtype=float))
         total = len(x) + diverged.get(label, 0)
@@ -32,7 +51,7 @@ def ecdf_figure(
         y = np.arange(1, len(x) + 1) / total
         frac = diverged.get(label, 0) / total
         name = f"{label} (n = {total}" + (f", {100 * frac:.1f} % diverged)" if frac else ")")
-        ax.step(np.r_[x[0], x], np.r_[0.0, y], where="post", label=name, color=COLORS.get(label))
+        ax.step(np.r_[x[0], x], np.r_[0.0, y], where="post", label=name, color=color[label])
     ax.set_xscale("log")
     ax.set_xlabel("L2_T [rad/s] (eq. 58)")
     ax.set_ylabel("fraction of runs")

@@ -76,7 +76,7 @@ class StudyReport:
         """A plain-text table of the headline figures."""
         head = (
             f"{'controller':<12} {'runs':>6} {'mean L2_T':>11} {'median':>11} {'p95':>11} "
-            f"{'worst':>11} {'diverged':>9}"
+            f"{'worst':>11} {'diverged':>9} {'errors':>7}"
         )
         lines = [
             f"study {self.name}: {self.found} of {self.n_runs} runs in {self.out}",
@@ -92,7 +92,8 @@ class StudyReport:
                 for k in ("mean", "median", "p95", "worst")
             )
             lines.append(
-                f"{label:<12} {s['runs']:>6} {cells} {100 * s['fraction_diverged']:>8.1f}%"
+                f"{label:<12} {s['runs']:>6} {cells} {100 * s['fraction_diverged']:>8.1f}% "
+                f"{s['errors']:>7}"
             )
         r = self.ratio
         if r.get("plants"):

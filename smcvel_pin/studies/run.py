@@ -13,10 +13,13 @@ The driver keeps no rows, only counts, so its memory does not grow with the numb
 
 from __future__ import annotations
 
+import contextlib
 import datetime
 import math
+import signal
+import threading
 import time
-from collections.abc import Callable, Iterable, Mapping
+from collections.abc import Callable, Iterable, Iterator, Mapping
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -193,6 +196,23 @@ def run_study(
         store.close()
 
 
+@contextlib.contextmanager
+def _deferred_interrupt() -> Iterator[None]:
+    """Hold Ctrl-C (SIGINT) back while the block runs, then raise it: rows on disk and in
+    memory stay in step (none lost to a second Ctrl-C, none written twice)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    held: list[int] = []
+    previous = signal.signal(signal.SIGINT, lambda number, frame: held.append(number))
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGINT, previous)
+    if held:
+        raise KeyboardInterrupt
+
+
 def _session(
     prepared: Any,
     store: ResultStore,
@@ -235,41 +255,45 @@ def _session(
             ran += 1
             now = time.perf_counter()
             if len(batch) >= batch_size or now - last_flush >= flush_interval:
-                store.append(batch)
-                batch, last_flush = [], now
+                with _deferred_interrupt():  # written and forgotten together, never twice
+                    store.append(batch)
+                    batch, last_flush = [], now
             if report is not None:
                 report(ran, len(todo))
         interrupted = False
     finally:
-        if isinstance(report, _Bar):
-            report.close()
-        store.append(batch)
-        wall = time.perf_counter() - t0
-        runner.close()
-        threads = runner.threads
-        overhead = wall * threads / run_time - 1.0 if run_time > 0 else math.nan
-        result = StudyRun(
-            store.out,
-            study.n_runs,
-            len(done_before) + ran,
-            ran,
-            len(done_before),
-            counts["ok"],
-            counts["diverged"],
-            counts["error"],
-            runner.name,
-            threads,
-            startup,
-            wall,
-            run_time,
-            overhead,
-            prepared.python_loop,
-        )
-        fields = {k: v for k, v in result.as_dict().items() if k != "out"}
-        meta["sessions"].append(session_entry(started=started, interrupted=interrupted, **fields))
-        store.write_metadata(meta)
-        if csv and (ran or not (store.out / "runs.csv").exists()):
-            export_csv(store.out)
+        with _deferred_interrupt():  # a second Ctrl-C waits until the rows are saved
+            if isinstance(report, _Bar):
+                report.close()
+            store.append(batch)
+            wall = time.perf_counter() - t0
+            runner.close()
+            threads = runner.threads
+            overhead = wall * threads / run_time - 1.0 if run_time > 0 else math.nan
+            result = StudyRun(
+                store.out,
+                study.n_runs,
+                len(done_before) + ran,
+                ran,
+                len(done_before),
+                counts["ok"],
+                counts["diverged"],
+                counts["error"],
+                runner.name,
+                threads,
+                startup,
+                wall,
+                run_time,
+                overhead,
+                prepared.python_loop,
+            )
+            fields = {k: v for k, v in result.as_dict().items() if k != "out"}
+            meta["sessions"].append(
+                session_entry(started=started, interrupted=interrupted, **fields)
+            )
+            store.write_metadata(meta)
+            if csv and (ran or not (store.out / "runs.csv").exists()):
+                export_csv(store.out)
     return result
 
 

@@ -186,7 +186,7 @@ def export_csv(out: str | Path) -> Path:
 
 def session_entry(**fields: Any) -> dict[str, Any]:
     now = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")
-    return {"finished": now, **fields}
+    return {**fields, "ended": now}  # "finished" is the count of finished runs
 
 
 #: Integer and text columns of a row; every other column is float64.

@@ -204,3 +204,15 @@ def test_compare_over_a_study_keeps_its_sliding_mode_settings(tmp_path, capsys) 
         a = mine[mine.controller == name].sort_values("plant").L2.to_numpy()
         b = theirs[theirs.controller == name].sort_values("plant").L2.to_numpy()
         assert a.tolist() == b.tolist() and len(a) == 2
+
+
+def test_a_baselines_gains_do_not_depend_on_another_baselines_rule() -> None:
+    """kv = 500 leaves bl-smc's λ_A = 420 rad/s below its κ: only bl-smc is refused."""
+    from smcvel_pin.exceptions import StudyError
+    from smcvel_pin.studies import Study, StudySettings, prepare
+
+    settings = StudySettings(duration=0.002)
+    for name in ("oracle", "pi", "st-smc", "tde"):
+        assert prepare(Study(controllers={name: {"kv": 500.0}}, settings=settings))
+    with pytest.raises(StudyError, match=r"controller 'bl-smc': layer_bandwidth = 420"):
+        prepare(Study(controllers={"bl-smc": {"kv": 500.0}}, settings=settings))

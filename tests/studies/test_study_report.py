@@ -135,3 +135,43 @@ def test_a_partial_report_says_which_controllers_have_no_row(tmp_path: Path) -> 
     text = report_study(out, worst=False, figures=False).text()
     assert "nan" not in text
     assert "no finished run yet" in text
+
+
+class _Boom:
+    """A controller whose every step raises (its runs end with status "error")."""
+
+    def __new__(cls, nominal, **options):  # type: ignore[no-untyped-def]
+        from smcvel_pin import FloatController
+
+        class Boom(FloatController):
+            def step(self, t, q, v, qa, va, ref):  # type: ignore[no-untyped-def]
+                raise RuntimeError("boom")
+
+        return Boom(nominal.nv)
+
+
+def test_the_report_counts_runs_that_ended_in_an_error(tmp_path: Path) -> None:
+    from smcvel_pin.studies import register_controller
+
+    register_controller("test-boom", _Boom, replace=True)
+    out = tmp_path / "out"
+    study = Study(
+        name="boom",
+        controllers={"boom": {"type": "test-boom"}, "id": {}},
+        grid={"payload": [0.0, 5.0]},
+        settings=StudySettings(duration=0.002),
+    )
+    run_study(study, out, backend="serial")
+    rep = report_study(out, worst=False, figures=False)
+    assert rep.stats["boom"]["errors"] == 2
+    line = next(x for x in rep.text().splitlines() if x.startswith("boom "))
+    assert line.split()[-1] == "2" and "errors" in rep.text().splitlines()[1]
+
+
+def test_each_controller_has_its_own_colour() -> None:
+    from smcvel_pin.studies.figures import colors
+
+    labels = ["id", "smc", "pi", "bl-smc", "st-smc", "tde", "oracle", *(f"c{k}" for k in range(9))]
+    given = colors(labels)
+    assert given["id"] == "tab:red" and given["smc"] == "tab:blue"
+    assert len(set(given[x] for x in labels[:11])) == 11  # distinct up to eleven controllers

@@ -74,6 +74,40 @@ def test_interrupted_study_resumes(tmp_path: Path) -> None:
     assert [s["interrupted"] for s in sessions] == [True, False, False]
 
 
+def test_a_second_ctrl_c_while_the_rows_are_saved_waits_for_them(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A terminal's Ctrl-C twice: the second lands while the finished rows are written.
+    It is held back until they are on disk, then raised; no row is lost or written twice."""
+    import os
+    import signal
+
+    from smcvel_pin.studies.store import ResultStore
+
+    out = tmp_path / "twice"
+    real_append = ResultStore.append
+
+    def append_under_fire(self, rows):  # type: ignore[no-untyped-def]
+        os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C again, in the middle of the write
+        time.sleep(0.01)
+        return real_append(self, rows)
+
+    def interrupt(done: int, todo: int) -> None:
+        if done == 5:
+            monkeypatch.setattr(ResultStore, "append", append_under_fire)
+            raise KeyboardInterrupt
+
+    with pytest.raises(KeyboardInterrupt):
+        run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
+    monkeypatch.setattr(ResultStore, "append", real_append)
+    assert sorted(read_rows(out)["run"]) == [0, 1, 2, 3, 4]
+    parts = pd.read_parquet(out / "rows")
+    assert sorted(parts["run"]) == [0, 1, 2, 3, 4]  # on disk once each, not only after dedup
+    sessions = json.loads((out / "study.json").read_text())["sessions"]
+    assert [(x["interrupted"], x["finished"]) for x in sessions] == [(True, 5)]
+    assert "ended" in sessions[0]
+
+
 def test_limit_runs_part_of_a_study(tmp_path: Path) -> None:
     first = run_study(tiny_study(), tmp_path, backend="serial", limit=3)
     assert first.finished == 3 and "run the same command again" in first.text()
