@@ -75,49 +75,37 @@ def known_keywords(obj: _T) -> _T:
             if found is None:
                 return obj
             valid = found
-        allowed = frozenset(valid)
-        owner = cls.__name__
-
-        @functools.wraps(init)
-        def __init__(self: Any, *args: Any, **kwargs: Any) -> None:
-            if not allowed.issuperset(kwargs):
-                check_keywords(owner, kwargs, valid)
-            init(self, *args, **kwargs)
-
-        cls.__init__ = __init__  # type: ignore[misc]
+        cls.__init__ = _checking(init, cls.__name__, valid, valid)  # type: ignore[misc]
         return obj
     fn: Callable[..., Any] = obj  # type: ignore[assignment]
     names = _keyword_names(fn, skip_first=False)
     if names is None:
         return obj
-    fn_allowed = frozenset(names)
-    fn_valid = tuple(n for n in names if n not in ("self", "cls"))
-    fn_owner = f"{fn.__qualname__}()"
-
-    @functools.wraps(fn)
-    def wrapper(*args: Any, **kwargs: Any) -> Any:
-        if not fn_allowed.issuperset(kwargs):
-            check_keywords(fn_owner, kwargs, fn_valid)
-        return fn(*args, **kwargs)
-
-    return wrapper  # type: ignore[return-value]
+    valid = tuple(n for n in names if n not in ("self", "cls"))
+    return _checking(fn, f"{fn.__qualname__}()", names, valid)  # type: ignore[return-value]
 
 
 def _known_fields(cls: type) -> type:
     """:func:`known_keywords` for a ``NamedTuple``, whose fields are set by ``__new__``."""
-    new = cls.__new__
-    valid = tuple(cls._fields)  # type: ignore[attr-defined]
-    allowed = frozenset(valid)
-    owner = cls.__name__
-
-    @functools.wraps(new)
-    def __new__(klass: Any, *args: Any, **kwargs: Any) -> Any:
-        if not allowed.issuperset(kwargs):
-            check_keywords(owner, kwargs, valid)
-        return new(klass, *args, **kwargs)
-
-    cls.__new__ = staticmethod(__new__)  # type: ignore[method-assign,assignment]
+    fields = tuple(cls._fields)  # type: ignore[attr-defined]
+    checked = _checking(cls.__new__, cls.__name__, fields, fields)
+    cls.__new__ = staticmethod(checked)  # type: ignore[method-assign]
     return cls
+
+
+def _checking(
+    call: Callable[..., Any], owner: str, allowed: Iterable[str], valid: tuple[str, ...]
+) -> Callable[..., Any]:
+    """``call`` behind the check of its keyword names (``valid``: those the error lists)."""
+    names = frozenset(allowed)
+
+    @functools.wraps(call)
+    def checked(*args: Any, **kwargs: Any) -> Any:
+        if not names.issuperset(kwargs):
+            check_keywords(owner, kwargs, valid)
+        return call(*args, **kwargs)
+
+    return checked
 
 
 def warn_user(message: str, category: type[Warning] = UserWarning) -> None:
@@ -140,27 +128,25 @@ def element_view(arr: np.ndarray) -> Any:
 def has_bool(value: Any) -> bool:
     """True when ``value`` is a boolean or holds booleans (an array of dtype bool, or a list
     or tuple with one): numpy would silently read them as 0 and 1."""
-    if isinstance(value, bool | np.bool_):
-        return True
-    if isinstance(value, np.ndarray):
-        if value.dtype == np.bool_:
-            return True
-        return value.dtype == object and any(has_bool(x) for x in value.ravel())
-    if isinstance(value, list | tuple):
-        return any(has_bool(x) for x in value)
-    return False
+    return _holds(value, (bool, np.bool_), "b")
 
 
 def has_string(value: Any) -> bool:
     """True when ``value`` is a string or holds one: numpy would silently parse "1.5"."""
-    if isinstance(value, str | bytes):
+    return _holds(value, (str, bytes), "SU")
+
+
+def _holds(value: Any, kinds: tuple[type, ...], dtype_kinds: str) -> bool:
+    """True when ``value`` is of ``kinds``, or an array (of such a dtype kind, or of objects),
+    list or tuple holding one."""
+    if isinstance(value, kinds):
         return True
     if isinstance(value, np.ndarray):
-        return value.dtype.kind in "SU" or (
-            value.dtype == object and any(has_string(x) for x in value.ravel())
+        return value.dtype.kind in dtype_kinds or (
+            value.dtype == object and any(_holds(x, kinds, dtype_kinds) for x in value.ravel())
         )
     if isinstance(value, list | tuple):
-        return any(has_string(x) for x in value)
+        return any(_holds(x, kinds, dtype_kinds) for x in value)
     return False
 
 

@@ -97,11 +97,16 @@ def paper_arm_urdf() -> Path:
     )
 
 
+def _is_urdf(name: Any) -> bool:
+    """A path of a URDF file (else a robot's name)."""
+    return isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf"))
+
+
 def robot_spec(name: Any, base: str | Path | None = None) -> Any:
     """``name`` as kept in an experiment or a study: a .urdf path made absolute (relative to
     ``base``, default the working folder, so that it means the same file anywhere later),
     anything else unchanged."""
-    if isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf")):
+    if _is_urdf(name):
         return str((Path(base or ".") / name).resolve())
     return name
 
@@ -124,7 +129,7 @@ def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel
     from .robot import RobotModel
 
     tool_frame_name(tool_frame)
-    if isinstance(name, Path) or (isinstance(name, str) and name.lower().endswith(".urdf")):
+    if _is_urdf(name):
         return RobotModel.from_urdf(name, tool_frame=tool_frame)
     if not isinstance(name, str):
         raise InvalidInputError(f"robot must be a name or a .urdf path, got {name!r}")

@@ -37,7 +37,7 @@ from .. import _validation as val
 from .._validation import known_keywords
 from ..exceptions import SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
-from ..model.robots import robot_spec
+from ..model.robots import robot_spec, tool_frame_name
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import SimulationSettings
 from . import controllers as registry
@@ -248,10 +248,10 @@ class Study:
                 f"[study] robot must be a robot name or a .urdf path, got {self.robot!r}"
             )
         object.__setattr__(self, "robot", str(robot_spec(self.robot)))
-        if self.tool_frame is not None and not (
-            isinstance(self.tool_frame, str) and self.tool_frame
-        ):
-            raise StudyError(f"[study] tool_frame must be a frame's name, got {self.tool_frame!r}")
+        try:
+            tool_frame_name(self.tool_frame)
+        except SmcvelError as exc:
+            raise StudyError(f"[study] {exc}") from None
         object.__setattr__(self, "controllers", _controllers(self.controllers))
         for key, minimum in (("samples", 1), ("seed", 0)):
             v = getattr(self, key)

@@ -39,7 +39,8 @@ def test_switching_gains_and_eq52(design):
     assert s.law == "reduced" and design.velocity_gains == PAPER_VELOCITY_GAINS
 
 
-def test_delta_is_the_smallest_with_the_margins(design):
+def _margins_of(design):
+    """The design's layer margins as a function of (δ, plant gain λ), on its own law's loop."""
     b, s, T = design.bounds, design.smc, design.controller_period
     edge = s.alpha + s.beta * b.tube.velocity_error + s.gamma * b.tube.position_error
 
@@ -53,7 +54,15 @@ def test_delta_is_the_smallest_with_the_margins(design):
             c=60.0,
             switching_gain=edge,
             delta=delta,
+            law=s.law,
         )
+
+    return margins
+
+
+def test_delta_is_the_smallest_with_the_margins(design):
+    b, s = design.bounds, design.smc
+    margins = _margins_of(design)
 
     at = [margins(s.delta, lam) for lam in b.loop_gain]
     assert all(m.meets(2.0, 20.0) for m in at)
@@ -159,22 +168,9 @@ def test_a_design_for_the_law_theorem_1_covers():
     """law="theorem": the same steps on its own loop (Kv + C + k, Kv C + k C); δ is the
     smallest with the margins for that loop; the printed law is refused by name."""
     design = design_gains(_bounds(), 1e-4, c=60.0, law="theorem")
-    b, s, T = design.bounds, design.smc, design.controller_period
+    b, s = design.bounds, design.smc
     assert s.law == "theorem" and design.assessment.stable
-    edge = s.alpha + s.beta * b.tube.velocity_error + s.gamma * b.tube.position_error
-
-    def margins(delta, lam):
-        return boundary_layer_margins(
-            lam,
-            b.time_constant[0],
-            T,
-            kv=60.0,
-            ki=900.0,
-            c=60.0,
-            switching_gain=edge,
-            delta=delta,
-            law="theorem",
-        )
+    margins = _margins_of(design)
 
     assert all(margins(s.delta, lam).meets(2.0, 20.0) for lam in b.loop_gain)
     assert not all(margins(0.99 * s.delta, lam).meets(2.0, 20.0) for lam in b.loop_gain)

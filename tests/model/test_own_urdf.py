@@ -36,6 +36,13 @@ def _copy(folder: Path, name: str, edit=lambda s: s) -> Path:  # type: ignore[no
     return path
 
 
+def _meshed(folder: Path) -> Path:
+    """The paper arm with its base drawn from a mesh file that does not exist."""
+    mesh = '<geometry><mesh filename="package://nowhere/arm.stl"/></geometry>'
+    box = '<geometry><box size="0.05 0.05 0.12"/></geometry>'
+    return _copy(folder, "meshed.urdf", lambda s: s.replace(box, mesh, 1))
+
+
 def _longer(text: str) -> str:
     """The paper arm with its last link's tool 0.5 m further out (same robot name)."""
     pattern = r'(<joint name="tool_joint".*?<origin xyz=")([^ ]+)'
@@ -133,13 +140,7 @@ def test_a_warning_points_at_the_users_line(tmp_path: Path) -> None:
 
 
 def test_a_missing_mesh_is_named_where_the_user_draws(tmp_path: Path) -> None:
-    mesh = '<geometry><mesh filename="package://nowhere/arm.stl"/></geometry>'
-    path = _copy(
-        tmp_path,
-        "meshed.urdf",
-        lambda s: s.replace('<geometry><box size="0.05 0.05 0.12"/></geometry>', mesh, 1),
-    )
-    arm = RobotModel.from_urdf(path)
+    arm = RobotModel.from_urdf(_meshed(tmp_path))
     with pytest.warns(
         UserWarning, match=r"visual meshes of .*meshed.urdf could not be loaded"
     ) as seen:
@@ -194,13 +195,7 @@ def test_review_mends(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-u
     monkeypatch.chdir(PAPER_URDF.parent)
     arm = RobotModel.from_urdf(PAPER_URDF.name, package_dirs=["."])
     assert arm.source()["package_dirs"] == [str(PAPER_URDF.parent.resolve())]
-    mesh = '<geometry><mesh filename="package://nowhere/arm.stl"/></geometry>'
-    path = _copy(
-        tmp_path,
-        "meshed.urdf",
-        lambda s: s.replace('<geometry><box size="0.05 0.05 0.12"/></geometry>', mesh, 1),
-    )
-    meshed = RobotModel.from_urdf(path)
+    meshed = RobotModel.from_urdf(_meshed(tmp_path))
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         assert meshed.visual_model is None and meshed.visual_model is None
