@@ -92,6 +92,7 @@ from .sim import (
     SinusoidReference,
     l2_norm,
     simulate,
+    simulate_lockstep,
 )
 from .studies import Study, StudySettings, report_study, run_study
 
@@ -170,5 +171,6 @@ __all__ = [
     "run_paper_experiment",
     "run_study",
     "simulate",
+    "simulate_lockstep",
     "sweep",
 ]

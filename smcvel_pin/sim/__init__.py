@@ -1,6 +1,7 @@
 """Simulation: the references, the true plant, the fixed-step closed loop, its settings,
 log and metrics."""
 
+from .lockstep import simulate_lockstep
 from .log import LOG_FIELDS, SimulationLog, SimulationResult
 from .loop import BACKENDS, simulate
 from .metrics import Metrics, l2_norm
@@ -36,4 +37,5 @@ __all__ = [
     "SinusoidReference",
     "l2_norm",
     "simulate",
+    "simulate_lockstep",
 ]

@@ -113,24 +113,7 @@ def simulate(
     val.choice(backend, "backend", BACKENDS)
     settings = settings if settings is not None else SimulationSettings()
     sensing = sensing if sensing is not None else Sensing()
-    q_init, v_init = check_inputs(plant, controller, reference, settings, sensing, chunk, q0, v0)
-    check_log_fits(settings, plant.n)
-    plant.reset(q_init, v_init)
-    plant.configure(settings.step, settings.integrator)
-    if settings.initial_current == "holding" and plant.motor is not None:
-        plant.reset(q_init, v_init, plant.holding_current())
-    try:
-        controller.reset(0.0, q_init, v_init, settings.control_every * settings.step)
-    except SmcvelError:
-        raise
-    except Exception as exc:
-        name = type(controller).__name__
-        raise ControllerFailedError(
-            f"the controller {name} raised {type(exc).__name__} in reset(), before the first "
-            f"step: {exc}",
-            time=0.0,
-            step=0,
-        ) from exc
+    q_init = start(plant, controller, reference, settings, sensing, chunk, q0, v0)
     run_class = _Run
     if backend != "python":
         from . import hybrid, native
@@ -166,6 +149,40 @@ def simulate(
         if gc_was_enabled:
             gc.enable()
     return run.result(completed=True)
+
+
+def start(
+    plant: Plant,
+    controller: Controller,
+    reference: Reference,
+    settings: SimulationSettings,
+    sensing: Sensing,
+    chunk: Any,
+    q0: Any,
+    v0: Any,
+) -> np.ndarray:
+    """Check a run's inputs, then reset the plant and the controller for it (every loop
+    starts a run here, :func:`simulate` and :func:`~smcvel_pin.sim.lockstep.simulate_lockstep`
+    alike); the initial configuration."""
+    q_init, v_init = check_inputs(plant, controller, reference, settings, sensing, chunk, q0, v0)
+    check_log_fits(settings, plant.n)
+    plant.reset(q_init, v_init)
+    plant.configure(settings.step, settings.integrator)
+    if settings.initial_current == "holding" and plant.motor is not None:
+        plant.reset(q_init, v_init, plant.holding_current())
+    try:
+        controller.reset(0.0, q_init, v_init, settings.control_every * settings.step)
+    except SmcvelError:
+        raise
+    except Exception as exc:
+        name = type(controller).__name__
+        raise ControllerFailedError(
+            f"the controller {name} raised {type(exc).__name__} in reset(), before the first "
+            f"step: {exc}",
+            time=0.0,
+            step=0,
+        ) from exc
+    return q_init
 
 
 class _Run(_Stops):

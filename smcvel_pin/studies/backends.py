@@ -1,8 +1,9 @@
 """Where a study's runs execute: in this process, in local processes, or on Dask.
 
-Every backend takes run indices and yields ``(row, log)`` as runs finish, in any order
-(rows carry their run index; nothing depends on the order). At most a few runs per worker
-are in flight, so memory does not grow with the number of runs.
+Every backend takes tasks (tuples of run indices, :func:`~smcvel_pin.studies.runner.tasks`:
+one run, or a group stepped in lockstep) and yields ``(row, log)`` per run as tasks finish,
+in any order (rows carry their run index; nothing depends on the order). At most a few
+tasks per worker are in flight, so memory does not grow with the number of runs.
 
 - :class:`SerialBackend`: one run after the other, here.
 - :class:`ProcessBackend`: a ``ProcessPoolExecutor`` ("spawn"); a worker that dies breaks
@@ -32,7 +33,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from ..exceptions import SchedulerUnavailableError, SmcvelError, StudyError
-from .runner import Prepared, execute_point, execute_run
+from .runner import Prepared, execute_points, execute_task
 
 #: Backend names of :func:`~smcvel_pin.studies.run_study`.
 BACKENDS = ("dask", "processes", "serial")
@@ -49,9 +50,9 @@ class SerialBackend:
         self.prepared = prepared
         self.threads = 1
 
-    def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
-        for i in indices:
-            yield execute_point(self.prepared, i, log=i in logs)
+    def map(self, tasks: Iterable[tuple[int, ...]], logs: set[int]) -> Iterator[Result]:
+        for task in tasks:
+            yield from execute_points(self.prepared, task, logs)
 
     def close(self) -> None:
         pass
@@ -69,13 +70,14 @@ class ProcessBackend:
         self.pool = ProcessPoolExecutor(max_workers=workers, mp_context=context)
         self.finished = 0
 
-    def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
-        todo = iter(indices)
+    def map(self, tasks: Iterable[tuple[int, ...]], logs: set[int]) -> Iterator[Result]:
+        todo = iter(tasks)
         window = 4 * self.threads
         pending: set[Any] = set()
         while True:
-            for i in todo:
-                pending.add(self.pool.submit(execute_run, self.payload, i, i in logs))
+            for task in todo:
+                wanted = tuple(i for i in task if i in logs)
+                pending.add(self.pool.submit(execute_task, self.payload, task, wanted))
                 if len(pending) >= window:
                     break
             if not pending:
@@ -83,9 +85,9 @@ class ProcessBackend:
             done, pending = wait(pending, return_when=FIRST_COMPLETED)
             for future in done:
                 try:
-                    result = future.result()
+                    results = future.result()
                     self.finished += 1
-                    yield result
+                    yield from results
                 except Exception as exc:
                     if type(exc).__name__ == "BrokenProcessPool":
                         raise SmcvelError(
@@ -169,7 +171,7 @@ class DaskBackend:
         self.retries = retries
         self.session = uuid.uuid4().hex[:8]
         self._own_client = self._own_cluster = False
-        self._live: dict[Any, int] = {}
+        self._live: dict[Any, tuple[int, ...]] = {}
         self.cluster: Any = None
         if sum(x is not None for x in (scheduler, client)) > 1:
             raise StudyError("give a scheduler address or a client, not both")
@@ -219,24 +221,24 @@ class DaskBackend:
             ) from exc
         self.threads = sum(self.client.nthreads().values())
 
-    def map(self, indices: Iterable[int], logs: set[int]) -> Iterator[Result]:
+    def map(self, tasks: Iterable[tuple[int, ...]], logs: set[int]) -> Iterator[Result]:
         from distributed import as_completed
 
-        todo = iter(indices)
+        todo = iter(tasks)
         window = max(8, 4 * self.threads)
         live = self._live
 
-        def submit(i: int) -> Any:
+        def submit(task: tuple[int, ...]) -> Any:
             future = self.client.submit(
-                execute_run,
+                execute_task,
                 self.payload,
-                i,
-                i in logs,
-                key=f"smcvel-run-{self.session}-{i}",
+                task,
+                tuple(i for i in task if i in logs),
+                key=f"smcvel-run-{self.session}-{task[0]}",
                 pure=False,
                 retries=self.retries,
             )
-            live[future] = i
+            live[future] = task
             return future
 
         first = [submit(i) for _, i in zip(range(window), todo)]
@@ -246,14 +248,17 @@ class DaskBackend:
             if time.monotonic() - checked > 2.0:  # workers may join (or leave) a cluster
                 self.threads = max(self.threads, sum(self.client.nthreads().values()))
                 checked = time.monotonic()
-            i = live.pop(future)
+            task = live.pop(future)
             try:
-                result = future.result()
+                results = future.result()
             except Exception as exc:
-                raise SmcvelError(f"run {i} failed on the cluster: {exc!r}") from exc
+                what = f"run {task[0]}"
+                if len(task) > 1:
+                    what = f"the {len(task)} runs {task[0]}..{task[-1]}"
+                raise SmcvelError(f"{what} failed on the cluster: {exc!r}") from exc
             finally:
                 future.release()
-            yield result
+            yield from results
             for j in todo:
                 queue.add(submit(j))
                 break

@@ -27,7 +27,7 @@ from typing import Any
 from .._validation import known_keywords
 from ..exceptions import StudyError
 from .backends import make_backend, refuse_worker_import
-from .runner import execute_point, prepare
+from .runner import execute_point, prepare, tasks
 from .spec import Study, load_study
 from .store import LOGS_DIR, ResultStore, check_writable, export_csv, session_entry
 
@@ -51,6 +51,8 @@ class StudyRun:
         overhead: wall_time × workers / run_time − 1 (the backend's cost; NaN if no run).
         python_loop: the controllers that ran on the Python loop because they have no
             native form (``[settings] backend = "hybrid"`` runs them in the native loop).
+        lockstep: the controllers whose runs were stepped together in Python, a group of
+            runs a task (:func:`~smcvel_pin.sim.lockstep.simulate_lockstep`).
     """
 
     out: Path
@@ -68,6 +70,7 @@ class StudyRun:
     run_time: float
     overhead: float
     python_loop: tuple[str, ...] = ()
+    lockstep: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -93,6 +96,11 @@ class StudyRun:
             lines.append(
                 f"{names} ran on the Python loop (no native form): [settings] backend = "
                 '"hybrid" calls it from the native loop, about twice as fast, the same rows'
+            )
+        if self.ran and self.lockstep:
+            lines.append(
+                f"{', '.join(self.lockstep)} ran in lockstep on the Python loop (runs stepped "
+                "together on arrays, the same rows as one by one)"
             )
         if self.finished < self.n_runs:
             lines.append("run the same command again to run the rest")
@@ -246,7 +254,8 @@ def _session(
         for i in sorted(want_logs & done_before):  # saved rows whose log is missing
             if not (store.out / LOGS_DIR / f"run-{i:06d}.npz").is_file():
                 store.save_log(i, execute_point(prepared, i, log=True)[1])
-        for row, log in runner.map(todo, want_logs):
+        work = tasks(prepared, todo, want_logs, runner.threads)
+        for row, log in runner.map(work, want_logs):
             if log is not None:
                 store.save_log(int(row["run"]), log)
             batch.append(row)
@@ -286,6 +295,7 @@ def _session(
                 run_time,
                 overhead,
                 prepared.python_loop,
+                prepared.lockstep,
             )
             fields = {k: v for k, v in result.as_dict().items() if k != "out"}
             meta["sessions"].append(

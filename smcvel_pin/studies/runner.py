@@ -42,6 +42,7 @@ from ..sim import (
     native,
     simulate,
 )
+from ..sim.lockstep import lockstep_supported, simulate_lockstep
 from ..sim.log import SimulationLog
 from ..sim.metrics import Metrics
 from ..sim.sensing import Sensing
@@ -49,6 +50,11 @@ from . import controllers as registry
 from .parameters import MOTOR_FIELDS
 from .plan import RunPlan, RunPoint
 from .spec import Study
+
+#: A study's loops, ``[settings] backend``: simulate's, and "lockstep".
+LOOPS = (*native.BACKENDS, "lockstep")
+#: Runs of one task of the lockstep loop, at most.
+GROUP = 64
 
 #: Row columns before the parameters, and after the metrics.
 HEAD_COLUMNS = ("run", "plant", "point", "draw", "controller", "seed")
@@ -91,6 +97,8 @@ class Prepared:
     factories: dict[str, str]
     #: controllers with no native form, run on the Python loop by the default backend
     python_loop: tuple[str, ...] = ()
+    #: controllers whose runs are stepped together in Python (``simulate_lockstep``)
+    lockstep: tuple[str, ...] = ()
 
     @property
     def nv(self) -> int:
@@ -139,12 +147,13 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
         for c in study.controllers
     }
     backend = study.settings.backend
-    if backend is not None and backend not in native.BACKENDS:
+    if backend is not None and backend not in LOOPS:
         raise StudyError(
-            f"[settings] backend = {backend!r} is not known; known: {', '.join(native.BACKENDS)}"
+            f"[settings] backend = {backend!r} is not known; known: {', '.join(LOOPS)}"
         )
     prepared = Prepared(study, nominal, reference, q0, RunPlan(study, n), factories)
-    python_loop = []
+    python_loop: list[str] = []
+    lockstep: list[str] = []
     if check:  # the first plant, its sensors and every controller build
         for k in range(len(study.controllers)):
             plant, _, controller = _objects(prepared, prepared.plan.point(k))
@@ -160,9 +169,14 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
                 raise StudyError(
                     f"[settings] backend = {backend!r}: controller {study.labels[k]!r}: {reason}"
                 )
-            if backend is None and native.available() and native.supports(plant, controller):
-                python_loop.append(study.labels[k])
-    return replace(prepared, python_loop=tuple(python_loop))
+            natively = native.available() and native.supports(plant, controller) is None
+            settings = _settings(study, prepared.plan.point(k), False)
+            together = lockstep_supported(plant, controller, settings)
+            if backend == "lockstep" and together:
+                lockstep.append(study.labels[k])
+            elif backend is None and not natively:
+                (lockstep if together else python_loop).append(study.labels[k])
+    return replace(prepared, python_loop=tuple(python_loop), lockstep=tuple(lockstep))
 
 
 def _reference(study: Study, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
@@ -248,7 +262,8 @@ def simulate_point(
     plant, sensing, controller = _objects(prepared, point)
     settings = _settings(study, point, log)
     st = study.settings
-    kw: dict[str, Any] = {} if st.backend is None else {"backend": st.backend}
+    loop = "python" if st.backend == "lockstep" else st.backend  # one run: by itself
+    kw: dict[str, Any] = {} if loop is None else {"backend": loop}
     try:
         result = simulate(
             plant, controller, prepared.reference, settings, q0=prepared.q0, sensing=sensing, **kw
@@ -283,12 +298,90 @@ def _metrics(m: Metrics | None, nv: int) -> dict[str, Any]:
     return out
 
 
+def tasks(
+    prepared: Prepared, indices: list[int], logs: set[int], workers: int
+) -> list[tuple[int, ...]]:
+    """The runs to do, as tasks: runs of a controller in :attr:`Prepared.lockstep` in groups
+    (consecutive runs of that controller, at most :data:`GROUP`, and small enough to give
+    every worker a few), any other run, or one whose log is kept, by itself."""
+    labels = prepared.study.labels
+    together: dict[str, list[int]] = {label: [] for label in prepared.lockstep}
+    out: list[tuple[int, ...]] = []
+    for i in indices:
+        label = labels[i % len(labels)]
+        if label in together and i not in logs:
+            together[label].append(i)
+        else:
+            out.append((i,))
+    for runs in together.values():
+        size = max(1, min(GROUP, -(-len(runs) // (2 * max(1, workers)))))
+        out.extend(tuple(runs[k : k + size]) for k in range(0, len(runs), size))
+    return sorted(out)
+
+
+def execute_points(
+    prepared: Prepared, indices: tuple[int, ...], logs: set[int] | None = None
+) -> list[tuple[dict[str, Any], SimulationLog | None]]:
+    """Run a task of :func:`tasks`: its rows (and logs), a group of runs in lockstep."""
+    logs = logs or set()
+    if len(indices) == 1:
+        return [execute_point(prepared, indices[0], log=indices[0] in logs)]
+    t0 = time.perf_counter()
+    study = prepared.study
+    points = [prepared.plan.point(i) for i in indices]
+    try:
+        objects = [_objects(prepared, p) for p in points]
+        outcomes = simulate_lockstep(
+            [o[0] for o in objects],
+            [o[2] for o in objects],
+            prepared.reference,
+            _settings(study, points[0], False),
+            q0=prepared.q0,
+            sensing=[o[1] for o in objects],
+            seeds=[p.seed for p in points],
+        )
+    except Exception:  # one run that cannot be built or started: each on its own row
+        return [execute_point(prepared, i) for i in indices]
+    share = (time.perf_counter() - t0) / len(indices)
+    out: list[tuple[dict[str, Any], SimulationLog | None]] = []
+    for point, outcome in zip(points, outcomes, strict=True):
+        if isinstance(outcome, SimulationResult):
+            row = _point_row(prepared, point, outcome, None, None)
+        elif isinstance(outcome, SimulationDivergedError):
+            row = _point_row(prepared, point, outcome.result, outcome, None)
+        else:
+            row = _point_row(prepared, point, None, None, outcome)
+        row["wall_time"] = share
+        out.append((row, None))
+    return out
+
+
 def execute_point(
     prepared: Prepared, index: int, *, log: bool = False
 ) -> tuple[dict[str, Any], SimulationLog | None]:
     """Run ``index`` of a prepared study: its row (and its log when ``log``)."""
     t0 = time.perf_counter()
     point = prepared.plan.point(index)
+    result: SimulationResult | None = None
+    diverged: SimulationDivergedError | None = None
+    error: Exception | None = None
+    try:
+        result, diverged = simulate_point(prepared, point, log=log)
+    except Exception as exc:  # a run that cannot be built or fails: one row, the study goes on
+        error = exc
+    row = _point_row(prepared, point, result, diverged, error)
+    row["wall_time"] = time.perf_counter() - t0
+    return row, (None if result is None or not log else result.log)
+
+
+def _point_row(
+    prepared: Prepared,
+    point: RunPoint,
+    result: SimulationResult | None,
+    diverged: SimulationDivergedError | None,
+    error: Exception | None,
+) -> dict[str, Any]:
+    """A run's row from how it ended (``wall_time`` is the caller's to set)."""
     row = _row(prepared, point)
     tail: dict[str, Any] = {
         "status": "ok",
@@ -297,13 +390,10 @@ def execute_point(
         "diverged_quantity": "",
         "message": "",
     }
-    result: SimulationResult | None = None
-    try:
-        result, diverged = simulate_point(prepared, point, log=log)
-    except Exception as exc:  # a run that cannot be built or fails: one row, the study goes on
-        diverged = None
-        text = str(exc) if isinstance(exc, SmcvelError) else f"{type(exc).__name__}: {exc}"
+    if error is not None:
+        text = str(error) if isinstance(error, SmcvelError) else f"{type(error).__name__}: {error}"
         tail.update(status="error", message=text)
+        result = None
     if diverged is not None:
         tail.update(
             status="diverged",
@@ -315,14 +405,22 @@ def execute_point(
     row.update(_metrics(None if result is None else result.metrics, prepared.nv))
     row.update(tail)
     row["sim_wall_time"] = math.nan if result is None else result.wall_time
-    row["wall_time"] = time.perf_counter() - t0
+    row["wall_time"] = math.nan
     row["worker"] = f"{socket.gethostname()}:{os.getpid()}"
-    return row, (None if result is None or not log else result.log)
+    return row
 
 
 def execute_run(payload: str, index: int, log: bool = False) -> tuple[dict[str, Any], Any]:
     """What a worker runs: rebuild the study from ``payload`` (cached) and run ``index``."""
     return execute_point(_from_payload(payload), int(index), log=log)
+
+
+def execute_task(
+    payload: str, indices: tuple[int, ...], logs: tuple[int, ...] = ()
+) -> list[tuple[dict[str, Any], Any]]:
+    """What a worker runs: the task ``indices`` of :func:`tasks` (the study rebuilt from
+    ``payload``, cached per process)."""
+    return execute_points(_from_payload(payload), tuple(int(i) for i in indices), set(logs))
 
 
 __all__ = [
@@ -331,9 +429,14 @@ __all__ = [
     "TAIL_COLUMNS",
     "VOLATILE_COLUMNS",
     "Prepared",
+    "GROUP",
+    "LOOPS",
     "execute_point",
+    "execute_points",
     "execute_run",
+    "execute_task",
     "metric_columns",
     "prepare",
     "simulate_point",
+    "tasks",
 ]

@@ -62,7 +62,8 @@ def test_interrupted_study_resumes(tmp_path: Path) -> None:
 
     with pytest.raises(KeyboardInterrupt):
         run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
-    assert sorted(read_rows(out)["run"]) == [0, 1, 2, 3, 4]  # every finished row was kept
+    kept = read_rows(out)["run"].tolist()  # every finished row was kept (in any order:
+    assert len(kept) == len(set(kept)) == 5  # lockstep groups finish together)
     again = run_study(tiny_study(), out, backend="serial")
     assert (again.skipped, again.ran, again.finished) == (5, 11, 16)
     nothing = run_study(tiny_study(), out, backend="serial")
@@ -100,9 +101,10 @@ def test_a_second_ctrl_c_while_the_rows_are_saved_waits_for_them(
     with pytest.raises(KeyboardInterrupt):
         run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
     monkeypatch.setattr(ResultStore, "append", real_append)
-    assert sorted(read_rows(out)["run"]) == [0, 1, 2, 3, 4]
+    kept = sorted(read_rows(out)["run"])
+    assert len(kept) == len(set(kept)) == 5
     parts = pd.read_parquet(out / "rows")
-    assert sorted(parts["run"]) == [0, 1, 2, 3, 4]  # on disk once each, not only after dedup
+    assert sorted(parts["run"]) == kept  # on disk once each, not only after dedup
     sessions = json.loads((out / "study.json").read_text())["sessions"]
     assert [(x["interrupted"], x["finished"]) for x in sessions] == [(True, 5)]
     assert "ended" in sessions[0]
@@ -139,6 +141,42 @@ def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
         frames[loop] = stable(out)
     pd.testing.assert_frame_equal(frames["native"], frames["python"])
     pd.testing.assert_frame_equal(frames["hybrid"], frames["python"])
+
+
+def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
+    """[settings] backend = "lockstep": the runs of each controller stepped together, in
+    groups a task, on any backend; the same rows, bit for bit, as one by one in Python,
+    half of them diverging at different steps (a speed limit of 1 rad/s)."""
+    import dataclasses
+
+    from smcvel_pin.studies.runner import prepare, tasks
+
+    study = tiny_study(duration=0.03)
+    frames, results = {}, {}
+    for loop, backend, kw in (
+        ("python", "serial", {}),
+        ("lockstep", "serial", {}),
+        ("lockstep", "dask", {"workers": 2}),
+    ):
+        settings = dataclasses.replace(study.settings, backend=loop, max_speed=1.0)
+        out = tmp_path / f"{loop}-{backend}"
+        results[loop, backend] = run_study(
+            dataclasses.replace(study, settings=settings), out, backend=backend, **kw
+        )
+        frames[loop, backend] = stable(out)
+    python = frames["python", "serial"]
+    assert (python["status"] == "diverged").sum() == 8 and python["diverged_at"].nunique() > 4
+    pd.testing.assert_frame_equal(frames["lockstep", "serial"], python)
+    pd.testing.assert_frame_equal(frames["lockstep", "dask"], python)
+    done = results["lockstep", "dask"]
+    assert done.lockstep == ("smc", "id") and "smc, id ran in lockstep" in done.text()
+    assert results["python", "serial"].lockstep == ()
+    lockstep = dataclasses.replace(study.settings, backend="lockstep")
+    prepared = prepare(dataclasses.replace(study, settings=lockstep))
+    work = tasks(prepared, list(range(16)), {3}, workers=2)
+    assert (3,) in work and sorted(i for t in work for i in t) == list(range(16))
+    assert all(len({i % 2 for i in t}) == 1 for t in work)  # one controller a group
+    assert max(len(t) for t in work) == 2  # 8 runs a controller: 2 a task, 4 tasks a worker
 
 
 @needs_native
