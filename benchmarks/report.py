@@ -325,14 +325,18 @@ def format_report(data: dict[str, Any]) -> str:
     if loops:
         lines += [
             "",
-            "closed-loop trips (simulate), wall time per step [us] of whole trips and of "
-            "4096-step chunks;",
+            "closed-loop trips, wall time per step [us] (lockstep: per run-step) of whole trips "
+            "and of 4096-step chunks;",
             "tail = after the last chunk (final row, log):",
         ]
         for r in loops:
             ch = r["chunk"]
+            loop = r["label"]
+            if loop.startswith("closed-loop step ("):
+                loop = loop.removeprefix("closed-loop step (").removesuffix(")")
             lines.append(
-                f"  {r['robot']:<7} trips: median {_f(r['median_us'])} (min {_f(r['min_us'])}, "
+                f"  {r['robot']:<7} {loop:<31} trips: median {_f(r['median_us'])} "
+                f"(min {_f(r['min_us'])}, "
                 f"{r['trips']} trips); chunks: median {_f(ch['median_us'])}, p95 "
                 f"{_f(ch['p95_us'])}, p99 {_f(ch['p99_us'])} ({ch['count']}); tail "
                 f"{_f(r['tail_ms'])} ms" + ("" if r["all_trips_completed"] else "; a trip DIVERGED")

@@ -18,11 +18,14 @@ The native loop (:mod:`smcvel_pin.sim.native`) has three scenarios: ``cxx_floor`
 floor (rnea on the nominal model + aba on the true plant + Euler in the extension, nothing
 else, a trip of the same steps), ``closed_loop_native`` (simulate(backend="native")) and
 ``paper_trip_native``; ``closed_loop`` and ``paper_trip`` are the Python loop's, and
-``closed_loop_hybrid`` the hybrid loop's (the controller's Python step in the C++ loop).
+``closed_loop_hybrid`` the hybrid loop's (the controller's Python step in the C++ loop),
+``closed_loop_lockstep`` the lockstep loop's (:data:`LOCKSTEP_RUNS` runs stepped together
+in Python, ``simulate_lockstep``: the time per run-step).
 """
 
 from __future__ import annotations
 
+import dataclasses
 import gc
 import time
 from collections.abc import Callable
@@ -50,6 +53,7 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     load_robot,
     simulate,
+    simulate_lockstep,
 )
 
 from .config import PLANT_INERTIA_SCALE, PLANT_PAYLOAD, BenchConfig, BenchError
@@ -523,6 +527,39 @@ def cxx_floor(rs: RobotSetup, cfg: BenchConfig) -> Trip:
 def closed_loop_native(rs: RobotSetup, cfg: BenchConfig) -> Trip:
     _native()
     return closed_loop_trip(rs, cfg, backend="native")
+
+
+#: Runs stepped together in the lockstep scenario (a study's group of runs).
+LOCKSTEP_RUNS = 64
+
+
+@scenario("closed_loop_lockstep", "closed-loop step (lockstep)", kind="trip", floor="rnea+aba")
+def closed_loop_lockstep(rs: RobotSetup, cfg: BenchConfig) -> Trip:
+    """simulate_lockstep of LOCKSTEP_RUNS SMC runs on true plants that differ slightly (a
+    study's group), trips of an eighth of ``cfg.trip_duration``: the time per run-step."""
+    runs = LOCKSTEP_RUNS
+    plants = [
+        Plant(rs.nominal.perturbed(PLANT_INERTIA_SCALE * (1 + 1e-3 * r), payload=PLANT_PAYLOAD))
+        for r in range(runs)
+    ]
+    ctrls = [SlidingModeCompensatedController(rs.nominal) for _ in range(runs)]
+    duration = max(1, round(cfg.trip_duration / cfg.step / 8)) * cfg.step
+    settings = SimulationSettings(duration=duration, step=cfg.step, log_rate=1 / duration)
+
+    def trip(s: SimulationSettings) -> TripSample:
+        t0 = time.perf_counter_ns()
+        out = simulate_lockstep(plants, ctrls, rs.reference, s, q0=rs.q0, chunk=CHUNK)
+        t1 = time.perf_counter_ns()
+        steps = sum(getattr(x, "result", x).metrics.steps for x in out)
+        stopped = any(isinstance(x, SimulationDivergedError) for x in out)
+        return TripSample(int(steps), t1 - t0, [], completed=not stopped)
+
+    def warm() -> None:
+        short = min(100, settings.n_steps) * cfg.step
+        trip(dataclasses.replace(settings, duration=short, log_rate=1 / short))
+
+    info = {"trip_duration_s": duration, "trip_steps": settings.n_steps, "runs": runs}
+    return Trip(lambda: trip(settings), warm, info)
 
 
 @scenario("closed_loop_hybrid", "closed-loop step (hybrid)", kind="trip", floor="rnea+aba")

@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import contextlib
 import json
+import math
 import os
 import stat
 import tempfile
@@ -202,9 +203,26 @@ def atomic_write_with(
     return Path(path)
 
 
-def write_json(path: str | os.PathLike[str], data: Any, *, what: str = "JSON file") -> Path:
-    """Write JSON (indented, UTF-8) atomically."""
-    text = json.dumps(data, indent=2, sort_keys=False, allow_nan=True) + "\n"
+def _finite_or_none(data: Any) -> Any:
+    """``data`` with every non-finite float replaced by None (dicts, lists, tuples walked)."""
+    if isinstance(data, float):
+        return data if math.isfinite(data) else None
+    if isinstance(data, dict):
+        return {k: _finite_or_none(v) for k, v in data.items()}
+    if isinstance(data, list | tuple):
+        return [_finite_or_none(v) for v in data]
+    return data
+
+
+def write_json(
+    path: str | os.PathLike[str], data: Any, *, what: str = "JSON file", strict: bool = False
+) -> Path:
+    """Write JSON (indented, UTF-8) atomically; ``strict``: a NaN or infinite number is
+    written as null (strict JSON, what other tools read), else as Python's NaN/Infinity
+    (read back as written)."""
+    if strict:
+        data = _finite_or_none(data)
+    text = json.dumps(data, indent=2, sort_keys=False, allow_nan=not strict) + "\n"
 
     def write(f: IO[Any]) -> None:
         f.write(text)

@@ -106,14 +106,24 @@ def cmd_study_run(args: argparse.Namespace) -> int:
             flush_interval=args.flush_interval,
         )
     except KeyboardInterrupt:
-        print(
-            f"interrupted: the finished runs are saved in {out}/; run the same command "
-            "again to resume",
-            file=sys.stderr,
-        )
+        print(f"interrupted: {_saved(out)}; run the same command again to resume", file=sys.stderr)
         return 130
     print(result.text())
     return 0
+
+
+def _saved(out: Any) -> str:
+    """What an interrupted session kept, from the session entry it wrote as it stopped."""
+    from ..studies.store import read_metadata
+
+    try:
+        session = read_metadata(out)["sessions"][-1]
+        ran, finished, total = session["ran"], session["finished"], session["n_runs"]
+    except Exception:  # stopped before its entry was written
+        return f"the finished runs are saved in {out}/"
+    if not ran:
+        return f"no run finished in this session ({finished} of {total} saved in {out}/)"
+    return f"{ran} finished run(s) saved in {out}/ ({finished} of {total} in all)"
 
 
 def cmd_study_report(args: argparse.Namespace) -> int:

@@ -284,7 +284,11 @@ class _Group:
         m = self.members[r]
         self._sync(row, m)
         m.controller.record = False
-        return error if error is not None else m.result(completed=True)
+        if error is None:
+            return m.result(completed=True)
+        # kept as a record: its traceback would keep the chunk's frame, and so every record
+        # array of the group, alive until the group ends (a few MB a stopped run)
+        return error.with_traceback(None)
 
     def _sync(self, row: int, m: _Member) -> None:
         p = m.plant

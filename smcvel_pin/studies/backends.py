@@ -26,6 +26,7 @@ import logging
 import multiprocessing
 import os
 import sys
+import threading
 import time
 import uuid
 from collections.abc import Iterable, Iterator
@@ -33,7 +34,7 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from ..exceptions import SchedulerUnavailableError, SmcvelError, StudyError
-from .runner import Prepared, execute_points, execute_task
+from .runner import LOOPS, Prepared, execute_points, execute_task
 
 #: Backend names of :func:`~smcvel_pin.studies.run_study`.
 BACKENDS = ("dask", "processes", "serial")
@@ -180,7 +181,7 @@ class DaskBackend:
         elif scheduler is not None:
             address = _normalize_address(scheduler)
             try:
-                self.client = Client(address, timeout=f"{timeout}s", set_as_default=False)
+                self.client = _connect(Client, address, timeout)
             except (OSError, TimeoutError) as exc:
                 raise SchedulerUnavailableError(
                     f"the scheduler at {address} did not answer within {timeout:g} s ({exc})"
@@ -277,6 +278,34 @@ class DaskBackend:
             self.cluster = None
 
 
+def _connect(client_class: Any, address: str, timeout: float) -> Any:
+    """A client of the scheduler at ``address``, or the error within about ``timeout`` s.
+
+    Dask's own timeout covers a refused or unanswered connection, not a server that accepts
+    it and never answers (another program's port: the handshake waits for ever), so the
+    connection is made in a daemon thread and given up on after the timeout and a margin.
+    """
+    box: dict[str, Any] = {}
+
+    def connect() -> None:
+        try:
+            box["client"] = client_class(address, timeout=f"{timeout}s", set_as_default=False)
+        except BaseException as exc:  # handed over to the caller
+            box["error"] = exc
+
+    thread = threading.Thread(target=connect, name="smcvel-scheduler-connect", daemon=True)
+    thread.start()
+    thread.join(timeout + 2.0)
+    if thread.is_alive():
+        raise SchedulerUnavailableError(
+            f"what listens at {address} took the connection but did not answer as a Dask "
+            f"scheduler within {timeout:g} s (another program's port?)"
+        )
+    if "error" in box:
+        raise box["error"]
+    return box["client"]
+
+
 @contextlib.contextmanager
 def _starting(what: str) -> Iterator[None]:
     """A worker process that fails to start: one line, with the likely cause."""
@@ -299,8 +328,8 @@ def make_backend(
     """The backend called ``name`` (see :data:`BACKENDS`)."""
     if name not in BACKENDS:
         loop = (
-            " (the loop, python, native or hybrid, is the study's [settings] backend)"
-            if name in ("auto", "native", "hybrid", "python")
+            " (the loop, python, native, hybrid or lockstep, is the study's [settings] backend)"
+            if name in LOOPS
             else ""
         )
         raise StudyError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}{loop}")
@@ -308,6 +337,11 @@ def make_backend(
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise StudyError(f"workers = {workers!r} is not allowed: an integer >= 1")
+    if name == "serial" and workers not in (None, 1):
+        raise StudyError(
+            f"workers = {workers} with the serial backend, which runs in this process: "
+            "--workers is for the processes and dask backends"
+        )
     if (scheduler is not None or client is not None) and name != "dask":
         raise StudyError(f"a scheduler or a client needs the dask backend, not {name!r}")
     if (scheduler is not None or client is not None) and workers is not None:

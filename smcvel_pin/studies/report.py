@@ -256,7 +256,7 @@ def report_study(
         rep.worst = _resimulate_worst(study, df, labels, folder, figures)
         for label, w in rep.worst.items():
             rep.files.update({f"worst_{label}/{k}": Path(v) for k, v in w["files"].items()})
-    rep.files["summary.json"] = write_json(folder / "summary.json", rep.as_dict())
+    rep.files["summary.json"] = write_json(folder / "summary.json", rep.as_dict(), strict=True)
     return rep
 
 

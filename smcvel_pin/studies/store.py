@@ -162,14 +162,15 @@ def read_metadata(out: str | Path) -> dict[str, Any]:
 
 @val.known_keywords
 def read_rows(out: str | Path) -> Any:
-    """Every row of a study's folder as a pandas DataFrame, sorted by run index."""
+    """Every row of a study's folder as a pandas DataFrame, sorted by run index (with no
+    row yet: no rows, the study's columns)."""
     out = Path(out)
-    read_metadata(out)
+    meta = read_metadata(out)
     parts = sorted(p for p in (out / ROWS_DIR).glob("part-*.parquet"))
     if not parts:
         import pandas as pd
 
-        return pd.DataFrame()
+        return pd.DataFrame(columns=list(meta.get("columns", [])))
     table = pa.concat_tables(pq.read_table(p) for p in parts)
     df = table.to_pandas()
     return df.sort_values("run", kind="stable").drop_duplicates("run").reset_index(drop=True)

@@ -141,6 +141,8 @@ def test_runs_that_diverge_in_the_middle_of_a_group(arm: RobotModel) -> None:
     stopped = [isinstance(x, SimulationStoppedError) for x in out]
     assert stopped == [False, False, True, True]
     assert out[2].step != out[3].step
+    # a stopped run's error is a record: no traceback keeping the group's arrays alive
+    assert out[2].__traceback__ is None and out[3].result is not None
 
 
 def test_what_it_leaves_to_the_python_loop(arm: RobotModel) -> None:

@@ -57,7 +57,9 @@ def test_a_killed_worker_costs_no_row(tmp_path: Path) -> None:
         assert killed and result.finished == study.n_runs == 12
         assert client.status == "running"  # a client given is left open
     run_study(study, tmp_path / "serial", backend="serial")
-    pd.testing.assert_frame_equal(stable(tmp_path / "dask"), stable(tmp_path / "serial"))
+    pd.testing.assert_frame_equal(
+        stable(tmp_path / "dask"), stable(tmp_path / "serial"), check_exact=True
+    )
     rows = read_rows(tmp_path / "dask").set_index("run")
     assert in_flight  # the killed worker was running a study's task...
     for i in in_flight:  # ...which ran again elsewhere

@@ -135,6 +135,13 @@ def test_a_partial_report_says_which_controllers_have_no_row(tmp_path: Path) -> 
     text = report_study(out, worst=False, figures=False).text()
     assert "nan" not in text
     assert "no finished run yet" in text
+    # strict JSON: what has no value yet is null, not a bare NaN other tools refuse
+    summary = (out / "report" / "summary.json").read_text()
+
+    def refuse(constant: str) -> None:
+        raise AssertionError(f"summary.json holds {constant}")
+
+    assert json.loads(summary, parse_constant=refuse) and "null" in summary
 
 
 class _Boom:

@@ -70,7 +70,7 @@ def test_interrupted_study_resumes(tmp_path: Path) -> None:
     assert nothing.ran == 0 and nothing.finished == 16
     whole = tmp_path / "whole"
     run_study(tiny_study(), whole, backend="serial")
-    pd.testing.assert_frame_equal(stable(out), stable(whole))
+    pd.testing.assert_frame_equal(stable(out), stable(whole), check_exact=True)
     sessions = json.loads((out / "study.json").read_text())["sessions"]
     assert [s["interrupted"] for s in sessions] == [True, False, False]
 
@@ -122,7 +122,7 @@ def test_same_rows_on_every_backend_and_worker_count(tmp_path: Path) -> None:
     for name, kw in (("processes", {"workers": 1}), ("dask", {"workers": 2})):
         out = tmp_path / name
         _run(study, out, backend=name, **kw)
-        pd.testing.assert_frame_equal(stable(out), reference)
+        pd.testing.assert_frame_equal(stable(out), reference, check_exact=True)
     assert read_rows(tmp_path / "dask")["worker"].nunique() == 2
 
 
@@ -139,8 +139,8 @@ def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
         out = tmp_path / loop
         run_study(dataclasses.replace(study, settings=settings), out, backend="serial")
         frames[loop] = stable(out)
-    pd.testing.assert_frame_equal(frames["native"], frames["python"])
-    pd.testing.assert_frame_equal(frames["hybrid"], frames["python"])
+    pd.testing.assert_frame_equal(frames["native"], frames["python"], check_exact=True)
+    pd.testing.assert_frame_equal(frames["hybrid"], frames["python"], check_exact=True)
 
 
 def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
@@ -166,8 +166,8 @@ def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
         frames[loop, backend] = stable(out)
     python = frames["python", "serial"]
     assert (python["status"] == "diverged").sum() == 8 and python["diverged_at"].nunique() > 4
-    pd.testing.assert_frame_equal(frames["lockstep", "serial"], python)
-    pd.testing.assert_frame_equal(frames["lockstep", "dask"], python)
+    pd.testing.assert_frame_equal(frames["lockstep", "serial"], python, check_exact=True)
+    pd.testing.assert_frame_equal(frames["lockstep", "dask"], python, check_exact=True)
     done = results["lockstep", "dask"]
     assert done.lockstep == ("smc", "id") and "smc, id ran in lockstep" in done.text()
     assert results["python", "serial"].lockstep == ()
@@ -199,7 +199,9 @@ def test_a_controller_on_the_python_loop_is_named(tmp_path: Path) -> None:
         dataclasses.replace(study, settings=hybrid), tmp_path / "hybrid", backend="serial"
     )
     assert again.python_loop == () and "Python loop" not in again.text()
-    pd.testing.assert_frame_equal(stable(tmp_path / "hybrid"), stable(tmp_path / "auto"))
+    pd.testing.assert_frame_equal(
+        stable(tmp_path / "hybrid"), stable(tmp_path / "auto"), check_exact=True
+    )
 
 
 def _run(study, out, **kw):  # type: ignore[no-untyped-def]
@@ -259,6 +261,20 @@ def test_scheduler_that_does_not_answer_fails_fast(tmp_path: Path) -> None:
             run_study(tiny_study(), tmp_path, scheduler=bad)
 
 
+def test_a_server_that_takes_the_connection_and_never_answers(tmp_path: Path) -> None:
+    """Another program's port (it accepts, then says nothing): Dask's handshake would wait
+    for ever; the study gives up after its timeout, with one typed line."""
+    with socket.socket() as server:
+        server.bind(("127.0.0.1", 0))
+        server.listen()  # the kernel completes the connection; nobody ever answers
+        port = server.getsockname()[1]
+        t0 = time.perf_counter()
+        with pytest.raises(SchedulerUnavailableError, match="did not answer as a Dask sched"):
+            run_study(tiny_study(), tmp_path, scheduler=f"tcp://127.0.0.1:{port}", timeout=1.0)
+        assert time.perf_counter() - t0 < 8.0
+    assert not list((tmp_path / "rows").glob("*.parquet"))
+
+
 def test_bad_call_arguments(tmp_path: Path) -> None:
     with pytest.raises(StudyError, match="unknown backend 'mpi'"):
         run_study(tiny_study(), tmp_path, backend="mpi")
@@ -272,6 +288,8 @@ def test_bad_call_arguments(tmp_path: Path) -> None:
         run_study(tiny_study(), tmp_path, backend="serial", scheduler="tcp://127.0.0.1:1")
     with pytest.raises(StudyError, match="workers = 0"):
         run_study(tiny_study(), tmp_path, backend="processes", workers=0)
+    with pytest.raises(StudyError, match="workers = 2 with the serial backend"):
+        run_study(tiny_study(), tmp_path, backend="serial", workers=2)
 
 
 def test_one_session_at_a_time_per_folder(tmp_path: Path) -> None:
@@ -286,3 +304,38 @@ def test_one_session_at_a_time_per_folder(tmp_path: Path) -> None:
     finally:
         holder.close()
     assert run_study(study, tmp_path, backend="serial", limit=1).ran == 1
+
+
+def test_an_interruption_says_what_it_kept(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch, capsys: pytest.CaptureFixture[str]
+) -> None:
+    """Ctrl-C before any run finished: the message says nothing new was saved, and runs.csv
+    still has the study's columns (pandas reads it); after some runs, how many were kept."""
+    from studyutil import write_tiny
+
+    from smcvel_pin import cli
+    from smcvel_pin.studies import backends
+
+    real = backends.execute_points
+    calls = {"n": 0, "stop_at": 1}
+
+    def interrupted(*args, **kw):  # type: ignore[no-untyped-def]
+        calls["n"] += 1
+        if calls["n"] >= calls["stop_at"]:
+            raise KeyboardInterrupt
+        return real(*args, **kw)
+
+    monkeypatch.setattr(backends, "execute_points", interrupted)
+    toml = write_tiny(tmp_path / "tiny.toml")
+    argv = ["study", "run", str(toml), "--executor", "serial", "--quiet"]
+    empty = tmp_path / "empty"
+    assert cli.main([*argv, "--out", str(empty)]) == 130
+    assert "no run finished in this session (0 of 16 saved" in capsys.readouterr().err
+    csv = pd.read_csv(empty / "runs.csv")
+    assert len(csv) == 0 and list(csv.columns)[:2] == ["run", "plant"]
+    calls.update(n=0, stop_at=3)
+    some = tmp_path / "some"
+    assert cli.main([*argv, "--out", str(some)]) == 130
+    err = capsys.readouterr().err
+    kept = len(read_rows(some))
+    assert kept >= 2 and f"{kept} finished run(s) saved in {some}/ ({kept} of 16 in all)" in err
