@@ -29,6 +29,7 @@ native loop (:mod:`smcvel_pin.sim.native`) is tested against it.
 
 from __future__ import annotations
 
+import math
 from typing import Any
 
 import numpy as np
@@ -200,7 +201,7 @@ class Plant:
 
         Raises:
             DimensionError: u has not nv entries; InvalidInputError: u holds other than
-            numbers (the state is left as it was).
+            finite numbers (the state is left as it was: a NaN command would make it NaN).
         """
         try:
             size = len(u)
@@ -210,6 +211,14 @@ class Plant:
             ) from None
         if size != self.n:
             raise DimensionError(f"the command has {size} entries; the plant has nv = {self.n}")
+        try:
+            finite = all(math.isfinite(x) for x in u)
+        except TypeError:
+            finite = True  # not numbers: the drive's first product says so, below
+        if not finite:
+            raise InvalidInputError(
+                f"the command must be finite numbers, got {u!r} (the state is left as it was)"
+            )
         try:
             self._advance(u)
         except TypeError as exc:  # raised by the drive's first product, before any update

@@ -45,6 +45,7 @@ class StudyReport:
             the plants where the compensation fails (their parameters and why).
         worst: per label, the re-simulated worst run (run, L2, reproduced, files).
         files: name -> path of what was written.
+        notes: what was not drawn, and why (a heatmap needs two grid axes).
     """
 
     name: str
@@ -57,6 +58,7 @@ class StudyReport:
     ratio: dict[str, Any] = field(default_factory=dict)
     worst: dict[str, dict[str, Any]] = field(default_factory=dict)
     files: dict[str, Path] = field(default_factory=dict)
+    notes: list[str] = field(default_factory=list)
 
     def as_dict(self) -> dict[str, Any]:
         return {
@@ -70,6 +72,7 @@ class StudyReport:
             "ratio": self.ratio,
             "worst": self.worst,
             "files": {k: str(v) for k, v in self.files.items()},
+            "notes": list(self.notes),
         }
 
     def text(self) -> str:
@@ -95,6 +98,8 @@ class StudyReport:
                 f"{label:<12} {s['runs']:>6} {cells} {100 * s['fraction_diverged']:>8.1f}% "
                 f"{s['errors']:>7}"
             )
+        if any(s["runs"] for s in self.stats.values()):
+            lines.append("(L2_T [rad/s] over the runs that finished; diverged: of all the runs)")
         r = self.ratio
         if r.get("plants"):
             lines.append(
@@ -109,6 +114,7 @@ class StudyReport:
                 f"worst {label}: run {w['run']} (L2_T {w['L2']:.4g} rad/s, {w['status']}), "
                 f"re-simulated: {'reproduced' if w['reproduced'] else 'NOT reproduced'}"
             )
+        lines.extend(self.notes)
         return "\n".join(lines)
 
 
@@ -278,6 +284,10 @@ def _figures(
     files["ecdf_L2.png"] = save_figure(fig, folder / "ecdf_L2.png")
     grid = dict(study.grid)
     if axes is None and len(grid) < 2:
+        rep.notes.append(
+            f"no heatmaps: they need two grid axes, the study has {len(grid)} "
+            f"({', '.join(grid) or 'random draws only'})"
+        )
         return files
     ax = tuple(axes) if axes is not None else tuple(list(grid)[:2])
     if len(ax) != 2 or any(a not in grid for a in ax) or ax[0] == ax[1]:

@@ -312,3 +312,7 @@ def test_a_command_of_strings_leaves_the_plant_as_it_was(integrator: str, drive:
     with pytest.raises(InvalidInputError, match="must be 3 numbers"):
         plant.step(["1", "2", "3"])
     assert (plant.q, plant.v, plant.i, plant.torque) == before
+    for bad in ([float("nan"), 0.0, 0.0], [0.0, float("inf"), 0.0]):  # one's own loop's NaN
+        with pytest.raises(InvalidInputError, match="must be finite numbers"):
+            plant.step(bad)
+        assert (plant.q, plant.v, plant.i, plant.torque) == before

@@ -144,6 +144,21 @@ def test_a_partial_report_says_which_controllers_have_no_row(tmp_path: Path) -> 
     assert json.loads(summary, parse_constant=refuse) and "null" in summary
 
 
+def test_a_study_with_one_grid_axis_says_why_it_has_no_heatmap(tmp_path: Path) -> None:
+    out = tmp_path / "one"
+    study = Study(
+        name="one_axis",
+        controllers={"id": {}, "smc": {}},
+        grid={"payload": [0.0, 5.0]},
+        settings=StudySettings(duration=0.005),
+    )
+    run_study(study, out, backend="serial")
+    rep = report_study(out, worst=False)
+    assert "ecdf_L2.png" in rep.files and not any("heatmap" in f for f in rep.files)
+    assert "no heatmaps: they need two grid axes, the study has 1 (payload)" in rep.text()
+    assert "over the runs that finished" in rep.text()
+
+
 class _Boom:
     """A controller whose every step raises (its runs end with status "error")."""
 
