@@ -92,6 +92,7 @@ def cmd_study_run(args: argparse.Namespace) -> int:
         study = _with_design(study, args.gains)
     out = args.out if args.out is not None else Path("results/studies") / study.name
     check_output_dir(out, "--out")
+    before = _sessions(out)
     try:
         result = run_study(
             study,
@@ -106,21 +107,40 @@ def cmd_study_run(args: argparse.Namespace) -> int:
             flush_interval=args.flush_interval,
         )
     except KeyboardInterrupt:
-        print(f"interrupted: {_saved(out)}; run the same command again to resume", file=sys.stderr)
+        print(
+            f"interrupted: {_saved(out, before)}; run the same command again to resume",
+            file=sys.stderr,
+        )
         return 130
     print(result.text())
     return 0
 
 
-def _saved(out: Any) -> str:
-    """What an interrupted session kept, from the session entry it wrote as it stopped."""
+def _sessions(out: Any) -> int:
+    """Sessions recorded in a study's folder (0: none yet, or no study there)."""
     from ..studies.store import read_metadata
 
     try:
-        session = read_metadata(out)["sessions"][-1]
-        ran, finished, total = session["ran"], session["finished"], session["n_runs"]
-    except Exception:  # stopped before its entry was written
-        return f"the finished runs are saved in {out}/"
+        return len(read_metadata(out)["sessions"])
+    except Exception:
+        return 0
+
+
+def _saved(out: Any, before: int) -> str:
+    """What an interrupted session kept, from the entry it wrote as it stopped (none when
+    it stopped before its first run: then what earlier sessions kept)."""
+    from ..studies.store import read_metadata
+
+    try:
+        meta = read_metadata(out)
+        sessions, total = meta["sessions"], meta["plan"]["n_runs"]
+    except Exception:  # stopped before the folder was set up
+        return f"nothing was saved in {out}/"
+    if len(sessions) <= before:
+        finished = sessions[-1]["finished"] if sessions else 0
+        return f"no run finished in this session ({finished} of {total} saved in {out}/)"
+    session = sessions[-1]
+    ran, finished = session["ran"], session["finished"]
     if not ran:
         return f"no run finished in this session ({finished} of {total} saved in {out}/)"
     return f"{ran} finished run(s) saved in {out}/ ({finished} of {total} in all)"

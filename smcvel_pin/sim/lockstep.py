@@ -38,6 +38,7 @@ from .. import _validation as val
 from ..control.base import Controller
 from ..control.lockstep import LOCKSTEP_LAWS, lockstep_key
 from ..exceptions import DimensionError, InvalidInputError, SimulationStoppedError
+from .checks import check_inputs, check_log_fits
 from .log import SimulationResult
 from .loop import _Run, simulate, start
 from .plant import Plant
@@ -88,24 +89,24 @@ def simulate_lockstep(
     settings = settings if settings is not None else SimulationSettings()
     runs_settings = _per_run_settings(settings, seeds, count)
     sensings = _per_run_sensing(sensing, count)
-    groups: dict[tuple[Any, ...], list[int]] = {}
-    alone: list[int] = []
-    for r in range(count):
-        key = _group_key(plants[r], controllers[r], sensings[r], runs_settings[r])
-        (alone.append(r) if key is None else groups.setdefault(key, []).append(r))
     outcomes: list[Outcome | None] = [None] * count
-    members: dict[tuple[Any, ...], list[_Member]] = {}
-    for key, rows in groups.items():  # every run's input checked before any steps
-        members[key] = [
-            _Member.started(
-                plants[r], controllers[r], reference, runs_settings[r], sensings[r], chunk, q0, v0
-            )
-            for r in rows
-        ]
-    for r in alone:
-        start(plants[r], controllers[r], reference, runs_settings[r], sensings[r], chunk, q0, v0)
-    for key, rows in groups.items():
-        for r, outcome in zip(rows, _Group(members[key]).run(), strict=True):
+    groups: dict[tuple[Any, ...], list[tuple[int, _Member]]] = {}
+    alone: list[int] = []
+    for r in range(count):  # every run's input checked before any step
+        args = (plants[r], controllers[r], reference, runs_settings[r], sensings[r], chunk, q0, v0)
+        key = _group_key(plants[r], controllers[r], sensings[r], runs_settings[r])
+        if key is None:  # started by simulate, later: here only checked
+            check_inputs(*args)
+            check_log_fits(runs_settings[r], plants[r].n)
+            alone.append(r)
+            continue
+        try:
+            groups.setdefault(key, []).append((r, _Member.started(*args)))
+        except SimulationStoppedError as exc:  # its reset() raised, its reference at t = 0
+            outcomes[r] = exc.with_traceback(None)
+    for pairs in groups.values():
+        rows = [r for r, _ in pairs]
+        for r, outcome in zip(rows, _Group([m for _, m in pairs]).run(), strict=True):
             outcomes[r] = outcome
     for r in alone + [r for r, x in enumerate(outcomes) if x is _FALLBACK]:
         outcomes[r] = _alone(
@@ -169,7 +170,7 @@ def _alone(*args: Any) -> Outcome:
         return simulate(*args[:4], sensing=args[4], chunk=args[5], q0=args[6], v0=args[7],
                         backend="python")  # fmt: skip
     except SimulationStoppedError as exc:
-        return exc
+        return exc.with_traceback(None)
 
 
 #: The outcome of a run whose group could not go on together (its reference failed).
@@ -298,6 +299,8 @@ class _Group:
         p.mean_current[:] = self.MEAN[row].tolist()
         p.torque[:] = self.TAU[row].tolist()
         self.law.sync(row, m.controller)
+        if hasattr(m.controller, "_signals"):  # what its signals() gives after simulate
+            m.controller._signals = {k: v[row].tolist() for k, v in self.signals.items()}
 
     def _table(self, k0: int, k1: int, first: bool) -> np.ndarray | None:
         """The reference's table for steps k0 .. k1 (None: it failed; the runs go alone)."""
@@ -415,6 +418,7 @@ class _Group:
             self.queue = deque((q[rows], v[rows]) for q, v in self.queue)
         for name in names:
             setattr(self, name, getattr(self, name)[rows])
+        self.signals = {k: v[rows] for k, v in self.signals.items()}
         self.models = [self.models[i] for i in rows]
         self.datas = [self.datas[i] for i in rows]
         self.ACC = self.ACC[rows]

@@ -181,7 +181,10 @@ class DaskBackend:
         elif scheduler is not None:
             address = _normalize_address(scheduler)
             try:
-                self.client = _connect(Client, address, timeout)
+                _probe(address, timeout)
+                self.client = Client(address, timeout=f"{timeout}s", set_as_default=False)
+            except SchedulerUnavailableError:
+                raise
             except (OSError, TimeoutError) as exc:
                 raise SchedulerUnavailableError(
                     f"the scheduler at {address} did not answer within {timeout:g} s ({exc})"
@@ -278,32 +281,43 @@ class DaskBackend:
             self.cluster = None
 
 
-def _connect(client_class: Any, address: str, timeout: float) -> Any:
-    """A client of the scheduler at ``address``, or the error within about ``timeout`` s.
+def _probe(address: str, timeout: float) -> None:
+    """Raise unless a Dask scheduler answers the handshake at ``address`` within about
+    ``timeout`` s.
 
-    Dask's own timeout covers a refused or unanswered connection, not a server that accepts
-    it and never answers (another program's port: the handshake waits for ever), so the
-    connection is made in a daemon thread and given up on after the timeout and a margin.
+    Dask's own timeout covers a refused or unanswered connection, not a server that takes it
+    and never answers (another program's port): there its handshake waits for ever, in
+    ``Client`` as in ``distributed.comm.connect``. The probe bounds the handshake with
+    ``asyncio.wait_for``, whose cancellation closes the connection (no thread nor socket
+    left behind), on an event loop of its own (a caller may be running one: Jupyter).
     """
-    box: dict[str, Any] = {}
+    import asyncio
 
-    def connect() -> None:
+    from distributed.comm import connect
+
+    async def handshake() -> None:
+        comm = await asyncio.wait_for(connect(address, timeout=timeout), timeout + 1.0)
+        await comm.close()
+
+    box: dict[str, BaseException] = {}
+
+    def run() -> None:
         try:
-            box["client"] = client_class(address, timeout=f"{timeout}s", set_as_default=False)
+            asyncio.run(handshake())
         except BaseException as exc:  # handed over to the caller
             box["error"] = exc
 
-    thread = threading.Thread(target=connect, name="smcvel-scheduler-connect", daemon=True)
+    thread = threading.Thread(target=run, name="smcvel-scheduler-probe", daemon=True)
     thread.start()
-    thread.join(timeout + 2.0)
-    if thread.is_alive():
+    thread.join(timeout + 5.0)
+    error = box.get("error")
+    if thread.is_alive() or isinstance(error, TimeoutError):  # wait_for gave up
         raise SchedulerUnavailableError(
             f"what listens at {address} took the connection but did not answer as a Dask "
             f"scheduler within {timeout:g} s (another program's port?)"
         )
-    if "error" in box:
-        raise box["error"]
-    return box["client"]
+    if error is not None:
+        raise error
 
 
 @contextlib.contextmanager

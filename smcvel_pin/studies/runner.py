@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import _validation as val
 from ..control import Controller
-from ..exceptions import SimulationDivergedError, SmcvelError, StudyError
+from ..exceptions import InvalidInputError, SimulationDivergedError, SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
@@ -175,7 +175,10 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
             if backend == "lockstep" and together:
                 lockstep.append(study.labels[k])
             elif backend is None and not natively:
-                (lockstep if together else python_loop).append(study.labels[k])
+                if together:
+                    lockstep.append(study.labels[k])
+                elif native.available():  # the hybrid loop would take it (the summary says)
+                    python_loop.append(study.labels[k])
     return replace(prepared, python_loop=tuple(python_loop), lockstep=tuple(lockstep))
 
 
@@ -328,9 +331,18 @@ def execute_points(
         return [execute_point(prepared, indices[0], log=indices[0] in logs)]
     t0 = time.perf_counter()
     study = prepared.study
-    points = [prepared.plan.point(i) for i in indices]
-    try:
-        objects = [_objects(prepared, p) for p in points]
+    out: list[tuple[dict[str, Any], SimulationLog | None]] = []
+    points, objects = [], []
+    for i in indices:
+        point = prepared.plan.point(i)
+        try:
+            objects.append(_objects(prepared, point))
+            points.append(point)
+        except Exception:  # a run that cannot be built: its own (error) row, as alone
+            out.append(execute_point(prepared, i))
+    if not points:
+        return out
+    try:  # a run that fails is an outcome; only bad input raises (a bug too: not caught)
         outcomes = simulate_lockstep(
             [o[0] for o in objects],
             [o[2] for o in objects],
@@ -340,10 +352,9 @@ def execute_points(
             sensing=[o[1] for o in objects],
             seeds=[p.seed for p in points],
         )
-    except Exception:  # one run that cannot be built or started: each on its own row
-        return [execute_point(prepared, i) for i in indices]
+    except InvalidInputError:  # each run's row says it, as when run alone
+        return out + [execute_point(prepared, p.run) for p in points]
     share = (time.perf_counter() - t0) / len(indices)
-    out: list[tuple[dict[str, Any], SimulationLog | None]] = []
     for point, outcome in zip(points, outcomes, strict=True):
         if isinstance(outcome, SimulationResult):
             row = _point_row(prepared, point, outcome, None, None)

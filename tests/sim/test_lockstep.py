@@ -1,7 +1,7 @@
 """simulate_lockstep against simulate's Python loop, run by run, bit for bit: every law,
 switching function and reading of β, each drive, friction, sensors (encoder, differencing,
 noise, delay), controller and log periods, runs that diverge in the middle of a group,
-and the runs it leaves to the Python loop (short trips)."""
+and the runs it leaves to the Python loop (trips of 10-200 ms)."""
 
 from __future__ import annotations
 
@@ -58,9 +58,10 @@ def smc(arm: RobotModel, count: int, **kw: Any) -> list:
 
 def compare(
     make: Any, settings: SimulationSettings = SHORT, sensing: Any = None, seeds: Any = None,
-    **kw: Any,
+    alone: list | None = None, **kw: Any,
 ) -> list:  # fmt: skip
-    """Every run of ``make()`` through simulate and through one simulate_lockstep call."""
+    """Every run of ``make()`` through simulate and through one simulate_lockstep call;
+    every run in lockstep, or as ``alone`` says (per run: None, or "python")."""
     ps, cs = make()
     sensings = sensing if isinstance(sensing, list) else [sensing or Sensing()] * len(ps)
     expected = []
@@ -79,7 +80,7 @@ def compare(
         res = getattr(g, "result", g)
         backends.append(res.backend)
         assert_same(e, g, res.backend)
-    assert set(backends) <= {"lockstep", "python"}
+    assert backends == [loop or "lockstep" for loop in (alone or [None] * len(ps))], backends
     return got
 
 
@@ -157,13 +158,46 @@ def test_what_it_leaves_to_the_python_loop(arm: RobotModel) -> None:
         ps = plants(arm, 3)
         return ps, [Mine(arm, PAPER_VELOCITY_GAINS, SlidingModeGains(delta=0.01)), *smc(arm, 2)]
 
-    out = compare(make)
-    assert [r.backend for r in out] == ["python", "lockstep", "lockstep"]
+    compare(make, alone=["python", None, None])
     assert Mine not in LOCKSTEP_LAWS
+    compare(lambda: (plants(arm, 2), smc(arm, 2)), settings=rk4, alone=["python", "python"])
+
+
+def test_signals_of_the_runs_left_after_one_stops(arm: RobotModel) -> None:
+    """A run stops (the heaviest, first in the group); the next log row comes before the
+    next control step (a controller period of 10 steps, a log row every 3, a chunk that
+    divides neither): the survivors' logged signals are their own."""
+    s = SimulationSettings(
+        step=1e-5, duration=0.2, log_rate=1e5 / 3, max_current=2500.0, controller_period=1e-4
+    )
+    ids = [InverseDynamicsVelocityController(arm) for _ in range(4)]
+    out = compare(lambda: (plants(arm, 4)[::-1], ids), settings=s, chunk=997)
+    assert [isinstance(x, SimulationStoppedError) for x in out] == [True, True, False, False]
+    short = dataclasses.replace(s, duration=0.01003, controller_period=4e-5, log_rate=1e5)
+    compare(lambda: (plants(arm, 4)[::-1], ids), settings=short, chunk=500)  # t = T
+
+
+def test_a_run_whose_controller_fails_to_start(arm: RobotModel) -> None:
+    """One run's reset() raises: that run's outcome is the error simulate raises, the
+    others run."""
+
+    class Broken(SlidingModeCompensatedController):
+        def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
+            raise RuntimeError("no calibration file")
+
+    cs = [*smc(arm, 2), Broken(arm)]
+    out = simulate_lockstep(plants(arm, 3), cs, PaperReference(), SHORT)
+    assert [type(x).__name__ for x in out] == [
+        "SimulationResult",
+        "SimulationResult",
+        "ControllerFailedError",
+    ]
+    assert "no calibration file" in str(out[2]) and out[2].__traceback__ is None
 
 
 def test_the_objects_end_as_after_simulate(arm: RobotModel) -> None:
-    """The plant's state and the controller's integrators end where simulate leaves them."""
+    """The plant's state, the controller's integrators and its last signals end where
+    simulate leaves them; a run left alone is reset once."""
     p1, c1 = plants(arm, 1)[0], smc(arm, 1)[0]
     simulate(p1, c1, PaperReference(), SHORT, backend="python")
     p2, c2 = plants(arm, 1)[0], smc(arm, 1)[0]
@@ -172,6 +206,19 @@ def test_the_objects_end_as_after_simulate(arm: RobotModel) -> None:
         assert getattr(p1, name) == getattr(p2, name), name
     np.testing.assert_array_equal(p1.qa, p2.qa)
     assert c1._zeta == c2._zeta and c1._xi_prev == c2._xi_prev
+    assert list(c1.signals()) == list(c2.signals())
+    for name, value in c1.signals().items():
+        np.testing.assert_array_equal(value, c2.signals()[name], err_msg=name)
+
+    class Counting(SlidingModeCompensatedController):
+        resets = 0
+
+        def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
+            type(self).resets += 1
+            super().reset(t0, q0, v0, period)
+
+    simulate_lockstep(plants(arm, 1), [Counting(arm)], PaperReference(), SHORT)
+    assert Counting.resets == 1
 
 
 def test_bad_input_before_any_step(arm: RobotModel) -> None:

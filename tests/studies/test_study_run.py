@@ -170,6 +170,10 @@ def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(frames["lockstep", "dask"], python, check_exact=True)
     done = results["lockstep", "dask"]
     assert done.lockstep == ("smc", "id") and "smc, id ran in lockstep" in done.text()
+    for backend in ("serial", "dask"):  # it did run in lockstep: a group's rows share its time
+        walls = read_rows(tmp_path / f"lockstep-{backend}")["wall_time"]
+        assert walls.nunique() <= 8, backend
+    assert read_rows(tmp_path / "python-serial")["wall_time"].nunique() == 16
     assert results["python", "serial"].lockstep == ()
     lockstep = dataclasses.replace(study.settings, backend="lockstep")
     prepared = prepare(dataclasses.replace(study, settings=lockstep))
@@ -177,6 +181,24 @@ def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
     assert (3,) in work and sorted(i for t in work for i in t) == list(range(16))
     assert all(len({i % 2 for i in t}) == 1 for t in work)  # one controller a group
     assert max(len(t) for t in work) == 2  # 8 runs a controller: 2 a task, 4 tasks a worker
+
+
+def test_without_the_extension_the_hybrid_loop_is_not_offered(
+    tmp_path: Path, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """With no native loop the default steps id and smc in lockstep, and a user's own
+    controller runs on the Python loop without a hint at the hybrid loop it cannot use."""
+    import dataclasses
+
+    from smcvel_pin.sim import native
+    from smcvel_pin.studies import ControllerSpec
+    from smcvel_pin.studies.runner import prepare
+
+    monkeypatch.setattr(native, "available", lambda: False)
+    assert prepare(tiny_study()).lockstep == ("smc", "id")
+    mine = (ControllerSpec("mine", "helpers:gravity_pd", {}),)
+    study = dataclasses.replace(tiny_study(), controllers=mine)
+    assert prepare(study).python_loop == () and prepare(study).lockstep == ()
 
 
 @needs_native
@@ -263,15 +285,23 @@ def test_scheduler_that_does_not_answer_fails_fast(tmp_path: Path) -> None:
 
 def test_a_server_that_takes_the_connection_and_never_answers(tmp_path: Path) -> None:
     """Another program's port (it accepts, then says nothing): Dask's handshake would wait
-    for ever; the study gives up after its timeout, with one typed line."""
+    for ever; the study gives up after its timeout, with one typed line, and leaves no
+    thread nor connection behind."""
+    import os
+    import threading
+
+    fds = len(os.listdir("/proc/self/fd"))
     with socket.socket() as server:
         server.bind(("127.0.0.1", 0))
         server.listen()  # the kernel completes the connection; nobody ever answers
         port = server.getsockname()[1]
         t0 = time.perf_counter()
-        with pytest.raises(SchedulerUnavailableError, match="did not answer as a Dask sched"):
-            run_study(tiny_study(), tmp_path, scheduler=f"tcp://127.0.0.1:{port}", timeout=1.0)
-        assert time.perf_counter() - t0 < 8.0
+        for _ in range(2):
+            with pytest.raises(SchedulerUnavailableError, match="^what listens at .* did not"):
+                run_study(tiny_study(), tmp_path, scheduler=f"tcp://127.0.0.1:{port}", timeout=1)
+        assert time.perf_counter() - t0 < 12.0
+        assert [t.name for t in threading.enumerate() if t.name.startswith("smcvel")] == []
+        assert len(os.listdir("/proc/self/fd")) <= fds + 1  # the server's own socket
     assert not list((tmp_path / "rows").glob("*.parquet"))
 
 
@@ -339,3 +369,6 @@ def test_an_interruption_says_what_it_kept(
     err = capsys.readouterr().err
     kept = len(read_rows(some))
     assert kept >= 2 and f"{kept} finished run(s) saved in {some}/ ({kept} of 16 in all)" in err
+    calls.update(n=0, stop_at=1)  # again, stopped before any run: not the last session's count
+    assert cli.main([*argv, "--out", str(some)]) == 130
+    assert f"no run finished in this session ({kept} of 16 saved" in capsys.readouterr().err
