@@ -64,7 +64,7 @@ def main() -> None:
         + (
             " (hybrid runs its Python step in the C++ loop)"
             if native.available()
-            else "; no hybrid: the C++ loop is not built here"
+            else f"; no hybrid: the C++ loop is off here ({native.unavailable_reason()})"
         ),
     )
     args = parser.parse_args()

@@ -107,10 +107,7 @@ def cmd_study_run(args: argparse.Namespace) -> int:
             flush_interval=args.flush_interval,
         )
     except KeyboardInterrupt:
-        print(
-            f"interrupted: {_saved(out, before)}; run the same command again to resume",
-            file=sys.stderr,
-        )
+        print(f"interrupted: {_saved(out, before)}", file=sys.stderr)
         return 130
     print(result.text())
     return 0
@@ -135,15 +132,18 @@ def _saved(out: Any, before: int) -> str:
         meta = read_metadata(out)
         sessions, total = meta["sessions"], meta["plan"]["n_runs"]
     except Exception:  # stopped before the folder was set up
-        return f"nothing was saved in {out}/"
+        return f"nothing was saved in {out}/; run the same command again to start"
+    resume = "; run the same command again to resume"
     if len(sessions) <= before:
         finished = sessions[-1]["finished"] if sessions else 0
-        return f"no run finished in this session ({finished} of {total} saved in {out}/)"
+        return f"no run finished in this session ({finished} of {total} saved in {out}/){resume}"
     session = sessions[-1]
     ran, finished = session["ran"], session["finished"]
+    if finished >= total:
+        return f"all {total} runs are saved in {out}/ (the last {ran} in this session)"
     if not ran:
-        return f"no run finished in this session ({finished} of {total} saved in {out}/)"
-    return f"{ran} finished run(s) saved in {out}/ ({finished} of {total} in all)"
+        return f"no run finished in this session ({finished} of {total} saved in {out}/){resume}"
+    return f"{ran} finished run(s) saved in {out}/ ({finished} of {total} in all){resume}"
 
 
 def cmd_study_report(args: argparse.Namespace) -> int:

@@ -5,7 +5,8 @@ Python loop of :func:`~smcvel_pin.sim.loop.simulate` a step of one run costs abo
 most of it the interpreter, not Pinocchio. Stepping N runs together on (N, n) arrays
 pays the interpreter once per step for all of them: what is left per run is one ABA call
 for its own true plant and its share of one ``rneaInParallel`` call on the nominal model,
-about 2.5 µs a run-step at N = 64 on the paper's arm.
+about 2.9 µs a run-step at N = 64 on the paper's arm (``make bench``), 0.27x the Python
+loop's step.
 
 Each run still gets exactly what :func:`simulate` would give it, bit for bit: its log
 rows, its metrics (folded per chunk by the same code, so use the same ``chunk``), its
@@ -66,7 +67,9 @@ def simulate_lockstep(
     the runs that can be stepped together on arrays (see the module docstring).
 
     Args:
-        plants, controllers: one per run (each its own objects).
+        plants, controllers: one per run, in lists. An object may be in several runs: each
+            run starts from its reset (the same outcomes), and it ends in its last run's
+            state.
         reference, settings, q0, v0, chunk: as :func:`simulate`, shared by the runs.
         sensing: one :class:`Sensing` for all, or one per run.
         seeds: one seed per run (replaces ``settings.seed``: the sensors' noise).
@@ -80,9 +83,12 @@ def simulate_lockstep(
         InvalidInputError, DimensionError: lists of different lengths, or a run's input
             that :func:`simulate` would refuse (before any step).
     """
-    plants, controllers = list(plants), list(controllers)
+    plants = _listed(plants, "plants", Plant)
+    controllers = _listed(controllers, "controllers", Controller)
     count = len(plants)
-    if count == 0 or len(controllers) != count:
+    if count == 0:
+        raise InvalidInputError("no runs: give at least one plant and one controller")
+    if len(controllers) != count:
         raise DimensionError(
             f"give one controller per plant: {count} plant(s), {len(controllers)} controller(s)"
         )
@@ -117,14 +123,44 @@ def simulate_lockstep(
 
 def lockstep_supported(plant: Plant, controller: Controller, settings: SimulationSettings) -> bool:
     """True when :func:`simulate_lockstep` steps this run with others (not by itself)."""
-    return _group_key(plant, controller, Sensing(), settings) is not None
+    return lockstep_reason(plant, controller, settings) is None
+
+
+def lockstep_reason(
+    plant: Plant, controller: Controller, settings: SimulationSettings
+) -> str | None:
+    """Why :func:`simulate_lockstep` would run this run by itself (None: it steps it with
+    others)."""
+    if lockstep_key(controller) is None:
+        names = ", ".join(c.__name__ for c in LOCKSTEP_LAWS)
+        return f"{type(controller).__name__} has no lockstep form (those that have: {names})"
+    if type(plant) is not Plant:
+        return f"the plant is a {type(plant).__name__}, not a Plant"
+    if settings.integrator != "euler":
+        return f'the lockstep loop integrates with "euler" only, not {settings.integrator!r}'
+    return None
+
+
+def _listed(items: Any, name: str, kind: type) -> list[Any]:
+    """``items`` as a list of ``kind``, or the typed error (a bare object, say)."""
+    if isinstance(items, kind) or not isinstance(items, Sequence):
+        raise InvalidInputError(
+            f"{name} must be a list of {kind.__name__} objects, one per run, got {items!r}"
+        )
+    out = list(items)
+    for k, x in enumerate(out):
+        if not isinstance(x, kind):
+            raise InvalidInputError(f"{name}[{k}] must be a {kind.__name__}, got {x!r}")
+    return out
 
 
 def _per_run_settings(
     settings: SimulationSettings, seeds: Sequence[int] | None, count: int
 ) -> list[SimulationSettings]:
     if not isinstance(settings, SimulationSettings):
-        raise InvalidInputError(f"settings must be a SimulationSettings, got {settings!r}")
+        shared = " shared by every run (seeds= gives each run its own seed)"
+        kind = type(settings).__name__
+        raise InvalidInputError(f"settings must be one SimulationSettings{shared}, got a {kind}")
     if seeds is None:
         return [settings] * count
     seeds = list(seeds)
@@ -494,4 +530,4 @@ def _member_row(row: tuple[Any, ...], r: int) -> tuple[Any, ...]:
     )
 
 
-__all__ = ["lockstep_supported", "simulate_lockstep"]
+__all__ = ["lockstep_reason", "lockstep_supported", "simulate_lockstep"]

@@ -340,6 +340,31 @@ def make_backend(
     timeout: float = 5.0,
 ) -> SerialBackend | ProcessBackend | DaskBackend:
     """The backend called ``name`` (see :data:`BACKENDS`)."""
+    check_backend(name, prepared, workers=workers, scheduler=scheduler, client=client)
+    if name == "serial":
+        return SerialBackend(prepared)
+    if name == "processes":
+        return ProcessBackend(prepared, workers or os.cpu_count() or 1)
+    return DaskBackend(
+        prepared,
+        workers=workers,
+        scheduler=scheduler,
+        client=client,
+        retries=retries,
+        timeout=timeout,
+    )
+
+
+def check_backend(
+    name: str,
+    prepared: Prepared,
+    *,
+    workers: int | None = None,
+    scheduler: str | None = None,
+    client: Any = None,
+) -> None:
+    """The typed error for a backend ``name`` or options it refuses (before anything is
+    started or written)."""
     if name not in BACKENDS:
         loop = (
             " (the loop, python, native, hybrid or lockstep, is the study's [settings] backend)"
@@ -368,18 +393,13 @@ def make_backend(
                 f"which {name} workers cannot import; move it to a module or use the serial "
                 "backend"
             )
-    if name == "serial":
-        return SerialBackend(prepared)
-    if name == "processes":
-        return ProcessBackend(prepared, workers or os.cpu_count() or 1)
-    return DaskBackend(
-        prepared,
-        workers=workers,
-        scheduler=scheduler,
-        client=client,
-        retries=retries,
-        timeout=timeout,
-    )
 
 
-__all__ = ["BACKENDS", "DaskBackend", "ProcessBackend", "SerialBackend", "make_backend"]
+__all__ = [
+    "BACKENDS",
+    "DaskBackend",
+    "ProcessBackend",
+    "SerialBackend",
+    "check_backend",
+    "make_backend",
+]

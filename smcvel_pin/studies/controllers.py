@@ -204,8 +204,14 @@ def import_factory(path: str, where: str = "the study") -> ControllerFactory:
         for part in qualname.split("."):
             obj = getattr(obj, part)
     except (ImportError, AttributeError) as exc:
+        hint = ""
+        if isinstance(exc, ModuleNotFoundError) and exc.name == module_name.split(".")[0]:
+            hint = (
+                f" (Python imports it from its path, not from the study file's folder: put "
+                f"the folder that holds {module_name.split('.')[0]}.py on PYTHONPATH)"
+            )
         raise StudyError(
-            f"controller factory {path!r} in {where} cannot be imported: {exc}"
+            f"controller factory {path!r} in {where} cannot be imported: {exc}{hint}"
         ) from exc
     if not callable(obj):
         raise StudyError(f"controller factory {path!r} in {where} is not callable")

@@ -101,14 +101,20 @@ class StudyReport:
         if any(s["runs"] for s in self.stats.values()):
             lines.append("(L2_T [rad/s] over the runs that finished; diverged: of all the runs)")
         r = self.ratio
-        if r.get("plants"):
-            lines.append(
-                f"L2_T({self.baseline}) / L2_T({self.controller}) over {r['plants']} plants: "
-                f"min {r['min']:.4g}, median {r['median']:.4g}, max {r['max']:.4g}; "
-                f"the compensation fails on {len(r['failed'])} plant(s)"
-            )
+        if r.get("plants") or r.get("failed"):
+            against = f"L2_T({self.baseline}) / L2_T({self.controller})"
+            if r.get("plants"):
+                against += (
+                    f" over {r['plants']} plants: min {r['min']:.4g}, median "
+                    f"{r['median']:.4g}, max {r['max']:.4g}"
+                )
+            else:
+                against += ": no plant where both finished"
+            lines.append(f"{against}; the compensation fails on {len(r['failed'])} plant(s)")
             for f in r["failed"][:10]:
                 lines.append(f"  plant {f['plant']}: {f['why']}; {f['parameters']}")
+            if len(r["failed"]) > 10:
+                lines.append(f"  ... and {len(r['failed']) - 10} more (report/summary.json)")
         for label, w in self.worst.items():
             lines.append(
                 f"worst {label}: run {w['run']} (L2_T {w['L2']:.4g} rad/s, {w['status']}), "

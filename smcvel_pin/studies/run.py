@@ -26,7 +26,7 @@ from typing import Any
 
 from .._validation import known_keywords
 from ..exceptions import StudyError
-from .backends import make_backend, refuse_worker_import
+from .backends import check_backend, make_backend, refuse_worker_import
 from .runner import execute_point, prepare, tasks
 from .spec import Study, load_study
 from .store import LOGS_DIR, ResultStore, check_writable, export_csv, session_entry
@@ -178,6 +178,7 @@ def run_study(
     if limit is not None:
         _positive(limit, "limit", integer=True)
     want_logs = _indices(logs, study.n_runs, "logs")
+    check_backend(backend, prepared, workers=workers, scheduler=scheduler, client=client)
     check_writable(out)
     store = ResultStore(out, study.to_json(), prepared.columns())
     try:

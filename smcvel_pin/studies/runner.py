@@ -42,7 +42,7 @@ from ..sim import (
     native,
     simulate,
 )
-from ..sim.lockstep import lockstep_supported, simulate_lockstep
+from ..sim.lockstep import lockstep_reason, simulate_lockstep
 from ..sim.log import SimulationLog
 from ..sim.metrics import Metrics
 from ..sim.sensing import Sensing
@@ -53,8 +53,10 @@ from .spec import Study
 
 #: A study's loops, ``[settings] backend``: simulate's, and "lockstep".
 LOOPS = (*native.BACKENDS, "lockstep")
-#: Runs of one task of the lockstep loop, at most.
+#: Runs of one task of the lockstep loop, at most, and at least where there are as many
+#: (a run-step costs 1.7x a one-by-one run's at 2 runs, 0.8x at 5, 0.5x at 9, 0.27x at 64).
 GROUP = 64
+MIN_GROUP = 8
 
 #: Row columns before the parameters, and after the metrics.
 HEAD_COLUMNS = ("run", "plant", "point", "draw", "controller", "seed")
@@ -171,8 +173,14 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
                 )
             natively = native.available() and native.supports(plant, controller) is None
             settings = _settings(study, prepared.plan.point(k), False)
-            together = lockstep_supported(plant, controller, settings)
-            if backend == "lockstep" and together:
+            why_alone = lockstep_reason(plant, controller, settings)
+            together = why_alone is None
+            if backend == "lockstep" and not together:
+                raise StudyError(
+                    f'[settings] backend = "lockstep": controller {study.labels[k]!r}: '
+                    f'{why_alone}; "python" runs it one run at a time'
+                )
+            if backend == "lockstep":
                 lockstep.append(study.labels[k])
             elif backend is None and not natively:
                 if together:
@@ -305,8 +313,9 @@ def tasks(
     prepared: Prepared, indices: list[int], logs: set[int], workers: int
 ) -> list[tuple[int, ...]]:
     """The runs to do, as tasks: runs of a controller in :attr:`Prepared.lockstep` in groups
-    (consecutive runs of that controller, at most :data:`GROUP`, and small enough to give
-    every worker a few), any other run, or one whose log is kept, by itself."""
+    of consecutive runs of that controller (:data:`MIN_GROUP` to :data:`GROUP` runs, two or
+    more a worker where there are enough, sizes as even as can be); any other run, or one
+    whose log is kept, by itself."""
     labels = prepared.study.labels
     together: dict[str, list[int]] = {label: [] for label in prepared.lockstep}
     out: list[tuple[int, ...]] = []
@@ -317,8 +326,16 @@ def tasks(
         else:
             out.append((i,))
     for runs in together.values():
-        size = max(1, min(GROUP, -(-len(runs) // (2 * max(1, workers)))))
-        out.extend(tuple(runs[k : k + size]) for k in range(0, len(runs), size))
+        if not runs:
+            continue
+        size = min(GROUP, max(MIN_GROUP, -(-len(runs) // (2 * max(1, workers)))))
+        count = -(-len(runs) // size)  # groups, of sizes that differ by one at most
+        base, extra = divmod(len(runs), count)
+        k = 0
+        for g in range(count):
+            step = base + (g < extra)
+            out.append(tuple(runs[k : k + step]))
+            k += step
     return sorted(out)
 
 
@@ -442,6 +459,7 @@ __all__ = [
     "Prepared",
     "GROUP",
     "LOOPS",
+    "MIN_GROUP",
     "execute_point",
     "execute_points",
     "execute_run",

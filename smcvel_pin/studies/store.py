@@ -93,10 +93,12 @@ class ResultStore:
                 except (OSError, json.JSONDecodeError) as exc:
                     raise StudyError(f"{meta} cannot be read: {exc}") from exc
                 if old.get("fingerprint") != self.fingerprint:
+                    changed = _differences(old.get("study", {}), json.loads(study_json))
                     raise StudyError(
                         f"--out {str(self.out)!r} holds the results of another study "
                         f"({old.get('study', {}).get('study', {}).get('name', '?')!r}, fingerprint "
-                        f"{old.get('fingerprint')}); give another --out or remove it"
+                        f"{old.get('fingerprint')}; it differs in {changed}): its rows would "
+                        "not be this study's; give another --out or remove it"
                     )
             parts = self.parts()
             if parts:
@@ -140,13 +142,30 @@ class ResultStore:
 
     def write_metadata(self, meta: dict[str, Any]) -> Path:
         meta = {**meta, "fingerprint": self.fingerprint}
-        return write_json(self.out / META_FILE, meta)
+        return write_json(self.out / META_FILE, meta, strict=True)  # NaN overhead: null
 
     def read_metadata(self) -> dict[str, Any]:
         return read_metadata(self.out)
 
     def save_log(self, index: int, log: Any) -> Path:
         return Path(log.save_npz(self.out / LOGS_DIR / f"run-{index:06d}.npz"))
+
+
+def _differences(old: Any, new: Any, where: str = "") -> str:
+    """The keys of two studies' tables that differ, as ``[table] key`` (a few at most)."""
+    found: list[str] = []
+
+    def walk(a: Any, b: Any, path: list[str]) -> None:
+        if isinstance(a, dict) and isinstance(b, dict) and len(path) < 2:
+            for k in [*a, *(k for k in b if k not in a)]:
+                walk(a.get(k), b.get(k), [*path, str(k)])
+        elif a != b:
+            found.append(f"[{path[0]}] {path[1]}" if len(path) > 1 else f"[{path[0]}]")
+
+    walk(old, new, [])
+    if not found:
+        return "the order of its tables"
+    return ", ".join(found[:4]) + (f" and {len(found) - 4} more" if len(found) > 4 else "")
 
 
 def read_metadata(out: str | Path) -> dict[str, Any]:

@@ -231,3 +231,11 @@ def test_bad_input_before_any_step(arm: RobotModel) -> None:
         simulate_lockstep(ps, cs, PaperReference(), SHORT, sensing=[Sensing()])
     with pytest.raises(DimensionError, match="q0"):
         simulate_lockstep(ps, cs, PaperReference(), SHORT, q0=[0.0])
+    with pytest.raises(InvalidInputError, match="controllers must be a list of Controller"):
+        simulate_lockstep(ps, cs[0], PaperReference(), SHORT)
+    with pytest.raises(InvalidInputError, match=r"plants\[1\] must be a Plant"):
+        simulate_lockstep([ps[0], "plant"], cs, PaperReference(), SHORT)
+    with pytest.raises(InvalidInputError, match="no runs"):
+        simulate_lockstep([], [], PaperReference(), SHORT)
+    with pytest.raises(InvalidInputError, match="one SimulationSettings shared by every run"):
+        simulate_lockstep(ps, cs, PaperReference(), [SHORT, SHORT])

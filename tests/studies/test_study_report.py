@@ -89,6 +89,25 @@ def test_where_the_compensation_fails() -> None:
         (2, "the controller diverged at t = 1.25 s"),
     ]
     assert r["failed"][1]["parameters"] == "payload = 10"
+    # the compensation diverges on every plant of 12: said, not left out; the list capped
+    every = pd.DataFrame(
+        {
+            "payload": np.arange(12.0),
+            "status": ["diverged"] * 12,
+            "diverged_at": np.full(12, 0.5),
+            "status_base": ["ok"] * 12,
+            "ratio": np.full(12, np.nan),
+        },
+        index=pd.Index(range(12), name="plant"),
+    )
+    from smcvel_pin.studies.report import StudyReport
+
+    rep = StudyReport("s", Path("out"), 24, 24, "smc", "id", ratio=_ratio(every, ["payload"]))
+    text = rep.text()
+    assert "L2_T(id) / L2_T(smc): no plant where both finished; the compensation fails on 12" in (
+        text
+    )
+    assert "plant 9:" in text and "plant 10:" not in text and "... and 2 more" in text
 
 
 FACTORY_MODULE = """

@@ -172,7 +172,7 @@ def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
     assert done.lockstep == ("smc", "id") and "smc, id ran in lockstep" in done.text()
     for backend in ("serial", "dask"):  # it did run in lockstep: a group's rows share its time
         walls = read_rows(tmp_path / f"lockstep-{backend}")["wall_time"]
-        assert walls.nunique() <= 8, backend
+        assert walls.nunique() == 2, backend  # one group of 8 runs per controller
     assert read_rows(tmp_path / "python-serial")["wall_time"].nunique() == 16
     assert results["python", "serial"].lockstep == ()
     lockstep = dataclasses.replace(study.settings, backend="lockstep")
@@ -180,7 +180,12 @@ def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
     work = tasks(prepared, list(range(16)), {3}, workers=2)
     assert (3,) in work and sorted(i for t in work for i in t) == list(range(16))
     assert all(len({i % 2 for i in t}) == 1 for t in work)  # one controller a group
-    assert max(len(t) for t in work) == 2  # 8 runs a controller: 2 a task, 4 tasks a worker
+    assert sorted(len(t) for t in work) == [1, 7, 8]  # at least 8 a group: one a controller
+    many = tasks(prepared, list(range(200)), set(), workers=2)  # 100 a controller: 4 groups
+    assert sorted(len(t) for t in many) == [25] * 8
+    rk4 = dataclasses.replace(lockstep, integrator="rk4")  # asked for, and not possible: said
+    with pytest.raises(StudyError, match=r'"lockstep": controller .smc.: .* "euler" only'):
+        prepare(dataclasses.replace(study, settings=rk4))
 
 
 def test_without_the_extension_the_hybrid_loop_is_not_offered(
@@ -257,8 +262,10 @@ def test_diverging_and_failing_runs_are_rows(tmp_path: Path) -> None:
 
 def test_a_folder_of_another_study_is_refused(tmp_path: Path) -> None:
     run_study(tiny_study(), tmp_path, backend="serial", limit=1)
-    with pytest.raises(StudyError, match="holds the results of another study"):
+    with pytest.raises(StudyError, match=r"another study .* differs in \[study\] seed\)"):
         run_study(tiny_study(seed=8), tmp_path, backend="serial")
+    with pytest.raises(StudyError, match=r"differs in \[settings\] duration\)"):
+        run_study(tiny_study(duration=0.02), tmp_path, backend="serial")
 
 
 def test_out_that_cannot_be_written(tmp_path: Path) -> None:
@@ -307,7 +314,8 @@ def test_a_server_that_takes_the_connection_and_never_answers(tmp_path: Path) ->
 
 def test_bad_call_arguments(tmp_path: Path) -> None:
     with pytest.raises(StudyError, match="unknown backend 'mpi'"):
-        run_study(tiny_study(), tmp_path, backend="mpi")
+        run_study(tiny_study(), tmp_path / "fresh", backend="mpi")
+    assert not (tmp_path / "fresh").exists()  # refused before anything is written
     with pytest.raises(
         StudyError, match=r"known: dask, processes, serial \(the loop, .*\[settings\]"
     ):

@@ -218,3 +218,14 @@ def test_normal_truncation_and_log_axis() -> None:
     draws = [plan.point(i).values["resistance_scale"] for i in range(0, 200, 7)]
     flat = [x for d in draws for x in d]
     assert min(flat) >= 0.9 and max(flat) <= 1.1 and len(set(flat)) == len(flat)
+
+
+def test_a_factory_beside_the_study_file_needs_pythonpath() -> None:
+    """Robot paths are read from the study file's folder; factories are imported as Python
+    imports them: the message says how to make one beside the file importable."""
+    with pytest.raises(StudyError, match=r"No module named .*folder that holds .* PYTHONPATH"):
+        Study(
+            name="x",
+            controllers={"mine": {"type": "nosuch_module_xyz:factory"}},
+            settings=StudySettings(duration=0.005),
+        )
