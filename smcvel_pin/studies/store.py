@@ -41,8 +41,16 @@ LOGS_DIR = "logs"
 
 
 def fingerprint(study_json: str) -> str:
-    """A short hash identifying a study's definition."""
-    return hashlib.sha256(study_json.encode()).hexdigest()[:16]
+    """A short hash identifying a study's definition: what its rows depend on, so not the
+    simulation loop (``[settings] backend``: every loop gives the same rows, bit for bit),
+    which a session may change (natively here, in lockstep where nothing is compiled)."""
+    data = json.loads(study_json)
+    data.get("settings", {}).pop("backend", None)
+    return _hash(json.dumps(data, separators=(",", ":")))
+
+
+def _hash(text: str) -> str:
+    return hashlib.sha256(text.encode()).hexdigest()[:16]
 
 
 def check_writable(out: str | Path) -> Path:
@@ -92,7 +100,8 @@ class ResultStore:
                     old = json.loads(meta.read_text(encoding="utf-8"))
                 except (OSError, json.JSONDecodeError) as exc:
                     raise StudyError(f"{meta} cannot be read: {exc}") from exc
-                if old.get("fingerprint") != self.fingerprint:
+                # a folder written before the loop left the fingerprint has the old hash
+                if old.get("fingerprint") not in (self.fingerprint, _hash(study_json)):
                     changed = _differences(old.get("study", {}), json.loads(study_json))
                     raise StudyError(
                         f"--out {str(self.out)!r} holds the results of another study "

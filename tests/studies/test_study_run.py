@@ -260,6 +260,27 @@ def test_diverging_and_failing_runs_are_rows(tmp_path: Path) -> None:
     assert np.isnan(q[0]) and q[1] == 1e-3
 
 
+def test_a_study_resumes_on_another_loop(tmp_path: Path) -> None:
+    """The loop is not part of a study's identity (every loop gives the same rows): begun
+    in Python, resumed in lockstep, the rows are those of one session."""
+    import dataclasses
+
+    study = tiny_study()
+
+    def on(loop: str):  # type: ignore[no-untyped-def]
+        return dataclasses.replace(
+            study, settings=dataclasses.replace(study.settings, backend=loop)
+        )
+
+    run_study(on("python"), tmp_path / "mixed", backend="serial", limit=5)
+    again = run_study(on("lockstep"), tmp_path / "mixed", backend="serial")
+    assert (again.skipped, again.ran) == (5, 11)
+    run_study(study, tmp_path / "whole", backend="serial")
+    pd.testing.assert_frame_equal(
+        stable(tmp_path / "mixed"), stable(tmp_path / "whole"), check_exact=True
+    )
+
+
 def test_a_folder_of_another_study_is_refused(tmp_path: Path) -> None:
     run_study(tiny_study(), tmp_path, backend="serial", limit=1)
     with pytest.raises(StudyError, match=r"another study .* differs in \[study\] seed\)"):
