@@ -392,12 +392,12 @@ def test_an_interruption_says_what_it_kept(
     assert "no run finished in this session (0 of 16 saved" in capsys.readouterr().err
     csv = pd.read_csv(empty / "runs.csv")
     assert len(csv) == 0 and list(csv.columns)[:2] == ["run", "plant"]
-    calls.update(n=0, stop_at=3)
+    calls.update(n=0, stop_at=2)  # after the first task: one run, or a lockstep group
     some = tmp_path / "some"
     assert cli.main([*argv, "--out", str(some)]) == 130
     err = capsys.readouterr().err
     kept = len(read_rows(some))
-    assert kept >= 2 and f"{kept} finished run(s) saved in {some}/ ({kept} of 16 in all)" in err
+    assert kept >= 1 and f"{kept} finished run(s) saved in {some}/ ({kept} of 16 in all)" in err
     calls.update(n=0, stop_at=1)  # again, stopped before any run: not the last session's count
     assert cli.main([*argv, "--out", str(some)]) == 130
     assert f"no run finished in this session ({kept} of 16 saved" in capsys.readouterr().err
