@@ -176,11 +176,10 @@ def _group_key(
     plant: Plant, controller: Controller, sensing: Sensing, settings: SimulationSettings
 ) -> tuple[Any, ...] | None:
     """What runs stepped together share (None: this run runs by itself)."""
-    law = lockstep_key(controller)
-    if law is None or type(plant) is not Plant or settings.integrator != "euler":
+    if lockstep_reason(plant, controller, settings) is not None:
         return None
     return (
-        law,
+        lockstep_key(controller),
         plant.n,
         plant.motor is None,
         plant.drive.voltage_limit is None,

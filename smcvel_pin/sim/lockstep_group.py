@@ -158,18 +158,21 @@ class _Group:
         if hasattr(m.controller, "_signals"):  # what its signals() gives after simulate
             m.controller._signals = {k: v[row].tolist() for k, v in self.signals.items()}
 
-    def _table(self, k0: int, k1: int, first: bool) -> np.ndarray | None:
-        """The reference's table for steps k0 .. k1 (None: it failed; the runs go alone)."""
+    def _table(self, k0: int, k1: int, outcomes: list[Outcome | None]) -> np.ndarray | None:
+        """The reference's table for steps k0 .. k1; None when it failed, every live run's
+        outcome then marked to run alone (the Python loop reports where it fails)."""
         n, h = self.n, self.settings.step
         times = np.arange(k0, k1 + 1) * h
-        psi0 = None if first else self.members[int(self.alive[0])].psi_last
+        psi0 = self.members[int(self.alive[0])].psi_last  # None before the first chunk
         try:
             tab = np.asarray(self.reference.table(times, psi0=psi0), dtype=np.float64)
+            if tab.shape == (len(times), 3, n) and np.isfinite(tab).all():
+                return tab
         except Exception:
-            return None
-        if tab.shape != (len(times), 3, n) or not np.isfinite(tab).all():
-            return None
-        return tab
+            pass
+        for r in self.alive.tolist():
+            outcomes[r] = _FALLBACK
+        return None
 
     def _chunk(self, k0: int, k1: int, outcomes: list[Outcome | None]) -> bool:
         """Steps k0 .. k1-1 of every live run, then each run's checks and metrics."""
@@ -177,10 +180,8 @@ class _Group:
         s = self.settings
         h, N, D, n = s.step, s.control_every, s.log_every, self.n
         B = k1 - k0
-        tab = self._table(k0, k1, first=False)
+        tab = self._table(k0, k1, outcomes)
         if tab is None:
-            for r in self.alive.tolist():
-                outcomes[r] = _FALLBACK
             return False
         live = [self.members[r] for r in self.alive.tolist()]
         first_ctrl = -(-k0 // N) * N
@@ -238,10 +239,8 @@ class _Group:
         K, N, D, h = s.n_steps, s.control_every, s.log_every, s.step
         if K % D:
             return True
-        tab = self._table(K, K, first=False)
+        tab = self._table(K, K, outcomes)
         if tab is None:
-            for r in self.alive.tolist():
-                outcomes[r] = _FALLBACK
             return False
         live = [self.members[r] for r in self.alive.tolist()]
         if K % N == 0:
