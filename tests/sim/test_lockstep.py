@@ -58,7 +58,7 @@ def smc(arm: RobotModel, count: int, **kw: Any) -> list:
 
 def compare(
     make: Any, settings: SimulationSettings = SHORT, sensing: Any = None, seeds: Any = None,
-    alone: list | None = None, **kw: Any,
+    alone: list | None = None, reference: Any = PaperReference, **kw: Any,
 ) -> list:  # fmt: skip
     """Every run of ``make()`` through simulate and through one simulate_lockstep call;
     every run in lockstep, or as ``alone`` says (per run: None, or "python")."""
@@ -69,12 +69,12 @@ def compare(
         s = settings if seeds is None else dataclasses.replace(settings, seed=seeds[r])
         try:
             expected.append(
-                simulate(p, c, PaperReference(), s, sensing=sensings[r], backend="python", **kw)
+                simulate(p, c, reference(), s, sensing=sensings[r], backend="python", **kw)
             )
         except SimulationStoppedError as exc:
             expected.append(exc)
     ps, cs = make()
-    got = simulate_lockstep(ps, cs, PaperReference(), settings, sensing=sensing, seeds=seeds, **kw)
+    got = simulate_lockstep(ps, cs, reference(), settings, sensing=sensing, seeds=seeds, **kw)
     backends = []
     for e, g in zip(expected, got, strict=True):
         res = getattr(g, "result", g)
@@ -144,6 +144,27 @@ def test_runs_that_diverge_in_the_middle_of_a_group(arm: RobotModel) -> None:
     assert out[2].step != out[3].step
     # a stopped run's error is a record: no traceback keeping the group's arrays alive
     assert out[2].__traceback__ is None and out[3].result is not None
+
+
+class _FailingReference(PaperReference):
+    """The paper's reference, raising after t = 6 ms (a user's reference that fails)."""
+
+    def velocity_and_acceleration(self, t: Any) -> Any:
+        if (np.atleast_1d(t) > 0.006).any():
+            raise RuntimeError("boom")
+        return super().velocity_and_acceleration(t)
+
+
+def test_a_reference_that_fails_mid_trip(arm: RobotModel) -> None:
+    """The group's shared reference raises: its runs go alone on the Python loop, which
+    reports where it failed, each with what it recorded."""
+    out = compare(
+        lambda: (plants(arm, 3), smc(arm, 3)),
+        reference=_FailingReference,
+        chunk=1000,
+        alone=["python"] * 3,
+    )
+    assert all(type(x).__name__ == "ReferenceFailedError" for x in out)
 
 
 def test_what_it_leaves_to_the_python_loop(arm: RobotModel) -> None:
