@@ -212,7 +212,7 @@ class Plant:
         if size != self.n:
             raise DimensionError(f"the command has {size} entries; the plant has nv = {self.n}")
         try:
-            finite = all(math.isfinite(x) for x in u)
+            finite = all(map(math.isfinite, u))
         except TypeError:
             finite = True  # not numbers: the drive's first product says so, below
         if not finite:
