@@ -1,14 +1,6 @@
-"""The benchmark harness of smcvel-pin: per-call compute time of the controllers, the plant
-and the closed loop, as ratios to bare Pinocchio calls measured in the same run.
-
-It lives beside the package, not in it (``pip install smcvel-pin`` does not ship it), and
-uses only the package's public API. Run it with ``python benchmarks/run.py`` (``make
-bench``); see ``benchmarks/README.md`` for the method and a run.
-
-Modules: :mod:`~benchmarks.scenarios` (the registry: robots and what is timed),
-:mod:`~benchmarks.naive` (the textbook baseline), :mod:`~benchmarks.measure` (the
-interleaved rounds), :mod:`~benchmarks.memory` (the peak-RSS probe),
-:mod:`~benchmarks.report` (pyperf JSON, table, comparison), :mod:`~benchmarks.legacy`
-(reports of the harness before the restructure), and the scripts ``run.py``,
-``interleave_check.py`` and ``profile_trip.py``.
+"""The benchmarks of smcvel-pin, beside the package (not shipped with it): a registry of
+scenarios (:mod:`~benchmarks.scenarios`), the interleaved rounds and the command line
+(``run.py``, ``make bench``), pyperf's JSON, the targets and the figure
+(:mod:`~benchmarks.report`), the Monte Carlo end to end (:mod:`~benchmarks.montecarlo`)
+and the paper trip under a profiler (``profile_trip.py``, ``make profile``).
 """

@@ -22,7 +22,7 @@ from pathlib import Path
 if __name__ == "__main__" and not __package__:  # run as a script: import the harness
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.report import write_text_atomic
+from benchmarks.report import write_atomic
 from smcvel_pin import PaperExperiment, PaperReference, SimulationResult, SmcvelError, simulate
 
 
@@ -65,7 +65,7 @@ def main(argv: list[str] | None = None) -> int:
         page = re.sub(
             r"https?://fonts\.googleapis\.com/[^\"']*", "data:text/css,", profiler.output_html()
         )
-        write_text_atomic(args.html, page)
+        write_atomic(args.html, page.encode())
         print(f"wrote {args.html}")
     return 0
 

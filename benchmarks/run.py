@@ -1,239 +1,170 @@
 #!/usr/bin/env python3
-"""Per-call compute time of the controllers, the plant and the closed loop (``make bench``).
+"""The benchmarks of smcvel-pin (``make bench``, ``make bench-quick``).
 
-    python benchmarks/run.py [--robots dd3dof ur5 panda] [--scenarios NAME ...]
-                             [--calls 100000] [--json FILE] [--compare OLD.json]
-                             [--quick] [--list] [--load FILE]
+    python benchmarks/run.py [SCENARIO ...] [--quick] [--rounds N] [--trip T]
+                             [--json FILE] [--figure FILE] [--docs] [--list]
+    python benchmarks/run.py montecarlo [--limit N] [--executor dask] [--study FILE]
 
-Times every scenario of :mod:`benchmarks.scenarios` (``--list``) on each robot as ratios to
-bare rnea/aba calls measured in the same interleaved rounds (:mod:`benchmarks.measure`),
-prints a table, and with ``--json`` writes pyperf's JSON (``python -m pyperf compare_to
-A.json B.json`` works on it); ``--compare`` reads such a file or one of the harness before
-the restructure. ``--quick`` is a smoke test of seconds: it judges no target. A bad option
-prints one line and exits with status 2. See benchmarks/README.md.
+Runs the scenarios (default: all but the opt-in ``montecarlo``; ``--list``), measuring
+their probes in interleaved rounds: in every round each probe gives one value, in an order
+that rotates, so that a slow spell of the shared machine hits both sides of a ratio alike;
+a ratio is the median over the rounds of the two sides' quotient in the same round (the
+``interleave`` scenario prints what measuring them one after the other, as pyperf does,
+would spread). Then the scenarios that measure themselves (the paper trip, memory). It
+writes pyperf's JSON and the figure, prints a table and one line per current target, met
+or not. The targets are reported, never asserted: the exit status is 0 unless the command
+line is wrong (2).
 """
 
 from __future__ import annotations
 
 import argparse
-import math
 import sys
+import time
 from collections.abc import Callable, Sequence
+from dataclasses import asdict, replace
 from pathlib import Path
-from typing import Any, NoReturn
+from typing import Any
 
 if __name__ == "__main__" and not __package__:  # run as a script: import the harness
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
-from benchmarks.config import DEFAULT_ROBOTS, QUICK, BenchConfig, BenchError
-from benchmarks.measure import check_robots, run_benchmark
-from benchmarks.report import format_comparison, format_report, read_report, write_report
-from benchmarks.scenarios import SCENARIOS, resolve
-from smcvel_pin import SmcvelError, robot_names
+from benchmarks import report
+from benchmarks.scenarios import QUICK, SCENARIOS, Bench, Config, Probe, Unavailable
 
-PROG = "run.py"
+DOCS_FIGURE = Path(__file__).resolve().parent.parent / "docs" / "figures" / "benchmarks.png"
 
 
-class UsageError(Exception):
-    """A bad command line (one line, exit status 2)."""
+def chosen(names: Sequence[str], quick: bool) -> list[str]:
+    """The scenarios to run, in registry order (unknown names: ValueError naming them)."""
+    unknown = [n for n in names if n not in SCENARIOS]
+    if unknown:
+        raise ValueError(f"unknown scenario {unknown[0]!r}; known: {', '.join(SCENARIOS)}")
+    if names:
+        return [n for n in SCENARIOS if n in names]
+    return [n for n, s in SCENARIOS.items() if (s.quick if quick else s.default)]
 
 
-class _Parser(argparse.ArgumentParser):
-    """argparse with one-line errors, raised (not printed) so that main() returns 2."""
-
-    def error(self, message: str) -> NoReturn:
-        raise UsageError(message)
-
-
-def _integer(minimum: int) -> Callable[[str], int]:
-    def parse(text: str) -> int:
+def measure(cfg: Config, names: Sequence[str], log: Callable[[str], None] = print) -> dict[str, Any]:
+    """Run the scenarios ``names``: the probes' values per round [s], the once-figures, what
+    was skipped and why, and the targets."""
+    bench = Bench(cfg, log)
+    probes: dict[str, Probe] = {}
+    skipped: dict[str, str] = {}
+    for name in names:
+        if SCENARIOS[name].once:
+            continue
         try:
-            value = int(text)
+            for p in SCENARIOS[name].fn(bench):
+                probes.setdefault(p.name, p)  # one probe of a name (the largest arm's, say)
+        except Unavailable as exc:
+            skipped[name] = str(exc)
+            log(str(exc))
+    plist = list(probes.values())
+    values: dict[str, list[float]] = {p.name: [] for p in plist}
+    if plist:
+        log(f"{len(plist)} probes, {cfg.rounds} interleaved rounds (trips of {cfg.trip:g} s)...")
+        for p in plist:  # warm-up, untimed
+            p.sample()
+        t0 = time.perf_counter()
+        for r in range(cfg.rounds):
+            shift = r % len(plist)
+            for p in plist[shift:] + plist[:shift]:
+                values[p.name].append(p.sample())
+        log(f"rounds done in {time.perf_counter() - t0:.0f} s")
+    figures: dict[str, Any] = {}
+    for name in names:
+        if SCENARIOS[name].once:
+            try:
+                figures[name] = SCENARIOS[name].fn(bench)
+            except Unavailable as exc:
+                skipped[name] = str(exc)
+                log(str(exc))
+    targets = report.evaluate(values, skipped, names, bench.largest, figures)
+    nv = {n.split("/")[0]: bench.robot(n.split("/")[0]).nominal.nv for n in values}
+    return {"values": values, "figures": figures, "skipped": skipped, "targets": targets,
+            "largest": bench.largest, "nv": nv}  # fmt: skip
+
+
+def benchmarks_of(out: dict[str, Any]) -> list[Any]:
+    """pyperf benchmarks of a run: the probes, the paper trip's walls and peak RSS."""
+    system = report.system_metadata()
+    benches = [report.benchmark(k, v, system) for k, v in out["values"].items()]
+    for loop, f in out["figures"].get("paper_trip", {}).items():
+        benches.append(report.benchmark(f"dd3dof/paper_trip_{loop}", f["walls_s"], system))
+    for loop, f in out["figures"].get("memory", {}).items():
+        benches.append(report.benchmark(f"dd3dof/peak_rss_{loop}", [f["peak_rss_mb"] * 2**20], system, "byte"))
+    return benches
+
+
+def parser() -> argparse.ArgumentParser:
+    p = argparse.ArgumentParser(prog="run.py", description=__doc__.split("\n\n")[0])
+    d = Config()
+
+    def count(text: str) -> int:
+        if not text.isdigit() or int(text) < 1:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be an integer >= 1")
+        return int(text)
+
+    def seconds(text: str) -> float:
+        try:
+            value = float(text)
         except ValueError:
-            value = None
-        if value is None or value < minimum:
-            raise argparse.ArgumentTypeError(
-                f"{text!r} is not allowed: it must be an integer >= {minimum}"
-            )
+            value = -1.0
+        if not 0 < value < 1e3:
+            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be a time in (0, 1000) [s]")
         return value
 
-    return parse
-
-
-def _seconds(text: str) -> float:
-    try:
-        value = float(text)
-    except ValueError:
-        value = math.nan
-    if not math.isfinite(value) or value <= 0:
-        raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be a number > 0 [s]")
-    return value
-
-
-def _names(values: Sequence[str] | None) -> tuple[str, ...] | None:
-    if values is None:
-        return None
-    return tuple(x for v in values for x in v.split(",") if x)
-
-
-def build_parser() -> argparse.ArgumentParser:
-    d = BenchConfig()
-    p = _Parser(
-        prog=PROG,
-        description="Per-call compute time of the ID and SMC controllers, the plant and the "
-        "closed loop, as ratios to bare rnea/aba calls measured in the same run.",
-    )
     add = p.add_argument
-    add(
-        "--robots",
-        nargs="+",
-        metavar="NAME",
-        help=f"robots, space- or comma-separated (default: {','.join(DEFAULT_ROBOTS)}; "
-        f"known: paper, {', '.join(robot_names())})",
-    )
-    add(
-        "--scenarios",
-        nargs="+",
-        metavar="NAME",
-        help="scenarios (default: the default ones; the rnea and aba floors always run); --list",
-    )
-    add("--exclude", nargs="+", metavar="NAME", help="scenarios to leave out (e.g. paper_trip)")
-    add("--calls", type=_integer(1), metavar="N", help=f"timed calls per scenario ({d.calls})")
-    add("--batch", type=_integer(1), metavar="N", help=f"calls per timed batch ({d.batch})")
-    add("--block", type=_integer(1), metavar="N", help=f"batches per round ({d.block})")
-    add("--warmup", type=_integer(0), metavar="N", help=f"warm-up calls ({d.warmup})")
-    add("--step", type=_seconds, metavar="H", help=f"integration step h [s] ({d.step:g})")
-    add(
-        "--trip-duration",
-        type=_seconds,
-        metavar="T",
-        help=f"simulated time of one closed-loop trip [s] ({d.trip_duration:g})",
-    )
-    add(
-        "--trip-repeats",
-        type=_integer(1),
-        metavar="N",
-        help="closed-loop trips per robot (default: enough for --calls steps, >= 10)",
-    )
-    add(
-        "--paper-trip-duration",
-        type=_seconds,
-        metavar="T",
-        help=f"simulated time of the paper trip [s] ({d.paper_trip_duration:g})",
-    )
-    add(
-        "--paper-trip-repeats",
-        type=_integer(1),
-        metavar="N",
-        help=f"timed runs of the paper trip ({d.paper_trip_repeats})",
-    )
-    add("--seed", type=_integer(0), metavar="N", help="seed of the random states")
-    add("--json", metavar="FILE", help="write the report (pyperf JSON), atomically")
-    add(
-        "--load",
-        metavar="FILE",
-        help="measure nothing: print the table of a saved report (with --compare, compare it)",
-    )
-    add(
-        "--compare",
-        metavar="OLD.json",
-        help="print new/old ratios against an earlier report (this harness' or the old one's)",
-    )
-    add(
-        "--quick",
-        action="store_true",
-        help="smoke test of seconds (paper arm, a few hundred calls, no paper trip): "
-        "measures nothing, judges no target",
-    )
-    add("--quiet", action="store_true", help="no progress messages on stderr")
+    add("scenarios", nargs="*", metavar="SCENARIO", help="scenarios to run (default: all but the opt-in)")
+    add("--quick", action="store_true", help="paper arm, short trips, native paper trip once (< 1 min)")
+    add("--rounds", type=count, help=f"interleaved rounds ({d.rounds}; --quick {QUICK.rounds})")
+    add("--trip", type=seconds, help=f"simulated time of a timed trip [s] ({d.trip:g}; --quick {QUICK.trip:g})")
+    add("--json", metavar="FILE", help="pyperf JSON (results/bench.json; --quick results/bench-quick.json)")
+    add("--figure", metavar="FILE", help="PNG figure (results/bench.png; --quick results/bench-quick.png)")
+    add("--docs", action="store_true", help=f"also write the figure to {DOCS_FIGURE.relative_to(DOCS_FIGURE.parents[2])}")
+    add("--study", help="montecarlo: study file or shipped name (montecarlo_1000)")
+    add("--limit", type=count, help="montecarlo: run only the first N runs")
+    add("--executor", choices=("dask", "processes", "serial"), help="montecarlo: where runs run (dask)")
     add("--list", action="store_true", help="list the scenarios and exit")
     return p
 
 
-def config_from_args(args: argparse.Namespace) -> BenchConfig:
-    """The :class:`BenchConfig` of parsed options (--quick first; explicit options win)."""
-    base: dict[str, Any] = dict(QUICK) if args.quick else {}
-    opts = {
-        "robots": _names(args.robots),
-        "scenarios": _names(args.scenarios),
-        "exclude": _names(args.exclude),
-        "calls": args.calls,
-        "batch": args.batch,
-        "block": args.block,
-        "warmup": args.warmup,
-        "step": args.step,
-        "trip_duration": args.trip_duration,
-        "trip_repeats": args.trip_repeats,
-        "paper_trip_duration": args.paper_trip_duration,
-        "paper_trip_repeats": args.paper_trip_repeats,
-        "seed": args.seed,
-    }
-    base.update({k: v for k, v in opts.items() if v is not None})
-    paper = {"paper_trip", "paper_trip_native"}
-    if args.scenarios and paper & set(base["scenarios"]) and args.exclude is None:
-        base["exclude"] = ()  # asked for by name: --quick does not drop it
-    return BenchConfig(**base)
-
-
-def list_scenarios() -> str:
-    lines = []
-    for name, s in SCENARIOS.items():
-        flag = "" if s.default else "  (not run by default)"
-        only = f"  ({', '.join(s.robots)} only)" if s.robots else ""
-        lines.append(f"{name:<12} {s.kind:<5} vs {s.floor:<9} {s.label}{only}{flag}")
-    return "\n".join(lines)
-
-
-def _error(message: str) -> int:
-    print(f"{PROG}: error: {message}", file=sys.stderr)
-    return 2
-
-
 def main(argv: Sequence[str] | None = None) -> int:
-    """Run the harness; 0 on success, 2 on a user error (one line on stderr).
-
-    The targets do not change the status: they are reported, never asserted.
-    """
-    try:
-        args = build_parser().parse_args(argv)
-    except UsageError as exc:
-        return _error(str(exc))
+    args = parser().parse_args(argv)
     if args.list:
-        print(list_scenarios())
+        for s in SCENARIOS.values():
+            flag = "" if s.default else "  (opt-in)"
+            print(f"{s.name:<12} {s.doc}{flag}")
         return 0
     try:
-        cfg = config_from_args(args)
-        check_robots(cfg.robots)
-        resolve(cfg)
-        old = read_report(args.compare) if args.compare else None
-        saved = read_report(args.load) if args.load else None
-    except BenchError as exc:
-        return _error(str(exc))
-    if saved is not None:
-        print(format_report(saved.data))
-        if old is not None:
-            print()
-            print(format_comparison(saved.data, old.data, str(args.compare)))
-        return 0
-
-    def log(msg: str) -> None:
-        if not args.quiet:
-            print(msg, file=sys.stderr, flush=True)
-
-    try:
-        report = run_benchmark(cfg, log)
-    except (BenchError, SmcvelError) as exc:
-        return _error(str(exc))
-    print(format_report(report.data))
-    if old is not None:
-        print()
-        print(format_comparison(report.data, old.data, str(args.compare)))
-    if args.json:
-        try:
-            path = write_report(args.json, report)
-        except OSError as exc:
-            return _error(f"--json {args.json}: {exc}")
-        print(f"\nJSON report (pyperf format): {path}")
+        names = chosen(args.scenarios, args.quick)
+    except ValueError as exc:
+        print(f"run.py: error: {exc}", file=sys.stderr)
+        return 2
+    cfg = QUICK if args.quick else Config()
+    opts = {"rounds": args.rounds, "trip": args.trip, "study": args.study, "limit": args.limit,
+            "executor": args.executor}  # fmt: skip
+    cfg = replace(cfg, **{k: v for k, v in opts.items() if v is not None})
+    stem = "results/bench-quick" if args.quick else "results/bench"
+    info = {"machine": report.machine(), "config": {**asdict(cfg), "scenarios": names}}
+    out = measure(cfg, names, lambda m: print(m, file=sys.stderr, flush=True))
+    info.update(step=cfg.step, trip=cfg.trip, rounds=cfg.rounds, nv=out["nv"], load_average_end=report.machine()["load_average"])
+    extras = {"format": report.FORMAT, **info, **{k: out[k] for k in ("figures", "skipped", "targets", "largest")}}
+    extras["medians_us"] = report.medians_us(out["values"])
+    path = report.write_json(args.json or f"{stem}.json", benchmarks_of(out), extras)
+    figs = []
+    if out["values"]:
+        figs = [args.figure or f"{stem}.png", *([DOCS_FIGURE] if args.docs else [])]
+        report.figure(out["values"], info, figs)
+        print(report.table(out["values"]))
+    for line in report.once_lines(out["figures"]):
+        print(line)
+    m = info["machine"]
+    print(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average']} at start, "
+          f"{info['load_average_end']} at end; wrote {path}" + "".join(f", {f}" for f in figs))  # fmt: skip
+    for t in out["targets"]:
+        print(report.target_line(t))
     return 0
 
 
