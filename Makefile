@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-stamp
 OUT ?= results/paper
 PYTEST_ARGS ?=
 
-.PHONY: paper test bench profile lint typecheck venv clean
+.PHONY: paper test bench bench-quick profile lint typecheck venv clean
 
 venv: $(STAMP)
 
@@ -29,10 +29,13 @@ test: $(STAMP)
 	$(PY) -m pytest -n 2 $(PYTEST_ARGS)
 
 bench: $(STAMP)
-	$(PY) benchmarks/run.py --json results/bench.json
+	$(PY) benchmarks/run.py --json results/bench.json --figure results/bench.png
+
+bench-quick: $(STAMP)
+	$(PY) benchmarks/run.py --quick
 
 profile: $(STAMP)
-	$(PY) benchmarks/profile_trip.py --html results/profile.html
+	$(PY) benchmarks/run.py profile
 
 lint: $(STAMP)
 	$(VENV)/bin/ruff check smcvel_pin tests benchmarks examples

@@ -20,11 +20,10 @@ import statistics
 import tempfile
 import threading
 import time
+from collections.abc import Callable
 from typing import Any
 
 import psutil
-
-from benchmarks.scenarios import Bench, floor_trip
 
 
 class TreeMemory:
@@ -60,8 +59,9 @@ class TreeMemory:
         self.sample()
 
 
-def measure(b: Bench) -> dict[str, Any]:
-    """The study's figures (see the module docstring), and the target ratio."""
+def measure(b: Any, floor_trip: Callable[[Any, Any], Callable[[], float]]) -> dict[str, Any]:
+    """The study's figures (see the module docstring) and the target ratio; ``b`` is the
+    scenarios' bench, ``floor_trip(b, robot)`` gives a sample of the C++ floor [s/step]."""
     from smcvel_pin.studies import load_study, read_rows, run_study
 
     cfg = b.config

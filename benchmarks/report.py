@@ -77,7 +77,12 @@ def evaluate(
         if t.scenario not in ran:
             continue
         num, den = (n.format(largest=largest) for n in (t.num, t.den))
-        row = {**asdict(t), "text": t.text.format(largest=largest or "?"), "value": None, "met": None}
+        row = {
+            **asdict(t),
+            "text": t.text.format(largest=largest or "?"),
+            "value": None,
+            "met": None,
+        }
         if t.scenario in skipped:
             row["why"] = skipped[t.scenario]
         elif num in values and den in values:
@@ -95,10 +100,10 @@ def evaluate(
 
 def target_line(t: Mapping[str, Any]) -> str:
     """One line: [met] / [NOT met] / [not measured], the text, the ratio and the limit."""
+    limit = f"(target <= {t['limit']:g}x, issue {t['issue']})"
     if t["met"] is None:
-        return f"[not measured] {t['text']}: {t['why']} (target <= {t['limit']:g}x, issue {t['issue']})"
-    mark = "[met]    " if t["met"] else "[NOT met]"
-    return f"{mark} {t['text']}: {t['value']:.3f}x (target <= {t['limit']:g}x, issue {t['issue']})"
+        return f"[not measured] {t['text']}: {t['why']} {limit}"
+    return f"{'[met]    ' if t['met'] else '[NOT met]'} {t['text']}: {t['value']:.3f}x {limit}"
 
 
 # ====================================================================== machine, JSON
@@ -128,7 +133,9 @@ def system_metadata() -> dict[str, Any]:
     return {k: v for k, v in run.get_metadata().items() if k not in ("name", "unit", "mem_max_rss")}
 
 
-def benchmark(name: str, values: Sequence[float], system: Mapping[str, Any], unit: str = "second") -> pyperf.Benchmark:
+def benchmark(
+    name: str, values: Sequence[float], system: Mapping[str, Any], unit: str = "second"
+) -> pyperf.Benchmark:
     md = {**system, "name": name, "unit": unit, "loops": 1}
     return pyperf.Benchmark([pyperf.Run(list(values), metadata=md, collect_metadata=False)])
 
@@ -150,7 +157,9 @@ def write_atomic(path: str | Path, data: bytes) -> Path:
     return target
 
 
-def write_json(path: str | Path, benches: Sequence[pyperf.Benchmark], extras: Mapping[str, Any]) -> Path:
+def write_json(
+    path: str | Path, benches: Sequence[pyperf.Benchmark], extras: Mapping[str, Any]
+) -> Path:
     buf = io.StringIO()
     pyperf.BenchmarkSuite(list(benches)).dump(buf, compact=True)
     data = json.loads(buf.getvalue())
@@ -177,7 +186,13 @@ BARS = {
 }
 
 
-LOOPS = ("native", "batch", "hybrid", "python")
+LOOPS = ("native", "batch", "hybrid", "python", "user_law", "native_id")
+
+
+def over_floor(values: Mapping[str, Sequence[float]], robot: str, what: str) -> float | None:
+    """A loop's step over the C++ floor of the same rounds (None: not a loop, no floor)."""
+    fl = values.get(f"{robot}/cxx_floor")
+    return ratio(values[f"{robot}/{what}"], fl) if fl and what in LOOPS else None
 
 
 def medians_us(values: Mapping[str, Sequence[float]]) -> dict[str, dict[str, float]]:
@@ -198,13 +213,9 @@ def table(values: Mapping[str, Sequence[float]]) -> str:
     for robot, m in med.items():
         cells = []
         for c in cols:
-            if c not in m:
-                cells.append(f"{'-':>18}")
-                continue
-            fl = values.get(f"{robot}/cxx_floor")
-            x = f" ({ratio(values[f'{robot}/{c}'], fl):.2f}x)" if fl and c not in ("rnea", "aba", "cxx_floor") else ""
-            cells.append(f"{f'{m[c]:.2f}{x}':>18}")
-        lines.append(f"{robot:<8}" + "".join(cells))
+            x = over_floor(values, robot, c) if c in m else None
+            cells.append("-" if c not in m else f"{m[c]:.2f}" + (f" ({x:.2f}x)" if x else ""))
+        lines.append(f"{robot:<8}" + "".join(f"{c:>18}" for c in cells))
     return "\n".join(lines)
 
 
@@ -213,25 +224,31 @@ def once_lines(figures: Mapping[str, Any]) -> list[str]:
     out = []
     for loop, f in figures.get("paper_trip", {}).items():
         walls = ", ".join(f"{w:.2f}" for w in f["walls_s"])
-        out.append(f"paper trip ({loop} loop): {f['wall_s']:.2f} s wall for {f['duration_s']:g} s ({walls})")
+        out.append(f"paper trip ({loop} loop): {f['wall_s']:.2f} s wall for "
+                   f"{f['duration_s']:g} s ({walls})")  # fmt: skip
     for loop, f in figures.get("memory", {}).items():
-        out.append(f"peak RSS of the paper trip ({loop} loop, fresh process): {f['peak_rss_mb']:.0f} MB "
-                   f"({f['before_mb']:.0f} MB before the trip; log {f['log_rows']} rows)")  # fmt: skip
+        out.append(f"peak RSS of the paper trip ({loop} loop, fresh process): "
+                   f"{f['peak_rss_mb']:.0f} MB ({f['before_mb']:.0f} MB before the trip; "
+                   f"log {f['log_rows']} rows)")  # fmt: skip
     if "interleave" in figures:
         f = figures["interleave"]
-        out.append(f"why interleave: native/floor spread (max-min)/median over {len(f['sequential'])} repeats: "
-                   f"{100 * f['spread_sequential']:.1f} % measured one after the other (as pyperf), "
-                   f"{100 * f['spread_interleaved']:.1f} % interleaved")  # fmt: skip
+        out.append(f"why interleave: native/floor on dd3dof, {len(f['sequential'])} repeats of "
+                   f"{f['trips']} + {f['trips']} trips, spread (max-min)/median "
+                   f"{100 * f['spread']['sequential']:.1f} % one after the other (as pyperf), "
+                   f"{100 * f['spread']['interleaved']:.1f} % interleaved")  # fmt: skip
     if "montecarlo" in figures:
         f = figures["montecarlo"]
-        out.append(f"Monte Carlo {f['study']}: {f['ran']} runs ({f['run_steps']} run-steps) in {f['wall_s']:.1f} s "
-                   f"on {f['workers']} workers ({f['executor']}): {f['per_run_step_us']:.3f} us a run-step per "
-                   f"busy worker, C++ floor {f['floor_us']:.3f} us; peak RSS of the process tree "
-                   f"{f['peak_tree_rss_mb']:.0f} MB")  # fmt: skip
+        out.append(f"Monte Carlo {f['study']}: {f['ran']} runs, {f['run_steps']} run-steps, "
+                   f"{f['end_to_end_s']:.1f} s end to end ({f['wall_s']:.1f} s the study) on "
+                   f"{f['workers']} workers ({f['executor']}): {f['per_run_step_us']:.3f} us a "
+                   f"run-step per busy worker, C++ floor {f['floor_us']:.3f} us; peak RSS of the "
+                   f"process tree {f['peak_tree_rss_mb']:.0f} MB")  # fmt: skip
     return out
 
 
-def figure(values: Mapping[str, Sequence[float]], info: Mapping[str, Any], paths: Sequence[str | Path]) -> None:
+def figure(
+    values: Mapping[str, Sequence[float]], info: Mapping[str, Any], paths: Sequence[str | Path]
+) -> None:
     """Bars of the per-step cost [us] of each loop and robot against the C++ floor and the
     pinocchio calls, log scale; the date and the machine in the title; PNG to ``paths``."""
     import matplotlib
@@ -249,25 +266,24 @@ def figure(values: Mapping[str, Sequence[float]], info: Mapping[str, Any], paths
         ys = [m[bar] for m in med.values() if bar in m]
         pos = [x - 0.4 + width * (i + 0.5) for x in xs]
         ax.bar(pos, ys, width, label=BARS[bar], color=colors[i % 10])
-        robots = [r for r, m in med.items() if bar in m]
-        for p, y, r in zip(pos, ys, robots, strict=True):
-            fl = values.get(f"{r}/cxx_floor")
-            x = f"\n{ratio(values[f'{r}/{bar}'], fl):.2f}x" if fl and bar in LOOPS else ""
-            ax.text(p, y * 1.05, f"{y:.2g}{x}", ha="center", va="bottom", fontsize=7)
+        for p, y, r in zip(pos, ys, [r for r, m in med.items() if bar in m], strict=True):
+            x = over_floor(values, r, bar)
+            label = f"{y:.2g}" + (f"\n{x:.2f}x" if x else "")
+            ax.text(p, y * 1.05, label, ha="center", va="bottom", fontsize=7)
     names = [f"{r}\n(nv = {info.get('nv', {}).get(r, '?')})" for r in med]
     ax.set_xticks(range(len(med)), names)
     ax.set_yscale("log")
-    ax.set_ylim(0.5 * min(min(m.values()) for m in med.values()), 3 * max(max(m.values()) for m in med.values()))
+    every = [y for m in med.values() for y in m.values()]
+    ax.set_ylim(0.5 * min(every), 3 * max(every))
     ax.set_ylabel("time per call or step [µs] (median); x = / C++ floor")
     ax.grid(axis="y", which="both", alpha=0.3)
     ax.legend(fontsize=8, ncol=2, loc="upper left")
     m = info["machine"]
-    ax.set_title(
-        f"smcvel-pin: cost of a closed-loop step, {m['date'][:10]}, {m['cpu']} ({m['cores']} cores)\n"
-        f"h = {info['step']:g} s, trips of {info['trip']:g} s, {info['rounds']} interleaved rounds, "
-        f"load {m['load_average'][0]:g} at start (shared machine)",
-        fontsize=9,
-    )
+    title = (f"smcvel-pin: cost of a closed-loop step, {m['date'][:10]}, {m['cpu']} "
+             f"({m['cores']} cores)\nh = {info['step']:g} s, trips of {info['trip']:g} s, "
+             f"{info['rounds']} interleaved rounds, load {m['load_average'][0]:g} at start "
+             "(a shared machine)")  # fmt: skip
+    ax.set_title(title, fontsize=9)
     fig.tight_layout()
     buf = io.BytesIO()
     fig.savefig(buf, format="png")

@@ -45,15 +45,15 @@ def chosen(names: Sequence[str], quick: bool) -> list[str]:
     return [n for n, s in SCENARIOS.items() if (s.quick if quick else s.default)]
 
 
-def measure(cfg: Config, names: Sequence[str], log: Callable[[str], None] = print) -> dict[str, Any]:
+def measure(
+    cfg: Config, names: Sequence[str], log: Callable[[str], None] = print
+) -> dict[str, Any]:
     """Run the scenarios ``names``: the probes' values per round [s], the once-figures, what
     was skipped and why, and the targets."""
     bench = Bench(cfg, log)
     probes: dict[str, Probe] = {}
     skipped: dict[str, str] = {}
-    for name in names:
-        if SCENARIOS[name].once:
-            continue
+    for name in (n for n in names if not SCENARIOS[n].once):
         try:
             for p in SCENARIOS[name].fn(bench):
                 probes.setdefault(p.name, p)  # one probe of a name (the largest arm's, say)
@@ -73,13 +73,12 @@ def measure(cfg: Config, names: Sequence[str], log: Callable[[str], None] = prin
                 values[p.name].append(p.sample())
         log(f"rounds done in {time.perf_counter() - t0:.0f} s")
     figures: dict[str, Any] = {}
-    for name in names:
-        if SCENARIOS[name].once:
-            try:
-                figures[name] = SCENARIOS[name].fn(bench)
-            except Unavailable as exc:
-                skipped[name] = str(exc)
-                log(str(exc))
+    for name in (n for n in names if SCENARIOS[n].once):
+        try:
+            figures[name] = SCENARIOS[name].fn(bench)
+        except Unavailable as exc:
+            skipped[name] = str(exc)
+            log(str(exc))
     targets = report.evaluate(values, skipped, names, bench.largest, figures)
     nv = {n.split("/")[0]: bench.robot(n.split("/")[0]).nominal.nv for n in values}
     return {"values": values, "figures": figures, "skipped": skipped, "targets": targets,
@@ -93,76 +92,75 @@ def benchmarks_of(out: dict[str, Any]) -> list[Any]:
     for loop, f in out["figures"].get("paper_trip", {}).items():
         benches.append(report.benchmark(f"dd3dof/paper_trip_{loop}", f["walls_s"], system))
     for loop, f in out["figures"].get("memory", {}).items():
-        benches.append(report.benchmark(f"dd3dof/peak_rss_{loop}", [f["peak_rss_mb"] * 2**20], system, "byte"))
+        benches.append(
+            report.benchmark(f"dd3dof/peak_rss_{loop}", [f["peak_rss_mb"] * 2**20], system, "byte")
+        )
     return benches
+
+
+def positive(kind: type) -> Callable[[str], Any]:
+    def parse(text: str) -> Any:
+        try:
+            value = kind(text)
+        except ValueError:
+            value = 0
+        if not value > 0:
+            raise argparse.ArgumentTypeError(
+                f"{text!r} is not allowed: it must be a {kind.__name__} > 0"
+            )
+        return value
+
+    return parse
 
 
 def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="run.py", description=__doc__.split("\n\n")[0])
-    d = Config()
-
-    def count(text: str) -> int:
-        if not text.isdigit() or int(text) < 1:
-            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be an integer >= 1")
-        return int(text)
-
-    def seconds(text: str) -> float:
-        try:
-            value = float(text)
-        except ValueError:
-            value = -1.0
-        if not 0 < value < 1e3:
-            raise argparse.ArgumentTypeError(f"{text!r} is not allowed: it must be a time in (0, 1000) [s]")
-        return value
-
-    add = p.add_argument
-    add("scenarios", nargs="*", metavar="SCENARIO", help="scenarios to run (default: all but the opt-in)")
-    add("--quick", action="store_true", help="paper arm, short trips, native paper trip once (< 1 min)")
-    add("--rounds", type=count, help=f"interleaved rounds ({d.rounds}; --quick {QUICK.rounds})")
-    add("--trip", type=seconds, help=f"simulated time of a timed trip [s] ({d.trip:g}; --quick {QUICK.trip:g})")
-    add("--json", metavar="FILE", help="pyperf JSON (results/bench.json; --quick results/bench-quick.json)")
-    add("--figure", metavar="FILE", help="PNG figure (results/bench.png; --quick results/bench-quick.png)")
-    add("--docs", action="store_true", help=f"also write the figure to {DOCS_FIGURE.relative_to(DOCS_FIGURE.parents[2])}")
-    add("--study", help="montecarlo: study file or shipped name (montecarlo_1000)")
-    add("--limit", type=count, help="montecarlo: run only the first N runs")
-    add("--executor", choices=("dask", "processes", "serial"), help="montecarlo: where runs run (dask)")
+    add, d, q = p.add_argument, Config(), QUICK
+    add("scenarios", nargs="*", metavar="SCENARIO", help="what to run (default: all but opt-in)")
+    add("--quick", action="store_true", help="paper arm, short trips, fewer rounds (< 1 min)")
+    add("--rounds", type=positive(int), help=f"interleaved rounds ({d.rounds}; quick {q.rounds})")
+    add("--trip", type=positive(float), help=f"a timed trip [s] ({d.trip:g}; quick {q.trip:g})")
+    add("--json", metavar="FILE", help="pyperf JSON (default results/bench[-quick].json)")
+    add("--figure", metavar="FILE", help="PNG figure (default results/bench[-quick].png)")
+    add("--docs", action="store_true", help="also write the figure to docs/figures/")
+    add("--study", help="montecarlo: a study file or shipped name (montecarlo_1000)")
+    add("--limit", type=positive(int), help="montecarlo: only the first N runs (all)")
+    add("--executor", choices=("dask", "processes", "serial"), help="montecarlo: (dask)")
     add("--list", action="store_true", help="list the scenarios and exit")
     return p
 
 
 def main(argv: Sequence[str] | None = None) -> int:
+    """Run, write the JSON and the figure, print the table and the target lines; 0, or 2
+    for a bad command line (one line on stderr)."""
     args = parser().parse_args(argv)
     if args.list:
         for s in SCENARIOS.values():
-            flag = "" if s.default else "  (opt-in)"
-            print(f"{s.name:<12} {s.doc}{flag}")
+            print(f"{s.name:<12} {s.doc}" + ("" if s.default else "  (opt-in)"))
         return 0
     try:
         names = chosen(args.scenarios, args.quick)
     except ValueError as exc:
         print(f"run.py: error: {exc}", file=sys.stderr)
         return 2
-    cfg = QUICK if args.quick else Config()
-    opts = {"rounds": args.rounds, "trip": args.trip, "study": args.study, "limit": args.limit,
-            "executor": args.executor}  # fmt: skip
-    cfg = replace(cfg, **{k: v for k, v in opts.items() if v is not None})
-    stem = "results/bench-quick" if args.quick else "results/bench"
-    info = {"machine": report.machine(), "config": {**asdict(cfg), "scenarios": names}}
-    out = measure(cfg, names, lambda m: print(m, file=sys.stderr, flush=True))
-    info.update(step=cfg.step, trip=cfg.trip, rounds=cfg.rounds, nv=out["nv"], load_average_end=report.machine()["load_average"])
-    extras = {"format": report.FORMAT, **info, **{k: out[k] for k in ("figures", "skipped", "targets", "largest")}}
-    extras["medians_us"] = report.medians_us(out["values"])
-    path = report.write_json(args.json or f"{stem}.json", benchmarks_of(out), extras)
-    figs = []
+    opts = {k: getattr(args, k) for k in ("rounds", "trip", "study", "limit", "executor")}
+    cfg = replace(QUICK if args.quick else Config(), **{k: v for k, v in opts.items() if v})
+    stem = "results/bench" + "-quick" * args.quick + "".join(f"-{n}" for n in args.scenarios)
+    m = report.machine()
+    out = measure(cfg, names, lambda msg: print(msg, file=sys.stderr, flush=True))
+    info = {"format": report.FORMAT, "machine": m, "config": {**asdict(cfg), "scenarios": names},
+            "step": cfg.step, "trip": cfg.trip, "rounds": cfg.rounds, "nv": out["nv"],
+            "load_average_end": report.machine()["load_average"],
+            "medians_us": report.medians_us(out["values"]),
+            **{k: out[k] for k in ("figures", "skipped", "targets", "largest")}}  # fmt: skip
+    written = [report.write_json(args.json or f"{stem}.json", benchmarks_of(out), info)]
     if out["values"]:
-        figs = [args.figure or f"{stem}.png", *([DOCS_FIGURE] if args.docs else [])]
-        report.figure(out["values"], info, figs)
+        written += [Path(args.figure or f"{stem}.png"), *([DOCS_FIGURE] * args.docs)]
+        report.figure(out["values"], info, written[1:])
         print(report.table(out["values"]))
-    for line in report.once_lines(out["figures"]):
-        print(line)
-    m = info["machine"]
+    print("\n".join(report.once_lines(out["figures"])))
     print(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average']} at start, "
-          f"{info['load_average_end']} at end; wrote {path}" + "".join(f", {f}" for f in figs))  # fmt: skip
+          f"{info['load_average_end']} at end; wrote {', '.join(map(str, written))}")  # fmt: skip
     for t in out["targets"]:
         print(report.target_line(t))
     return 0

@@ -15,6 +15,7 @@ from __future__ import annotations
 
 import inspect
 import json
+import re
 import statistics
 import subprocess
 import sys
@@ -23,7 +24,7 @@ from collections.abc import Callable
 from dataclasses import dataclass, field
 from itertools import repeat
 from pathlib import Path
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -52,18 +53,10 @@ class Unavailable(Exception):
 
 @dataclass(frozen=True)
 class Config:
-    """Settings of one run (times in [s]).
-
-    Attributes:
-        robots: robots of the per-step scenarios (the paper arm first).
-        rounds: interleaved rounds; every probe gives one value a round.
-        trip: simulated time of one timed trip of a closed loop [s].
-        calls: pinocchio calls per timed rnea/aba value.
-        step: integration step h [s].
-        paper_duration, paper_repeats, paper_loops: the paper trip (4 s), timed runs, loops.
-        check_repeats: repeats of the interleaving check.
-        study, limit, executor: the Monte Carlo (a study file or name, runs, executor).
-    """
+    """Settings of one run: robots (the paper arm first), interleaved rounds (a value per
+    probe each), trip [s] (simulated time of a timed trip), calls per rnea/aba value, step
+    h [s], the paper trip (duration [s], timed runs, loops), repeats of the interleaving
+    check, the Monte Carlo (study file or name, runs, executor)."""
 
     robots: tuple[str, ...] = ("dd3dof", "ur5", "panda")
     rounds: int = 15
@@ -90,8 +83,8 @@ QUICK = Config(robots=("dd3dof",), rounds=7, trip=0.05, paper_repeats=1, paper_l
 
 @dataclass
 class Setup:
-    """A robot under test: nominal and true model, reference, start q0 [rad], and a state
-    (q [rad], v [rad/s], a [rad/s²]) on the reference at t = 0.5 s for the single calls."""
+    """A robot: nominal and true model, reference, start q0 [rad], and the state on the
+    reference at t = 0.5 s for single calls (q [rad], v [rad/s], a [rad/s²])."""
 
     name: str
     nominal: RobotModel
@@ -111,9 +104,8 @@ def setup(name: str) -> Setup:
     else:
         reference, q0 = SinusoidReference.for_robot(nominal)
     true = nominal.perturbed(inertia_scale=INERTIA_SCALE, payload=PAYLOAD)
-    s = reference.sample(0.5)
-    q = q0 + np.asarray(s.integral)
-    return Setup(name, nominal, true, reference, q0, q, np.array(s.velocity), np.array(s.acceleration))
+    v, a, psi = (np.array(x) for x in reference.sample(0.5))
+    return Setup(name, nominal, true, reference, q0, q0 + psi, v, a)
 
 
 def largest_arm() -> str:
@@ -147,21 +139,16 @@ class Bench:
 
     @property
     def settings(self) -> SimulationSettings:
-        return SimulationSettings(duration=self.config.trip_steps * self.config.step, step=self.config.step)
+        c = self.config
+        return SimulationSettings(duration=c.trip_steps * c.step, step=c.step)
 
 
-@dataclass
-class Probe:
-    """One interleaved measurement: ``sample()`` -> seconds per call (or per step, or per
-    run-step); ``robot`` and ``what`` name it ("dd3dof", "native")."""
+class Probe(NamedTuple):
+    """One interleaved measurement, named "<robot>/<what>": ``sample()`` -> seconds per
+    call, per step or per run-step."""
 
-    robot: str
-    what: str
+    name: str
     sample: Callable[[], float]
-
-    @property
-    def name(self) -> str:
-        return f"{self.robot}/{self.what}"
 
 
 @dataclass(frozen=True)
@@ -204,11 +191,13 @@ def native() -> Any:
     return nat
 
 
-def timed_trip(run: Callable[[], Any], steps: int) -> Callable[[], float]:
+def timed(run: Callable[[], Any], n: int) -> Callable[[], float]:
+    """A sample: ``run()`` timed, over ``n`` (its steps or calls) [s]."""
+
     def sample() -> float:
         t0 = time.perf_counter()
         run()
-        return (time.perf_counter() - t0) / steps
+        return (time.perf_counter() - t0) / n
 
     return sample
 
@@ -217,7 +206,9 @@ def loop_trip(b: Bench, rs: Setup, loop: str, controller: Any = None) -> Callabl
     """One trip of ``simulate`` on ``loop``: seconds per step (set-up, log, metrics in)."""
     ctrl = controller or SlidingModeCompensatedController(rs.nominal)
     plant, settings, kw = Plant(rs.true), b.settings, loop_option(loop)
-    return timed_trip(lambda: simulate(plant, ctrl, rs.reference, settings, q0=rs.q0, **kw), settings.n_steps)
+    return timed(
+        lambda: simulate(plant, ctrl, rs.reference, settings, q0=rs.q0, **kw), settings.n_steps
+    )
 
 
 def floor_trip(b: Bench, rs: Setup) -> Callable[[], float]:
@@ -226,51 +217,50 @@ def floor_trip(b: Bench, rs: Setup) -> Callable[[], float]:
     nominal, true = nat.native_model(rs.nominal.model), nat.native_model(rs.true.model)
     K, v0, h = b.config.trip_steps, np.zeros(rs.nominal.nv), b.config.step
     loop = nat._native.floor_loop
-    return timed_trip(lambda: loop(nominal, true, h, K, rs.q0, v0, rs.a), K)
+    return timed(lambda: loop(nominal, true, h, K, rs.q0, v0, rs.a), K)
 
 
 # ====================================================================== interleaved probes
 @scenario()
 def pinocchio(b: Bench) -> list[Probe]:
     """pinocchio.rnea and pinocchio.aba from Python, per call."""
+
+    def calls(fn: Any, args: tuple[Any, ...], n: int) -> Callable[[], None]:
+        def run() -> None:
+            for _ in repeat(None, n):
+                fn(*args)
+
+        return run
+
     out = []
-    for name in b.config.robots:
-        rs = b.robot(name)
+    for rs in map(b.robot, b.config.robots):
         model, n = rs.nominal.model, b.config.calls
-        data = model.createData()
-        tau = np.array(rs.nominal.gravity(rs.q))
+        data, tau = model.createData(), np.array(rs.nominal.gravity(rs.q))
         for what, fn, last in (("rnea", pin.rnea, rs.a), ("aba", pin.aba, tau)):
-
-            def sample(fn: Any = fn, args: tuple[Any, ...] = (model, data, rs.q, rs.v, last)) -> float:
-                t0 = time.perf_counter()
-                for _ in repeat(None, n):
-                    fn(*args)
-                return (time.perf_counter() - t0) / n
-
-            out.append(Probe(rs.name, what, sample))
+            out.append(
+                Probe(f"{rs.name}/{what}", timed(calls(fn, (model, data, rs.q, rs.v, last), n), n))
+            )
     return out
 
 
 @scenario()
 def floor(b: Bench) -> list[Probe]:
     """The C++ floor (smcvel_pin._native.floor_loop), per step, on trips."""
-    return [Probe(b.robot(n).name, "cxx_floor", floor_trip(b, b.robot(n))) for n in b.config.robots]
+    return [
+        Probe(f"{rs.name}/cxx_floor", floor_trip(b, rs)) for rs in map(b.robot, b.config.robots)
+    ]
 
 
 @scenario()
 def loops(b: Bench) -> list[Probe]:
     """The closed-loop step of simulate() per loop (python, native, hybrid), on trips."""
-    out = []
-    for name in b.config.robots:
-        rs = b.robot(name)
-        out.append(Probe(rs.name, "python", loop_trip(b, rs, "python")))
-        try:
-            native()
-        except Unavailable as exc:
-            b.log(f"loops on {rs.name}: native and hybrid skipped: {exc}")
-            continue
-        out += [Probe(rs.name, w, loop_trip(b, rs, w)) for w in ("native", "hybrid")]
-    return out
+    native()
+    rs_all = list(map(b.robot, b.config.robots))
+    return [
+        Probe(f"{rs.name}/{w}", loop_trip(b, rs, w))
+        for rs in rs_all
+        for w in ("python", "native", "hybrid")
+    ]
 
 
 @scenario()
@@ -278,7 +268,10 @@ def largest(b: Bench) -> list[Probe]:
     """The C++ floor and the native step on the largest example-robot-data arm."""
     rs = b.robot(largest_arm())
     b.largest = rs.name  # the harness keeps one probe of a name (floor and loops may have it)
-    return [Probe(rs.name, "cxx_floor", floor_trip(b, rs)), Probe(rs.name, "native", loop_trip(b, rs, "native"))]
+    return [
+        Probe(f"{rs.name}/cxx_floor", floor_trip(b, rs)),
+        Probe(f"{rs.name}/native", loop_trip(b, rs, "native")),
+    ]
 
 
 @scenario()
@@ -287,13 +280,18 @@ def batch(b: Bench) -> list[Probe]:
     if not hasattr(smcvel_pin, "simulate_batch"):
         raise Unavailable("batch: not in this build")
     rs, s = b.robot("dd3dof"), b.settings
-    plants = [Plant(rs.nominal.perturbed(INERTIA_SCALE * (1 + 1e-3 * r), payload=PAYLOAD)) for r in range(BATCH_RUNS)]
+    plants = [
+        Plant(rs.nominal.perturbed(INERTIA_SCALE * (1 + 1e-3 * r), payload=PAYLOAD))
+        for r in range(BATCH_RUNS)
+    ]
     ctrls = [SlidingModeCompensatedController(rs.nominal) for _ in plants]
 
     def run() -> Any:  # the lead adapts this call to the batch API when it lands
-        return smcvel_pin.simulate_batch(plants, ctrls, rs.reference, s, q0=rs.q0, threads=BATCH_THREADS)
+        return smcvel_pin.simulate_batch(
+            plants, ctrls, rs.reference, s, q0=rs.q0, threads=BATCH_THREADS
+        )
 
-    return [Probe(rs.name, "batch", timed_trip(run, BATCH_RUNS * s.n_steps))]
+    return [Probe("dd3dof/batch", timed(run, BATCH_RUNS * s.n_steps))]
 
 
 @scenario()
@@ -305,8 +303,8 @@ def user_law(b: Bench) -> list[Probe]:
     rs = b.robot("dd3dof")
     ident = smcvel_pin.InverseDynamicsVelocityController(rs.nominal)
     return [
-        Probe(rs.name, "user_law", loop_trip(b, rs, "native", make(rs.nominal))),
-        Probe(rs.name, "native_id", loop_trip(b, rs, "native", ident)),
+        Probe("dd3dof/user_law", loop_trip(b, rs, "native", make(rs.nominal))),
+        Probe("dd3dof/native_id", loop_trip(b, rs, "native", ident)),
     ]
 
 
@@ -325,14 +323,12 @@ def paper_trip(b: Bench) -> dict[str, Any]:
     for loop in c.paper_loops:
         if loop != "python":
             native()
-        run = paper_run(loop, c.paper_duration)
-        walls = []
-        for _ in range(c.paper_repeats):
-            t0 = time.perf_counter()
-            run()
-            walls.append(time.perf_counter() - t0)
-        out[loop] = {"wall_s": statistics.median(walls), "walls_s": walls, "duration_s": c.paper_duration}
-        b.log(f"paper trip ({loop}): {statistics.median(walls):.2f} s for {c.paper_duration:g} s")
+        walls = [timed(paper_run(loop, c.paper_duration), 1)() for _ in range(c.paper_repeats)]
+        out[loop] = {
+            "wall_s": statistics.median(walls),
+            "walls_s": walls,
+            "duration_s": c.paper_duration,
+        }
     return out
 
 
@@ -353,37 +349,29 @@ def memory_probe(loop: str, duration: float) -> dict[str, float]:
 @scenario(once=True, quick=False)
 def memory(b: Bench) -> dict[str, Any]:
     """Peak RSS of one paper trip, per loop, each in a fresh process."""
-    out = {}
+    out, root = {}, str(Path(__file__).resolve().parent.parent)
     for loop in b.config.paper_loops:
-        code = f"from benchmarks.scenarios import memory_probe as m; import json; print(json.dumps(m({loop!r}, {b.config.paper_duration!r})))"
-        root = str(Path(__file__).resolve().parent.parent)
-        proc = subprocess.run([sys.executable, "-c", code], cwd=root, capture_output=True, text=True, check=True)
+        code = "import json, sys; from benchmarks.scenarios import memory_probe as m; "
+        code += "print(json.dumps(m(sys.argv[1], float(sys.argv[2]))))"
+        argv = [sys.executable, "-c", code, loop, repr(b.config.paper_duration)]
+        proc = subprocess.run(argv, cwd=root, capture_output=True, text=True, check=True)
         out[loop] = json.loads(proc.stdout.splitlines()[-1])
-        b.log(f"memory ({loop}): peak RSS {out[loop]['peak_rss_mb']:.0f} MB ({out[loop]['before_mb']:.0f} before the trip)")
     return out
 
 
 @scenario(once=True, quick=False)
 def interleave(b: Bench) -> dict[str, Any]:
     """Why the rounds interleave: native / floor measured sequentially vs interleaved."""
-    rs, k = b.robot("dd3dof"), 5
+    rs, k, med = b.robot("dd3dof"), 10, statistics.median
     a, f = loop_trip(b, rs, "native"), floor_trip(b, rs)
     seq, inter = [], []
     for _ in range(b.config.check_repeats):
-        na, fa = [a() for _ in range(k)], [f() for _ in range(k)]  # pyperf's order: A, then B
-        seq.append(statistics.median(na) / statistics.median(fa))
-        inter.append(statistics.median(a() / f() for _ in range(k)))
-
-    def spread(x: list[float]) -> float:
-        return (max(x) - min(x)) / statistics.median(x)
-
-    out = {"sequential": seq, "interleaved": inter, "spread_sequential": spread(seq), "spread_interleaved": spread(inter)}
-    b.log(
-        f"interleaving check, native/floor on dd3dof, {len(seq)} repeats of {k} + {k} trips: spread "
-        f"(max-min)/median {100 * out['spread_sequential']:.1f} % sequential (A then B, as pyperf), "
-        f"{100 * out['spread_interleaved']:.1f} % interleaved"
-    )
-    return out
+        seq.append(med([a() for _ in range(k)]) / med([f() for _ in range(k)]))  # A, then B
+        inter.append(med([a() / f() for _ in range(k)]))
+    spread = {
+        k: (max(x) - min(x)) / med(x) for k, x in (("sequential", seq), ("interleaved", inter))
+    }
+    return {"trips": k, "sequential": seq, "interleaved": inter, "spread": spread}
 
 
 @scenario(once=True, default=False)
@@ -391,4 +379,21 @@ def montecarlo(b: Bench) -> dict[str, Any]:
     """The Monte Carlo study end to end (opt-in): wall, run-step per busy worker, peak RSS."""
     from benchmarks.montecarlo import measure
 
-    return measure(b)
+    return measure(b, floor_trip)
+
+
+@scenario(once=True, default=False)
+def profile(b: Bench) -> dict[str, Any]:
+    """The paper trip (0.5 s, Python loop) under pyinstrument: shares of time, not timings."""
+    from pyinstrument import Profiler
+
+    from benchmarks.report import write_atomic
+
+    paper_run("python", 0.01)()  # imports, first calls
+    run = paper_run("python", 0.5)
+    with Profiler(interval=1e-4) as prof:
+        run()
+    print(prof.output_text(unicode=True, color=False))
+    # pyinstrument's page fetches its fonts from the web when opened: keep it offline
+    page = re.sub(r"https?://fonts\.googleapis\.com/[^\"']*", "data:text/css,", prof.output_html())
+    return {"html": str(write_atomic("results/profile.html", page.encode()))}
