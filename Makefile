@@ -8,6 +8,7 @@ PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed-stamp
 OUT ?= results/paper
 PYTEST_ARGS ?=
+BENCH_ARGS ?=
 
 .PHONY: paper test bench bench-quick profile lint typecheck venv clean
 
@@ -29,7 +30,7 @@ test: $(STAMP)
 	$(PY) -m pytest -n 2 $(PYTEST_ARGS)
 
 bench: $(STAMP)
-	$(PY) benchmarks/run.py --json results/bench.json --figure results/bench.png
+	$(PY) benchmarks/run.py --json results/bench.json --figure results/bench.png $(BENCH_ARGS)
 
 bench-quick: $(STAMP)
 	$(PY) benchmarks/run.py --quick

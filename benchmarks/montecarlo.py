@@ -1,6 +1,6 @@
 """The Monte Carlo study end to end (``run.py montecarlo``, opt-in: minutes).
 
-Runs ``studies/montecarlo_1000.toml`` (or ``--study``, ``--limit`` runs) through its
+Runs the shipped ``montecarlo_1000`` study (or ``--study``; ``--limit`` runs) through its
 executor (embedded Dask cluster by default) into a temporary folder and measures:
 
 - the wall time, end to end (cluster start included) and the study's own (first
@@ -66,7 +66,7 @@ def measure(b: Any, floor_trip: Callable[[Any, Any], Callable[[], float]]) -> di
 
     cfg = b.config
     study = load_study(cfg.study)
-    rs = b.robot(study.robot if isinstance(study.robot, str) else "dd3dof")
+    rs = b.robot(str(study.robot))
     floor = floor_trip(b, rs)
     floor()  # warm-up
     before = [floor() for _ in range(5)]

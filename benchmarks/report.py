@@ -236,6 +236,8 @@ def once_lines(figures: Mapping[str, Any]) -> list[str]:
                    f"{f['trips']} + {f['trips']} trips, spread (max-min)/median "
                    f"{100 * f['spread']['sequential']:.1f} % one after the other (as pyperf), "
                    f"{100 * f['spread']['interleaved']:.1f} % interleaved")  # fmt: skip
+    if "profile" in figures:
+        out.append(f"profile: pyinstrument's page in {figures['profile']['html']}")
     if "montecarlo" in figures:
         f = figures["montecarlo"]
         out.append(f"Monte Carlo {f['study']}: {f['ran']} runs, {f['run_steps']} run-steps, "

@@ -95,6 +95,14 @@ def benchmarks_of(out: dict[str, Any]) -> list[Any]:
         benches.append(
             report.benchmark(f"dd3dof/peak_rss_{loop}", [f["peak_rss_mb"] * 2**20], system, "byte")
         )
+    mc = out["figures"].get("montecarlo")
+    if mc is not None:
+        benches.append(
+            report.benchmark("montecarlo/run_step", [mc["per_run_step_us"] / 1e6], system)
+        )
+        benches.append(report.benchmark("montecarlo/wall", [mc["end_to_end_s"]], system))
+        mb = mc["peak_tree_rss_mb"] * 2**20
+        benches.append(report.benchmark("montecarlo/peak_tree_rss", [mb], system, "byte"))
     return benches
 
 
@@ -153,14 +161,18 @@ def main(argv: Sequence[str] | None = None) -> int:
             "load_average_end": report.machine()["load_average"],
             "medians_us": report.medians_us(out["values"]),
             **{k: out[k] for k in ("figures", "skipped", "targets", "largest")}}  # fmt: skip
-    written = [report.write_json(args.json or f"{stem}.json", benchmarks_of(out), info)]
+    benches, written = benchmarks_of(out), []
+    if benches:  # pyperf's suite holds one benchmark at least (make profile has none)
+        written.append(report.write_json(args.json or f"{stem}.json", benches, info))
     if out["values"]:
-        written += [Path(args.figure or f"{stem}.png"), *([DOCS_FIGURE] * args.docs)]
-        report.figure(out["values"], info, written[1:])
+        figures = [Path(args.figure or f"{stem}.png"), *([DOCS_FIGURE] * args.docs)]
+        report.figure(out["values"], info, figures)
+        written += figures
         print(report.table(out["values"]))
     print("\n".join(report.once_lines(out["figures"])))
+    files = ", ".join(map(str, written)) or "no file"
     print(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average']} at start, "
-          f"{info['load_average_end']} at end; wrote {', '.join(map(str, written))}")  # fmt: skip
+          f"{info['load_average_end']} at end; wrote {files}")  # fmt: skip
     for t in out["targets"]:
         print(report.target_line(t))
     return 0

@@ -67,7 +67,7 @@ class Config:
     paper_repeats: int = 3
     paper_loops: tuple[str, ...] = ("native", "python")
     check_repeats: int = 6
-    study: Any = str(Path(__file__).resolve().parent.parent / "studies" / "montecarlo_1000.toml")
+    study: Any = "montecarlo_1000"  # a shipped study's name, a TOML file or a Study
     limit: int | None = None
     executor: str = "dask"
 
@@ -78,7 +78,7 @@ class Config:
 
 #: ``--quick``: the paper arm (and the largest arm's two native probes), short trips, the
 #: native paper trip once; under a minute.
-QUICK = Config(robots=("dd3dof",), rounds=7, trip=0.05, paper_repeats=1, paper_loops=("native",))
+QUICK = Config(robots=("dd3dof",), rounds=9, trip=0.05, paper_repeats=1, paper_loops=("native",))
 
 
 @dataclass
