@@ -270,7 +270,7 @@ def figure(
         ax.bar(pos, ys, width, label=BARS[bar], color=colors[i % 10])
         for p, y, r in zip(pos, ys, [r for r, m in med.items() if bar in m], strict=True):
             x = over_floor(values, r, bar)
-            label = f"{y:.2g}" + (f"\n{x:.2f}x" if x else "")
+            label = f"{y:.3g}" + (f"\n{x:.2f}x" if x else "")
             ax.text(p, y * 1.05, label, ha="center", va="bottom", fontsize=7)
     names = [f"{r}\n(nv = {info.get('nv', {}).get(r, '?')})" for r in med]
     ax.set_xticks(range(len(med)), names)
