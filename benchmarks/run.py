@@ -169,7 +169,8 @@ def main(argv: Sequence[str] | None = None) -> int:
         report.figure(out["values"], info, figures)
         written += figures
         print(report.table(out["values"]))
-    print("\n".join(report.once_lines(out["figures"])))
+    for line in report.once_lines(out["figures"]):
+        print(line)
     files = ", ".join(map(str, written)) or "no file"
     print(f"machine: {m['cpu']}, {m['cores']} cores, load {m['load_average']} at start, "
           f"{info['load_average_end']} at end; wrote {files}")  # fmt: skip

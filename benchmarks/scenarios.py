@@ -191,6 +191,14 @@ def native() -> Any:
     return nat
 
 
+def usable(loop: str) -> bool:
+    """False for a loop of the extension when it is off (the Python loop is always there)."""
+    try:
+        return loop == "python" or native() is not None
+    except Unavailable:
+        return False
+
+
 def timed(run: Callable[[], Any], n: int) -> Callable[[], float]:
     """A sample: ``run()`` timed, over ``n`` (its steps or calls) [s]."""
 
@@ -254,12 +262,11 @@ def floor(b: Bench) -> list[Probe]:
 @scenario()
 def loops(b: Bench) -> list[Probe]:
     """The closed-loop step of simulate() per loop (python, native, hybrid), on trips."""
-    native()
-    rs_all = list(map(b.robot, b.config.robots))
+    ws = ("python", "native", "hybrid") if usable("native") else ("python",)
     return [
         Probe(f"{rs.name}/{w}", loop_trip(b, rs, w))
-        for rs in rs_all
-        for w in ("python", "native", "hybrid")
+        for rs in map(b.robot, b.config.robots)
+        for w in ws
     ]
 
 
@@ -320,9 +327,7 @@ def paper_run(loop: str, duration: float) -> Callable[[], Any]:
 def paper_trip(b: Bench) -> dict[str, Any]:
     """The paper trip (SMC, 4 s at h = 1e-5 s), wall time per loop."""
     c, out = b.config, {}
-    for loop in c.paper_loops:
-        if loop != "python":
-            native()
+    for loop in filter(usable, c.paper_loops):
         walls = [timed(paper_run(loop, c.paper_duration), 1)() for _ in range(c.paper_repeats)]
         out[loop] = {
             "wall_s": statistics.median(walls),
@@ -350,7 +355,7 @@ def memory_probe(loop: str, duration: float) -> dict[str, float]:
 def memory(b: Bench) -> dict[str, Any]:
     """Peak RSS of one paper trip, per loop, each in a fresh process."""
     out, root = {}, str(Path(__file__).resolve().parent.parent)
-    for loop in b.config.paper_loops:
+    for loop in filter(usable, b.config.paper_loops):
         code = "import json, sys; from benchmarks.scenarios import memory_probe as m; "
         code += "print(json.dumps(m(sys.argv[1], float(sys.argv[2]))))"
         argv = [sys.executable, "-c", code, loop, repr(b.config.paper_duration)]
