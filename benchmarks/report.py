@@ -86,8 +86,8 @@ def evaluate(
         if t.scenario in skipped:
             row["why"] = skipped[t.scenario]
         elif num in values and den in values:
-            row["value"] = ratio(values[num], values[den])
-            row["met"] = row["value"] <= t.limit
+            value = ratio(values[num], values[den])
+            row.update(value=value, met=value <= t.limit)
         else:
             row["why"] = f"not measured ({num if num not in values else den} missing)"
         out.append(row)
@@ -262,12 +262,12 @@ def figure(
     bars = [b for b in BARS if any(b in m for m in med.values())]
     fig, ax = plt.subplots(figsize=(10, 5.2), dpi=110)
     width = 0.8 / max(1, len(bars))
-    colors = plt.get_cmap("tab10").colors
+    colors = plt.get_cmap("tab10")
     for i, bar in enumerate(bars):
         xs = [k for k, m in enumerate(med.values()) if bar in m]
         ys = [m[bar] for m in med.values() if bar in m]
         pos = [x - 0.4 + width * (i + 0.5) for x in xs]
-        ax.bar(pos, ys, width, label=BARS[bar], color=colors[i % 10])
+        ax.bar(pos, ys, width, label=BARS[bar], color=colors(i % 10))
         for p, y, r in zip(pos, ys, [r for r, m in med.items() if bar in m], strict=True):
             x = over_floor(values, r, bar)
             label = f"{y:.3g}" + (f"\n{x:.2f}x" if x else "")
@@ -290,5 +290,5 @@ def figure(
     buf = io.BytesIO()
     fig.savefig(buf, format="png")
     plt.close(fig)
-    for p in paths:
-        write_atomic(p, buf.getvalue())
+    for path in paths:
+        write_atomic(path, buf.getvalue())

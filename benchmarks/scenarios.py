@@ -177,7 +177,7 @@ def scenario(
     return register
 
 
-def loop_option(name: str) -> dict[str, str]:
+def loop_option(name: str) -> dict[str, Any]:
     """The keyword of ``simulate`` that picks the loop ("loop", formerly "backend")."""
     key = "loop" if "loop" in inspect.signature(simulate).parameters else "backend"
     return {key: name}
@@ -284,7 +284,8 @@ def largest(b: Bench) -> list[Probe]:
 @scenario()
 def batch(b: Bench) -> list[Probe]:
     """simulate_batch of 64 SMC runs on 2 threads on the paper arm, per run-step."""
-    if not hasattr(smcvel_pin, "simulate_batch"):
+    simulate_batch = getattr(smcvel_pin, "simulate_batch", None)
+    if simulate_batch is None:
         raise Unavailable("batch: not in this build")
     rs, s = b.robot("dd3dof"), b.settings
     plants = [
@@ -294,9 +295,7 @@ def batch(b: Bench) -> list[Probe]:
     ctrls = [SlidingModeCompensatedController(rs.nominal) for _ in plants]
 
     def run() -> Any:  # the lead adapts this call to the batch API when it lands
-        return smcvel_pin.simulate_batch(
-            plants, ctrls, rs.reference, s, q0=rs.q0, threads=BATCH_THREADS
-        )
+        return simulate_batch(plants, ctrls, rs.reference, s, q0=rs.q0, threads=BATCH_THREADS)
 
     return [Probe("dd3dof/batch", timed(run, BATCH_RUNS * s.n_steps))]
 
