@@ -293,9 +293,10 @@ def batch(b: Bench) -> list[Probe]:
         for r in range(BATCH_RUNS)
     ]
     ctrls = [SlidingModeCompensatedController(rs.nominal) for _ in plants]
+    runs = [(p, c, rs.reference, s, None, rs.q0) for p, c in zip(plants, ctrls)]  # Run fields
 
-    def run() -> Any:  # the lead adapts this call to the batch API when it lands
-        return simulate_batch(plants, ctrls, rs.reference, s, q0=rs.q0, threads=BATCH_THREADS)
+    def run() -> Any:
+        return simulate_batch(runs, loop="native", threads=BATCH_THREADS)
 
     return [Probe("dd3dof/batch", timed(run, BATCH_RUNS * s.n_steps))]
 
