@@ -29,6 +29,7 @@ from typing import Any
 if __name__ == "__main__" and not __package__:  # run as a script: import the harness
     sys.path.insert(0, str(Path(__file__).resolve().parent.parent))
 
+import smcvel_pin
 from benchmarks import report
 from benchmarks.scenarios import QUICK, SCENARIOS, Bench, Config, Probe, Unavailable
 
@@ -146,13 +147,17 @@ def main(argv: Sequence[str] | None = None) -> int:
         for s in SCENARIOS.values():
             print(f"{s.name:<12} {s.doc}" + ("" if s.default else "  (opt-in)"))
         return 0
-    try:
-        names = chosen(args.scenarios, args.quick)
-    except ValueError as exc:
-        print(f"run.py: error: {exc}", file=sys.stderr)
-        return 2
     opts = {k: getattr(args, k) for k in ("rounds", "trip", "study", "limit", "executor")}
     cfg = replace(QUICK if args.quick else Config(), **{k: v for k, v in opts.items() if v})
+    try:
+        names = chosen(args.scenarios, args.quick)
+        if "montecarlo" in names:  # a bad study file fails now, not after the rounds
+            from smcvel_pin.studies import load_study
+
+            load_study(cfg.study)
+    except (ValueError, smcvel_pin.SmcvelError) as exc:
+        print(f"run.py: error: {exc}", file=sys.stderr)
+        return 2
     stem = "results/bench" + "-quick" * args.quick + "".join(f"-{n}" for n in args.scenarios)
     m = report.machine()
     out = measure(cfg, names, lambda msg: print(msg, file=sys.stderr, flush=True))

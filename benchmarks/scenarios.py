@@ -381,7 +381,7 @@ def interleave(b: Bench) -> dict[str, Any]:
 
 @scenario(once=True, default=False)
 def montecarlo(b: Bench) -> dict[str, Any]:
-    """The Monte Carlo study end to end (opt-in): wall, run-step per busy worker, peak RSS."""
+    """The Monte Carlo study end to end: wall time, run-step per busy worker, peak RSS."""
     from benchmarks.montecarlo import measure
 
     return measure(b, floor_trip)

@@ -164,6 +164,8 @@ def test_a_bad_command_line_is_one_line_and_status_2(capsys: pytest.CaptureFixtu
         with pytest.raises(SystemExit) as exc:
             run.main(bad)
         assert exc.value.code == 2 and "is not allowed" in capsys.readouterr().err
+    rc, _, err = main(["montecarlo", "--study", "no_such_study"])
+    assert rc == 2 and err.count("\n") == 1 and "no_such_study" in err
     rc, text, _ = main(["--list"])
     assert rc == 0 and all(name in text for name in SCENARIOS)
     assert "montecarlo" not in run.chosen([], quick=False)
