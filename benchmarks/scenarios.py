@@ -61,7 +61,7 @@ class Config:
     robots: tuple[str, ...] = ("dd3dof", "ur5", "panda")
     rounds: int = 15
     trip: float = 0.2
-    calls: int = 2000
+    calls: int = 20000  # a value lasts about as long as a trip: both see the same contention
     step: float = 1e-5
     paper_duration: float = 4.0
     paper_repeats: int = 3
