@@ -38,8 +38,20 @@ def _keyword_names(fn: Callable[..., Any], skip_first: bool) -> tuple[str, ...] 
     return tuple(p.name for p in params if p.kind in kinds)
 
 
+#: Keywords that were renamed, (owner, old name) -> what to say instead: the refusal of the
+#: old name points to the new one (no alias: the old name is refused).
+RENAMED: dict[tuple[str, str], str] = {}
+
+
+def renamed_keyword(owner: str, old: str, pointer: str) -> None:
+    """Make ``owner``'s refusal of the keyword ``old`` say ``pointer`` (the new name)."""
+    RENAMED[owner, old] = pointer
+
+
 def unknown_keyword(owner: str, name: str, valid: Iterable[str]) -> UnknownKeywordError:
     """The error for a keyword ``name`` that ``owner`` does not take."""
+    if (owner, name) in RENAMED:
+        return UnknownKeywordError(f"{owner} has no keyword {name!r}: it is {RENAMED[owner, name]}")
     names = list(valid)
     close = difflib.get_close_matches(name, names, n=1)
     hint = f" (did you mean {close[0]!r}?)" if close else ""

@@ -39,9 +39,9 @@ def test_cli_sweep_and_info(tmp_path, capsys) -> None:  # type: ignore[no-untype
     assert code == 0
     rows = json.loads(js.read_text())["rows"]
     assert [r["value"] for r in rows] == [1e-5, 1e-4]
-    assert cli.main(["info", "ur5"]) == 0
+    assert cli.main(["info", "--robot", "ur5"]) == 0
     assert "ur5: nq = 6" in capsys.readouterr().out
-    assert cli.main(["info", "xarm7"]) == 0  # what the true plant will get from its URDF
+    assert cli.main(["info", "--robot", "xarm7"]) == 0  # what the true plant will get from its URDF
     out = capsys.readouterr().out
     assert "joint1 (RZ)" in out
     assert "URDF joint friction: viscous [N m s/rad] 10, 10, 5, 5, 5, 2, 2; Coulomb" in out
@@ -99,4 +99,62 @@ def test_cli_reports_library_errors(capsys) -> None:  # type: ignore[no-untyped-
     code = cli.main(["paper", "--controller-period", "2.5e-5", "--duration", "0.01", "--quiet"])
     assert code == 2
     assert "controller_period = 2.5e-05 s is not allowed" in capsys.readouterr().err
-    assert cli.main(["info", "talos"]) == 2
+    assert cli.main(["info", "--robot", "talos"]) == 2
+
+
+@pytest.mark.parametrize(
+    "argv",
+    [
+        ["paper", "--backend", "native"],
+        ["compare", "--backend", "python"],
+        ["sweep", "delta", "--backend"],
+        ["study", "run", "x", "--backend", "serial"],
+        ["design", "--backend", "processes"],
+    ],
+)
+def test_backend_is_refused_with_a_pointer(argv, capsys) -> None:  # type: ignore[no-untyped-def]
+    """One word per idea: --loop steps a run, --executor places a study's runs."""
+    with pytest.raises(SystemExit) as info:
+        cli.main(argv)
+    assert info.value.code == 2
+    err = capsys.readouterr().err.strip()
+    assert "\n" not in err and "Traceback" not in err
+    assert "--backend is gone: the simulation loop is --loop" in err and "--executor" in err
+
+
+def test_info_takes_the_robot_as_an_option(capsys) -> None:  # type: ignore[no-untyped-def]
+    assert cli.main(["info", "ur5"]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err == (
+        "smcvel-pin: error: info takes the robot as --robot, as every command: "
+        "smcvel-pin info --robot ur5"
+    )
+    assert cli.main(["info", "--robot", "dd3dof", "--locked-joints", "joint3"]) == 0
+    assert "dd3dof: nq = 2" in capsys.readouterr().out
+
+
+def test_every_robot_command_takes_locked_joints() -> None:
+    parser = cli.build_parser()
+    for argv in (["paper"], ["compare"], ["sweep", "delta"], ["design"], ["info"], ["viz", "x"]):
+        args = parser.parse_args([*argv, "--robot", "ur5", "--locked-joints", "a, b"])
+        assert args.locked_joints == ("a", "b") and args.robot == "ur5", argv
+
+
+def test_paper_on_an_arm_with_its_gripper_locked(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    """SO-101 (example-robot-data) holds its jaw: the controllers see the 5-joint arm."""
+    import json
+
+    from smcvel_pin.model.robots import example_robot_data_dir
+
+    urdf = example_robot_data_dir() / "so_arm_description" / "urdf" / "so101.urdf"
+    out = tmp_path / "so101"
+    argv = ["paper", "--robot", str(urdf), "--duration", "0.01", "--out", str(out)]
+    flags = ["--no-figures", "--no-html", "--quiet", "--loop", "python"]
+    assert cli.main([*argv, *flags, "--locked-joints", "gripper"]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["settings"]["locked_joints"] == ["gripper"]
+    assert summary["settings"]["loop"] == summary["smc"]["loop"] == "python"
+    assert len(summary["smc"]["chattering_per_joint"]) == 5  # 6 joints, the gripper held
+    capsys.readouterr()
+    assert cli.main([*argv, *flags, "--locked-joints", "jaw"]) == 2
+    assert "locked joints ['jaw'] not in the model" in capsys.readouterr().err

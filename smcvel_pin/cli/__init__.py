@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import argparse
 import os
-import re
 import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
@@ -19,26 +18,18 @@ from typing import Any, NoReturn
 from .. import __version__
 from ..exceptions import SmcvelError
 from . import experiments, studies, tools
-from .args import HelpFormatter
+from .args import negative_values, with_default
 from .experiments import add_experiment_options, experiment
 
 
 class _Parser(argparse.ArgumentParser):
     """argparse with the project's one-line errors: ``smcvel-pin: error: ...``, status 2,
-    for every subcommand (its subparsers are of this class too), and negative numbers in
-    every notation taken as values."""
+    for every subcommand (its subparsers are of this class too), and each option's default
+    stated once in its help (:func:`~.args.with_default`; groups: :class:`~.args.OptionGroup`),
+    through argparse's public methods only."""
 
-    def __init__(self, *args: Any, **kwargs: Any) -> None:
-        super().__init__(*args, **kwargs)
-        # argparse takes an argument that starts with "-" for an option unless it matches
-        # ``_negative_number_matcher`` (an instance attribute set in
-        # _ActionsContainer.__init__, read in _parse_optional and, for option strings, in
-        # _add_action; the same in 3.10-3.14). Before 3.14 it is r'^-\d+$|^-\d*\.\d+$':
-        # `--step -1e-5` then ends in "expected one argument" instead of the value's own
-        # typed message ("must be > 0"). Python 3.14 widened it (gh-123945, gh-124321) to
-        # r'-\.?\d': use that everywhere. Subparsers are built with type(self), so they
-        # get it too; this CLI has no option that looks like a negative number.
-        self._negative_number_matcher = re.compile(r"^-\.?\d")
+    def add_argument(self, *flags: Any, **kwargs: Any) -> argparse.Action:
+        return super().add_argument(*flags, **with_default(flags, kwargs))
 
     def error(self, message: str) -> NoReturn:
         self.exit(2, f"{_error_line(message)} (see {self.prog} --help)\n")
@@ -64,7 +55,7 @@ def build_parser() -> argparse.ArgumentParser:
     )
     parser.add_argument("--version", action="version", version=f"%(prog)s {__version__}")
     sub = parser.add_subparsers(dest="command", required=True)
-    defaults = HelpFormatter  # each option's default once (see args.HelpFormatter)
+    defaults = argparse.HelpFormatter  # each option's default once: see _Parser
 
     experiments.add_parsers(sub, defaults)
     studies.add_study_parser(sub, defaults)
@@ -75,7 +66,7 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(argv)
+    args = parser.parse_args(negative_values(sys.argv[1:] if argv is None else argv))
     try:
         return int(args.func(args))
     except SmcvelError as exc:

@@ -18,7 +18,17 @@ from ..model.robots import robot_names
 from ..sim import BACKENDS, INTEGRATORS, Sensing, SimulationSettings
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import INITIAL_CURRENTS
-from .args import _progress, nonnegative, nonnegative_int, positive, positive_int
+from .args import (
+    LOOP_POINTER,
+    OptionGroup,
+    _progress,
+    joint_names,
+    nonnegative,
+    nonnegative_int,
+    positive,
+    positive_int,
+    refuse_backend,
+)
 
 PAPER_OUT = Path("results/paper")
 
@@ -28,12 +38,13 @@ COMPARE_OUT = Path("results/compare")
 
 def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = False) -> None:
     """The options of the paper experiment (defaults: the paper's)."""
-    g = p.add_argument_group("experiment (defaults: the paper's)")
+    g = OptionGroup(p.add_argument_group("experiment (defaults: the paper's)"))
     g.add_argument(
         "--robot",
         default="dd3dof",
         help="the arm: dd3dof (the paper's), " + ", ".join(robot_names()[1:]) + " or a .urdf",
     )
+    add_locked_joints(g)
     g.add_argument(
         "--tool-frame",
         default=None,
@@ -90,15 +101,18 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
     g.add_argument("--log-rate", type=positive, default=1000.0, help="log rows per second")
     g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise")
     g.add_argument(
-        "--backend",
+        "--loop",
         choices=BACKENDS,
         default="auto",
-        help="simulation loop: native (C++), python, hybrid (the Python controllers in the "
-        "C++ loop) or auto (native when built)",
+        help="how the runs are stepped: native (C++), python, hybrid (the Python "
+        "controllers in the C++ loop) or auto (native when built)",
     )
-    f = p.add_argument_group(
-        "non-idealities (default: none on the paper arm, as in the paper; a URDF's own joint "
-        "friction on other arms)"
+    refuse_backend(p, LOOP_POINTER)
+    f = OptionGroup(
+        p.add_argument_group(
+            "non-idealities (default: none on the paper arm, as in the paper; a URDF's own joint "
+            "friction on other arms)"
+        )
     )
     f.add_argument(
         "--viscous",
@@ -135,6 +149,18 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
         default=None,
         help="a design.json (smcvel-pin design): its Kv, Ki and sliding-mode gains for the "
         "controller period, instead of the paper's (overrides --delta, --law, --switching)",
+    )
+
+
+def add_locked_joints(group: Any) -> None:
+    """``--locked-joints J1,J2``, beside each ``--robot``."""
+    group.add_argument(
+        "--locked-joints",
+        type=joint_names,
+        default=(),
+        metavar="J1,J2",
+        help="joints of the robot held at zero and removed from the model (a gripper's "
+        "jaw, say), comma-separated (default: none)",
     )
 
 
@@ -179,7 +205,8 @@ def experiment(args: argparse.Namespace) -> Any:
             velocity_noise=args.velocity_noise,
             delay=args.delay,
         ),
-        backend=args.backend,
+        loop=args.loop,
+        locked_joints=args.locked_joints,
     )
 
 
@@ -271,6 +298,12 @@ def _compare_study(args: argparse.Namespace) -> int:
             + ", ".join(f"{k} = {v}" for k, v in smc.items())
         )
     study = dataclasses.replace(study, controllers=specs, name=f"{study.name}-compare")
+    if args.loop != "auto":
+        study = dataclasses.replace(
+            study, settings=dataclasses.replace(study.settings, loop=args.loop)
+        )
+    if args.locked_joints:
+        study = dataclasses.replace(study, locked_joints=args.locked_joints)
     run = run_study(study, args.out, workers=args.workers, progress=not args.quiet)
     print(run.text())
     rep = report_study(args.out, figures=not args.no_figures, worst=False)

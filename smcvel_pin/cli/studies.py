@@ -4,6 +4,7 @@ gain design."""
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import math
 import os
 import sys
@@ -14,7 +15,16 @@ from .._io import check_output_dir
 from ..control import SWITCHING_FUNCTIONS
 from ..exceptions import SmcvelError, StudyError
 from ..sim.settings import INITIAL_CURRENTS
-from .args import nonnegative, nonnegative_int, positive, positive_int
+from .args import (
+    LOOP_POINTER,
+    OptionGroup,
+    joint_names,
+    nonnegative,
+    nonnegative_int,
+    positive,
+    positive_int,
+    refuse_backend,
+)
 
 DESIGN_OUT = Path("results/design")
 
@@ -41,16 +51,12 @@ def study_source(text: str) -> str:
     raise StudyError(message)
 
 
-def _executor_option(group: Any, default: str, text: str) -> None:
-    """``--executor`` (alias ``--backend``): where a study's runs run."""
+def _executor_option(parser: Any, group: Any, default: str, text: str) -> None:
+    """``--executor``: where a study's runs run (``--backend`` refused, pointing to it)."""
     group.add_argument(
-        "--executor",
-        "--backend",
-        dest="backend",
-        choices=("dask", "processes", "serial"),
-        default=default,
-        help=text,
+        "--executor", choices=("dask", "processes", "serial"), default=default, help=text
     )
+    refuse_backend(parser, LOOP_POINTER)
 
 
 def _with_design(study: Any, path: Path) -> Any:
@@ -90,6 +96,10 @@ def cmd_study_run(args: argparse.Namespace) -> int:
     study = load_study(study_source(args.file))
     if args.gains is not None:
         study = _with_design(study, args.gains)
+    if args.loop is not None:
+        study = dataclasses.replace(
+            study, settings=dataclasses.replace(study.settings, loop=args.loop)
+        )
     out = args.out if args.out is not None else Path("results/studies") / study.name
     check_output_dir(out, "--out")
     before = _sessions(out)
@@ -97,7 +107,7 @@ def cmd_study_run(args: argparse.Namespace) -> int:
         result = run_study(
             study,
             out,
-            backend=args.backend,
+            executor=args.executor,
             workers=args.workers,
             scheduler=args.scheduler,
             logs=args.log_runs or (),
@@ -178,11 +188,13 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
     r.add_argument(
         "--out", type=Path, default=None, help="output folder (default: results/studies/<name>)"
     )
-    _executor_option(
-        r,
-        "dask",
-        "where the runs run (--backend: the same; the simulation loop is the study's "
-        "[settings] backend)",
+    _executor_option(r, r, "dask", "where the runs run")
+    r.add_argument(
+        "--loop",
+        choices=("auto", "python", "native", "hybrid"),
+        default=None,
+        help="how each run is stepped, instead of the study's [settings] loop (every loop "
+        "gives the same rows; default: the study's)",
     )
     r.add_argument(
         "--gains", type=Path, default=None, help="a design.json: its gains for the smc controllers"
@@ -231,6 +243,7 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
 
 def _span(text: str) -> tuple[float, float]:
     """An argparse type: "low:high" or one value (a range of zero width)."""
+    text = text.strip()  # a negative number's mark (see args.negative_values)
     parts = text.split(":")
     try:
         values = [float(x) for x in parts]
@@ -265,10 +278,16 @@ def cmd_design(args: argparse.Namespace) -> int:
         if given:
             raise SmcvelError(f"--study sets the uncertainty: drop --{given[0].replace('_', '-')}")
         study = load_study(study_source(args.study))
+        if args.locked_joints:
+            study = dataclasses.replace(study, locked_joints=args.locked_joints)
     else:
         settings = StudySettings(step=args.step, duration=args.duration)
         study = design_study(
-            args.robot, motor_spread=args.motor_spread, settings=settings, **ranges
+            args.robot,
+            motor_spread=args.motor_spread,
+            settings=settings,
+            locked_joints=args.locked_joints,
+            **ranges,
         )
     run = run_design(
         study,
@@ -296,7 +315,7 @@ def cmd_design(args: argparse.Namespace) -> int:
             study,
             args.out / "verify",
             plants=args.verify,
-            backend=args.backend,
+            executor=args.executor,
             workers=args.workers,
             progress=not args.quiet,
             initial_current=args.initial_current,
@@ -318,8 +337,16 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
         "studies of N plants comparing the design with the paper's gains.",
         formatter_class=formatter,
     )
-    u = d.add_argument_group("uncertainty set (ranges low:high, or a study file)")
+    u = OptionGroup(d.add_argument_group("uncertainty set (ranges low:high, or a study file)"))
     u.add_argument("--robot", default="dd3dof", help="the arm")
+    u.add_argument(
+        "--locked-joints",
+        type=joint_names,
+        default=(),
+        metavar="J1,J2",
+        help="joints of the robot held at zero and removed from the model, comma-separated "
+        "(default: none)",
+    )
     u.add_argument("--study", default=None, help="a study .toml (its uncertainty and settings)")
     u.add_argument("--inertia-scale", type=_span, default=None, help="link mass, inertia factor")
     u.add_argument("--payload", type=_span, default=None, help="tool payload [kg]")
@@ -330,13 +357,13 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     u.add_argument("--coulomb", type=_span, default=None, help="joint Coulomb friction [N m]")
     u.add_argument("--step", type=positive, default=1e-5, help="integration step h [s]")
     u.add_argument("--duration", type=positive, default=4.0, help="trip time T [s]")
-    t = d.add_argument_group("bounds (eq. 33)")
+    t = OptionGroup(d.add_argument_group("bounds (eq. 33)"))
     t.add_argument("--tube-velocity", type=positive, default=0.05, help="|e_j| bound [rad/s]")
     t.add_argument("--tube-position", type=positive, default=0.01, help="|xi_j| bound [rad]")
     t.add_argument("--tube-acceleration", type=nonnegative, default=3.0, help="[rad/s^2]")
     t.add_argument("--samples", type=positive_int, default=48, help="plants sampled")
     t.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sampling")
-    g = d.add_argument_group("gains")
+    g = OptionGroup(d.add_argument_group("gains"))
     g.add_argument(
         "--controller-period", type=positive, nargs="+", default=[1e-5], help="Tc [s], one or more"
     )
@@ -367,11 +394,11 @@ def add_design_parser(sub: Any, formatter: Any) -> None:
     g.add_argument(
         "--max-delta", type=positive, default=None, help="widest delta [rad/s] (default: none)"
     )
-    o = d.add_argument_group("output and verification")
+    o = OptionGroup(d.add_argument_group("output and verification"))
     o.add_argument("--out", type=Path, default=DESIGN_OUT, help="output folder")
     o.add_argument("--no-figure", action="store_true", help="skip design_loop.png")
     o.add_argument("--verify", type=positive_int, default=None, metavar="N", help="plants")
-    _executor_option(o, "processes", "where the verification's runs run (--backend: the same)")
+    _executor_option(d, o, "processes", "where the verification's runs run")
     o.add_argument(
         "--workers",
         type=positive_int,

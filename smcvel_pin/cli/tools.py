@@ -10,14 +10,19 @@ from typing import Any
 from .._io import check_output_file
 from ..exceptions import InvalidInputError
 from ..model.robots import robot_names
-from .args import positive
+from .args import joint_names, positive
 
 
 def cmd_info(args: argparse.Namespace) -> int:
     from ..model.robots import load_robot
     from ..sim import native
 
-    print(load_robot(args.robot).summary())
+    if args.positional_robot is not None:
+        raise InvalidInputError(
+            f"info takes the robot as --robot, as every command: smcvel-pin info --robot "
+            f"{args.positional_robot}"
+        )
+    print(load_robot(args.robot, locked_joints=args.locked_joints).summary())
     print("robots: " + ", ".join(robot_names()) + " (or a .urdf file)")
     print(native.describe())
     return 0
@@ -43,13 +48,19 @@ def cmd_viz(args: argparse.Namespace) -> int:
             )
         check_output_file(args.html, "--html")
     log = SimulationLog.load(args.log)
+    robot: Any = args.robot
+    if args.locked_joints:
+        from ..model.robots import load_robot
+
+        logged = str(getattr(log, "robot_name", "") or "dd3dof")
+        robot = load_robot(robot or logged, locked_joints=args.locked_joints)
     if args.html is not None:
         from ..viz.html import export_log_html
 
         path = export_log_html(
             log,
             args.html,
-            robot=args.robot,
+            robot=robot,
             fps=args.fps,
             ghost=args.ghost,
             trail=args.trail,
@@ -66,7 +77,7 @@ def cmd_viz(args: argparse.Namespace) -> int:
     try:
         replay_log(
             log,
-            robot=args.robot,
+            robot=robot,
             speed=args.speed,
             fps=args.fps,
             ghost=args.ghost,
@@ -85,7 +96,16 @@ def cmd_viz(args: argparse.Namespace) -> int:
 def add_parsers(sub: Any, defaults: Any) -> None:
     """The ``info`` and ``viz`` subcommands."""
     i = sub.add_parser("info", help="describe a robot model", formatter_class=defaults)
-    i.add_argument("robot", nargs="?", default="dd3dof", help="a robot name or a .urdf file")
+    i.add_argument("--robot", default="dd3dof", help="a robot name or a .urdf file")
+    i.add_argument(
+        "--locked-joints",
+        type=joint_names,
+        default=(),
+        metavar="J1,J2",
+        help="joints held at zero and removed from the model, comma-separated (default: none)",
+    )
+    # the robot as a word, as before --robot: refused with a pointer (cmd_info)
+    i.add_argument("positional_robot", nargs="?", default=None, help=argparse.SUPPRESS)
     i.set_defaults(func=cmd_info)
 
     v = sub.add_parser(
@@ -98,6 +118,14 @@ def add_parsers(sub: Any, defaults: Any) -> None:
     v.add_argument("log", type=Path, help="simulation log (.npz or .csv) written by smcvel-pin")
     v.add_argument(
         "--robot", default=None, help="arm to draw: a robot name or a .urdf (default: the log's)"
+    )
+    v.add_argument(
+        "--locked-joints",
+        type=joint_names,
+        default=(),
+        metavar="J1,J2",
+        help="joints of the arm held at zero and removed from the model, comma-separated, as "
+        "in the run that wrote the log (default: none)",
     )
     v.add_argument("--html", type=Path, default=None, help="write an offline HTML replay and exit")
     v.add_argument("--speed", type=positive, default=1.0, help="replay speed factor")

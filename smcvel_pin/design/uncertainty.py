@@ -24,7 +24,7 @@ error f; the largest sensing delay of the set is kept for the loop design.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any, NamedTuple
 
 import numpy as np
@@ -252,6 +252,7 @@ def design_study(
     samples: int = 1,
     seed: int = 0,
     name: str = "design",
+    locked_joints: Sequence[str] = (),
 ) -> Study:
     """A study whose plants are uniform over ranges: each a (low, high) pair or one value.
 
@@ -262,7 +263,8 @@ def design_study(
         motor_spread: s in [0, 1): R, L, Km, Kb, Jm, B each × U(1 − s, 1 + s) per joint.
         viscous, coulomb: joint friction [N·m·s/rad], [N·m], drawn per joint.
         motor: the nominal motor (default: the representative set).
-        settings, controllers, samples, seed, name: as in :class:`~smcvel_pin.studies.Study`.
+        settings, controllers, samples, seed, name, locked_joints: as in
+            :class:`~smcvel_pin.studies.Study`.
     """
     random: dict[str, Uniform] = {}
     for key, value, per in (
@@ -285,6 +287,7 @@ def design_study(
         settings=settings if settings is not None else StudySettings(),
         motor=motor if motor is not None else MotorParameters(),
         name=name,
+        locked_joints=locked_joints,
     )
 
 

@@ -229,7 +229,7 @@ def verify_designs(
     *,
     plants: int = 20,
     duration: float | None = None,
-    backend: str = "processes",
+    executor: str = "processes",
     workers: int | None = None,
     progress: bool = False,
     initial_current: str | None = "holding",
@@ -245,7 +245,7 @@ def verify_designs(
         out: the output folder.
         plants: random plants of the set per period (>= 1).
         duration: trip time T [s] (default: the study's).
-        backend, workers, progress: as in :func:`~smcvel_pin.studies.run_study`.
+        executor, workers, progress: as in :func:`~smcvel_pin.studies.run_study`.
         initial_current: the motors' currents at t = 0: "holding" (the default, module
             docstring), "zero", or None for the study's (see
             :class:`~smcvel_pin.sim.SimulationSettings`).
@@ -269,7 +269,7 @@ def verify_designs(
                 key["initial_current"] = s.settings.initial_current
             tag = hashlib.sha256(json.dumps(key, sort_keys=True).encode()).hexdigest()
             folder = out / f"Tc-{T:g}-{tag[:8]}" / ("set" if plant is None else "paper-plant")
-            run_study(s, folder, backend=backend, workers=workers, progress=progress, csv=False)
+            run_study(s, folder, executor=executor, workers=workers, progress=progress, csv=False)
             folders.append(str(folder))
             frames.append(read_rows(folder))
         df_set, df_paper = frames
@@ -289,6 +289,13 @@ def verify_designs(
     result = Verification(tuple(periods), _goals(periods), plants)
     write_json(out / "verification.json", _plain(result.as_dict()))
     return result
+
+
+val.renamed_keyword(
+    "verify_designs()",
+    "backend",
+    "executor= now (where the runs run: serial, processes or dask)",
+)
 
 
 def _median(x: np.ndarray) -> float:

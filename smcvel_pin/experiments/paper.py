@@ -75,10 +75,12 @@ class PaperExperiment:
         smc: the sliding-mode settings (C, α, β, γ, δ, φ, law).
         settings: step, duration, controller period, integrator, log rate, seed.
         sensing: encoders, noise and delay before the controllers (exact by default).
-        backend: the simulation loop, "auto" (native when built, default), "native",
+        loop: how the runs are stepped, "auto" (native when built, default), "native",
             "hybrid" or "python" (see :func:`~smcvel_pin.sim.loop.simulate`).
         tool_frame: the frame the payload is attached to (None: the robot's tool; see
             :func:`~smcvel_pin.model.robots.load_robot`).
+        locked_joints: joint names held at zero and removed from the model (a gripper's
+            jaw, say; see :func:`~smcvel_pin.model.robots.load_robot`).
     """
 
     robot: str = "dd3dof"
@@ -92,13 +94,21 @@ class PaperExperiment:
     smc: SlidingModeGains = PAPER_SLIDING_MODE_GAINS
     settings: SimulationSettings = field(default_factory=SimulationSettings)
     sensing: Sensing = field(default_factory=Sensing)
-    backend: str = "auto"
-    tool_frame: str | None = None  # last: the positional order of the fields above stays
+    loop: str = "auto"
+    tool_frame: str | None = None  # after the others: their positional order stays
+    locked_joints: Sequence[str] = ()
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", robot_spec(self.robot))  # a .urdf: its full path
         tool_frame_name(self.tool_frame)
-        val.choice(self.backend, "backend", BACKENDS)
+        val.choice(self.loop, "loop", BACKENDS)
+        if isinstance(self.locked_joints, str) or not all(
+            isinstance(j, str) for j in self.locked_joints
+        ):
+            raise InvalidInputError(
+                f"locked_joints must be a list of joint names, got {self.locked_joints!r}"
+            )
+        object.__setattr__(self, "locked_joints", tuple(self.locked_joints))
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
         for name, unit in (("viscous", "N m s/rad"), ("coulomb", "N m")):
@@ -148,7 +158,7 @@ class PaperExperiment:
 
     def nominal(self) -> RobotModel:
         """The nominal model the controllers believe in."""
-        return load_robot(self.robot, tool_frame=self.tool_frame)
+        return load_robot(self.robot, tool_frame=self.tool_frame, locked_joints=self.locked_joints)
 
     def reference(self, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
         """The velocity reference and the start pose q0 [rad] (at rest)."""
@@ -185,7 +195,8 @@ class PaperExperiment:
             "smc": self.smc.as_dict(),
             "settings": self.settings.as_dict(),
             "sensing": self.sensing.as_dict(),
-            "backend": self.backend,
+            "loop": self.loop,
+            **({"locked_joints": list(self.locked_joints)} if self.locked_joints else {}),
         }
 
 
@@ -216,7 +227,7 @@ class Run:
             }
         )
         out["controller"] = self.result.log.metadata.get("controller", {})
-        out["backend"] = self.result.backend
+        out["loop"] = self.result.backend  # the loop that stepped it
         return out
 
 
@@ -243,7 +254,7 @@ def run_controller(
             q0=q0,
             sensing=config.sensing,
             progress=progress,
-            backend=config.backend,
+            backend=config.loop,  # simulate's keyword for the loop
         )
         return Run(name, result)
     except SimulationDivergedError as exc:

@@ -7,20 +7,22 @@ processes or on Dask (an embedded ``LocalCluster`` or an existing scheduler) int
 resumable Parquet dataset; :func:`report_study` summarizes it and draws its figures.
 """
 
-from .backends import BACKENDS
 from .controllers import controller_names, register_controller
+from .executors import EXECUTORS
 from .parameters import PARAMETERS, Normal, Uniform
 from .plan import RunPlan, RunPoint
 from .report import StudyReport, report_study
 from .run import StudyRun, run_study
 from .runner import prepare
+from .schema import KeyDoc, key_reference
 from .spec import ControllerSpec, Study, StudySettings, load_study
 from .store import read_rows
 
 __all__ = [
-    "BACKENDS",
+    "EXECUTORS",
     "PARAMETERS",
     "ControllerSpec",
+    "KeyDoc",
     "Normal",
     "RunPlan",
     "RunPoint",
@@ -30,6 +32,7 @@ __all__ = [
     "StudySettings",
     "Uniform",
     "controller_names",
+    "key_reference",
     "load_study",
     "prepare",
     "read_rows",

@@ -20,7 +20,7 @@ More are added with :func:`register_controller`, or named in a study by import p
 ``type = "package.module:factory"``.
 Runs are rebuilt in worker processes from the study's spec, so a factory must be importable
 there: a registered factory is shipped as its import path (a factory defined in
-``__main__`` works with the serial backend only).
+``__main__`` works with the serial executor only).
 """
 
 from __future__ import annotations

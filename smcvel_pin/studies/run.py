@@ -1,11 +1,11 @@
-"""Running a study: :func:`run_study`, on any backend, resumable, rows saved as they finish.
+"""Running a study: :func:`run_study`, on any executor, resumable, rows saved as they finish.
 
 Everything that can be wrong with the input is checked before the first run: the study
-(and the robot, its controllers built once), the output folder, the backend and the
-scheduler. Then the runs not yet in the output folder are sent to the backend; finished
+(and the robot, its controllers built once), the output folder, the executor and the
+scheduler. Then the runs not yet in the output folder are sent to the executor; finished
 rows are buffered and written as one Parquet part per batch (``batch_size`` rows or
 ``flush_interval`` seconds), and on Ctrl-C or an error the rows already finished are
-written before the backend is closed. Running the same study into the same folder again
+written before the executor is closed. Running the same study into the same folder again
 resumes: saved runs are skipped.
 
 The driver keeps no rows, only counts, so its memory does not grow with the number of runs.
@@ -24,9 +24,9 @@ from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
-from .._validation import known_keywords
+from .._validation import known_keywords, renamed_keyword
 from ..exceptions import StudyError
-from .backends import check_backend, make_backend, refuse_worker_import
+from .executors import check_executor, make_executor, refuse_worker_import
 from .runner import execute_point, prepare, tasks
 from .spec import Study, load_study
 from .store import LOGS_DIR, ResultStore, check_writable, export_csv, session_entry
@@ -44,13 +44,13 @@ class StudyRun:
         n_runs: runs in the study; finished: runs saved in the folder now (all sessions);
         ran: runs done in this call; skipped: runs found already saved.
         ok, diverged, errors: statuses of the runs done in this call.
-        backend, workers: where they ran (workers: worker threads).
-        startup_time: seconds to start the backend (an embedded cluster) [s].
+        executor, workers: where they ran (workers: worker threads).
+        startup_time: seconds to start the executor (an embedded cluster) [s].
         wall_time: seconds from the first submission to the last row saved [s].
         run_time: the sum of the runs' own wall times [s].
-        overhead: wall_time × workers / run_time − 1 (the backend's cost; NaN if no run).
+        overhead: wall_time × workers / run_time − 1 (the executor's cost; NaN if no run).
         python_loop: the controllers that ran on the Python loop because they have no
-            native form (``[settings] backend = "hybrid"`` runs them in the native loop).
+            native form (``[settings] loop = "hybrid"`` runs them in the native loop).
         lockstep: the controllers whose runs were stepped together in Python, a group of
             runs a task (:func:`~smcvel_pin.sim.lockstep.simulate_lockstep`).
     """
@@ -63,7 +63,7 @@ class StudyRun:
     ok: int
     diverged: int
     errors: int
-    backend: str
+    executor: str
     workers: int
     startup_time: float
     wall_time: float
@@ -86,7 +86,7 @@ class StudyRun:
         ]
         if self.ran:
             lines.append(
-                f"{self.backend} on {self.workers} worker(s): {self.wall_time:.1f} s wall "
+                f"{self.executor} on {self.workers} worker(s): {self.wall_time:.1f} s wall "
                 f"(+{self.startup_time:.1f} s start-up), runs' own time {self.run_time:.1f} s, "
                 f"overhead {100 * self.overhead:.1f} % (wall x workers / run time - 1"
                 + ("; runs this short are mostly start-up)" if self.run_time < 1.0 else ")")
@@ -94,7 +94,7 @@ class StudyRun:
         if self.ran and self.python_loop:
             names = ", ".join(self.python_loop)
             lines.append(
-                f"{names} ran on the Python loop (no native form): [settings] backend = "
+                f"{names} ran on the Python loop (no native form): [settings] loop = "
                 '"hybrid" calls it from the native loop, about twice as fast, the same rows'
             )
         if self.ran and self.lockstep:
@@ -136,7 +136,7 @@ def run_study(
     study: Study | str | Path | Mapping[str, Any],
     out: str | Path,
     *,
-    backend: str = "dask",
+    executor: str = "dask",
     workers: int | None = None,
     scheduler: str | None = None,
     client: Any = None,
@@ -154,7 +154,8 @@ def run_study(
     Args:
         study: a :class:`Study`, its tables, a TOML file or a shipped study's name.
         out: the output folder (see :mod:`smcvel_pin.studies.store`).
-        backend: "dask" (default), "processes" or "serial".
+        executor: where the runs run, "dask" (default), "processes" or "serial" (how each
+            run is stepped is the study's ``[settings] loop``).
         workers: local worker processes (embedded cluster, process pool); default: cores.
         scheduler: a Dask scheduler's address ("tcp://host:port"), used unchanged.
         client: a ``dask.distributed.Client`` to use (left open).
@@ -178,7 +179,7 @@ def run_study(
     if limit is not None:
         _positive(limit, "limit", integer=True)
     want_logs = _indices(logs, study.n_runs, "logs")
-    check_backend(backend, prepared, workers=workers, scheduler=scheduler, client=client)
+    check_executor(executor, prepared, workers=workers, scheduler=scheduler, client=client)
     check_writable(out)
     store = ResultStore(out, study.to_json(), prepared.columns())
     try:
@@ -192,7 +193,7 @@ def run_study(
         return _session(
             prepared,
             store,
-            backend,
+            executor,
             options,
             want_logs,
             limit,
@@ -203,6 +204,14 @@ def run_study(
         )
     finally:
         store.close()
+
+
+renamed_keyword(
+    "run_study()",
+    "backend",
+    "executor= now (where the runs run: serial, processes or dask); how each run is stepped "
+    "is the study's [settings] loop",
+)
 
 
 @contextlib.contextmanager
@@ -225,7 +234,7 @@ def _deferred_interrupt() -> Iterator[None]:
 def _session(
     prepared: Any,
     store: ResultStore,
-    backend: str,
+    executor: str,
     options: dict[str, Any],
     want_logs: set[int],
     limit: int | None,
@@ -241,7 +250,7 @@ def _session(
     if limit is not None:
         todo = todo[:limit]
     t_start = time.perf_counter()
-    runner = make_backend(backend, prepared, **options)  # a bad scheduler fails here
+    runner = make_executor(executor, prepared, **options)  # a bad scheduler fails here
     startup = time.perf_counter() - t_start
     meta = _metadata(store, study, prepared.plan.describe(), prepared.columns())
     started = datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")

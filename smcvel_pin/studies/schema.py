@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from pydantic.fields import FieldInfo
 
 from ..control.sliding_mode import BETA_ON, LAWS, SWITCHING_FUNCTIONS
+from .._validation import known_keywords
 from ..exceptions import StudyError
 from ..model.motor import DRIVE_KINDS
 from ..sim.plant import INTEGRATORS
@@ -433,6 +434,7 @@ def allowed(model: type[BaseModel], key: str) -> str:
     return _field_doc(model.model_fields[key])[1]
 
 
+@known_keywords
 class KeyDoc(NamedTuple):
     """One key of a study file (a row of the study-file reference)."""
 
@@ -453,6 +455,7 @@ def _default(info: FieldInfo) -> str:
     return repr(d) if isinstance(d, str) else str(d).lower() if isinstance(d, bool) else str(d)
 
 
+@known_keywords
 def key_reference() -> list[KeyDoc]:
     """Every key of every table of a study file, from the models (see :data:`MODELS`)."""
     rows = []

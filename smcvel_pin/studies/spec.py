@@ -63,7 +63,8 @@ TABLES = tuple(schema.StudyFile.model_fields)
 def _given(model: type[schema.BaseModel], table: Any, where: str | None = None) -> dict[str, Any]:
     """``table`` checked against its model: the keys it sets, with their values."""
     checked = schema.validate(model, table, where)
-    return {k: getattr(checked, k) for k in checked.model_fields_set}
+    given = checked.model_fields_set
+    return {k: getattr(checked, k) for k in (table or {}) if k in given}  # the table's order
 
 
 def _wrap(where: str, build: Any, *args: Any, **kw: Any) -> Any:

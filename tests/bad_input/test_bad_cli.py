@@ -87,7 +87,7 @@ def test_info_of_a_floating_base(tmp_path: Path) -> None:
         lambda s: s.replace('<joint name="joint1" type="revolute">', floating),
         whole=True,
     )
-    proc = run_cli("info", str(path), cwd=tmp_path)
+    proc = run_cli("info", "--robot", str(path), cwd=tmp_path)
     assert_one_line_error(proc, "joint 'joint1'", "floating base")
 
 

@@ -86,7 +86,7 @@ def test_a_study_takes_the_design(design_file, tmp_path):
         "controller_period = 1e-4\n[controllers.smc]\n[controllers.id]\n"
     )
     out = tmp_path / "out"
-    argv = ["study", "run", str(study), "--gains", str(design_file), "--backend", "serial"]
+    argv = ["study", "run", str(study), "--gains", str(design_file), "--executor", "serial"]
     assert main([*argv, "--out", str(out), "--quiet"]) == 0
     meta = json.loads((out / "study.json").read_text())
     smc = meta["study"]["controllers"]["smc"]

@@ -15,7 +15,7 @@ from smcvel_pin.studies import read_rows
 def test_verification_runs_the_three_controllers_on_the_same_plants(tmp_path):
     designs = [design_gains(_bounds(), T, c=60.0) for T in (1e-5, 1e-4)]
     study = design_study(inertia_scale=(0.5, 1.5), payload=(0.0, 10.0))
-    v = verify_designs(designs, study, tmp_path, plants=2, duration=0.02, backend="serial")
+    v = verify_designs(designs, study, tmp_path, plants=2, duration=0.02, executor="serial")
     assert [p.controller_period for p in v.periods] == [1e-5, 1e-4]
     for p in v.periods:
         assert set(p.set_stats) == set(LABELS) and p.set_stats["designed"].runs == 2
@@ -33,16 +33,16 @@ def test_verification_runs_the_three_controllers_on_the_same_plants(tmp_path):
     assert "designed" in table and "goals:" in table
     saved = json.loads((tmp_path / "verification.json").read_text())
     assert saved["plants"] == 2 and len(saved["periods"]) == 2
-    again = verify_designs(designs, study, tmp_path, plants=2, duration=0.02, backend="serial")
+    again = verify_designs(designs, study, tmp_path, plants=2, duration=0.02, executor="serial")
     assert again.periods[0].set_stats == v.periods[0].set_stats  # resumed: same rows
 
 
 def test_the_verification_starts_held_unless_asked(tmp_path):
     designs = [design_gains(_bounds(), 1e-4, c=60.0)]
     study = design_study(inertia_scale=(0.5, 1.5), payload=(0.0, 10.0))
-    held = verify_designs(designs, study, tmp_path, plants=1, duration=0.01, backend="serial")
+    held = verify_designs(designs, study, tmp_path, plants=1, duration=0.01, executor="serial")
     zero = verify_designs(
-        designs, study, tmp_path, plants=1, duration=0.01, backend="serial", initial_current="zero"
+        designs, study, tmp_path, plants=1, duration=0.01, executor="serial", initial_current="zero"
     )
     starts = []
     for v in (held, zero):

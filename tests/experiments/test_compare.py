@@ -194,7 +194,7 @@ def test_compare_over_a_study_keeps_its_sliding_mode_settings(tmp_path, capsys) 
         'payload = { dist = "uniform", low = 0, high = 5 }\n'
     )
     own = tmp_path / "own"
-    run_study(study, own, backend="serial")
+    run_study(study, own, executor="serial")
     out = tmp_path / "out"
     argv = ["compare", "--study", str(study), "--controllers", "id", "smc"]
     assert cli.main([*argv, "--out", str(out), "--quiet", "--workers", "1", "--no-figures"]) == 0

@@ -56,7 +56,7 @@ def test_a_killed_worker_costs_no_row(tmp_path: Path) -> None:
         result = run_study(study, tmp_path / "dask", client=client, progress=kill_a_busy_worker)
         assert killed and result.finished == study.n_runs == 12
         assert client.status == "running"  # a client given is left open
-    run_study(study, tmp_path / "serial", backend="serial")
+    run_study(study, tmp_path / "serial", executor="serial")
     pd.testing.assert_frame_equal(
         stable(tmp_path / "dask"), stable(tmp_path / "serial"), check_exact=True
     )
@@ -112,7 +112,7 @@ def test_external_scheduler_and_two_workers(tmp_path: Path) -> None:
         assert len(df) == 16 and df["worker"].nunique() == 2  # both workers ran some
         assert os.getpid() not in {int(w.split(":")[1]) for w in df["worker"]}
         meta = json.loads((out / "study.json").read_text())
-        assert meta["sessions"][-1]["backend"] == "dask" and meta["sessions"][-1]["workers"] == 2
+        assert meta["sessions"][-1]["executor"] == "dask" and meta["sessions"][-1]["workers"] == 2
         code = cli.main(["study", "report", str(out), "--no-worst"])
         assert code == 0 and (out / "report" / "ecdf_L2.png").is_file()
     finally:
@@ -166,7 +166,7 @@ def test_ctrl_c_keeps_rows_closes_the_cluster_and_resumes(tmp_path: Path) -> Non
             stop_group(proc)
     saved = len(read_rows(out))
     assert 0 < saved < 400
-    result = run_study(study, out, backend="serial", limit=3)
+    result = run_study(study, out, executor="serial", limit=3)
     assert result.skipped == saved and result.ran == 3
 
 
@@ -195,7 +195,7 @@ def test_embedded_cluster_through_the_cli(tmp_path: Path, capsys, workers: int) 
     assert "16 runs done (16 ok" in printed and "overhead" in printed
     assert (out / "logs" / "run-000001.npz").is_file() and (out / "runs.csv").is_file()
     assert (
-        cli.main(["study", "run", str(study), "--out", str(out), "--quiet", "--backend", "serial"])
+        cli.main(["study", "run", str(study), "--out", str(out), "--quiet", "--executor", "serial"])
         == 0
     )
     assert "0 runs done" in capsys.readouterr().out

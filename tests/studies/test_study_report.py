@@ -27,7 +27,7 @@ def grid_out(tmp_path_factory: pytest.TempPathFactory) -> Path:
         samples=2,
         settings=StudySettings(duration=0.01),
     )
-    run_study(study, out, backend="serial")
+    run_study(study, out, executor="serial")
     return out
 
 
@@ -132,7 +132,7 @@ def test_a_report_that_simulates_nothing_needs_no_factory(tmp_path: Path, monkey
         grid={"payload": [0.0, 5.0]},
         settings=StudySettings(duration=0.005),
     )
-    run_study(study, out, backend="serial")
+    run_study(study, out, executor="serial")
     monkeypatch.syspath_prepend(str(tmp_path / "elsewhere"))
     sys.path.remove(str(tmp_path))
     sys.modules.pop("mylaws")
@@ -150,7 +150,7 @@ def test_a_partial_report_says_which_controllers_have_no_row(tmp_path: Path) -> 
         grid={"payload": [0.0, 5.0]},
         settings=StudySettings(duration=0.005),
     )
-    run_study(study, out, backend="serial", limit=1)
+    run_study(study, out, executor="serial", limit=1)
     text = report_study(out, worst=False, figures=False).text()
     assert "nan" not in text
     assert "no finished run yet" in text
@@ -171,7 +171,7 @@ def test_a_study_with_one_grid_axis_says_why_it_has_no_heatmap(tmp_path: Path) -
         grid={"payload": [0.0, 5.0]},
         settings=StudySettings(duration=0.005),
     )
-    run_study(study, out, backend="serial")
+    run_study(study, out, executor="serial")
     rep = report_study(out, worst=False)
     assert "ecdf_L2.png" in rep.files and not any("heatmap" in f for f in rep.files)
     assert "no heatmaps: they need two grid axes, the study has 1 (payload)" in rep.text()
@@ -202,7 +202,7 @@ def test_the_report_counts_runs_that_ended_in_an_error(tmp_path: Path) -> None:
         grid={"payload": [0.0, 5.0]},
         settings=StudySettings(duration=0.002),
     )
-    run_study(study, out, backend="serial")
+    run_study(study, out, executor="serial")
     rep = report_study(out, worst=False, figures=False)
     assert rep.stats["boom"]["errors"] == 2
     line = next(x for x in rep.text().splitlines() if x.startswith("boom "))

@@ -1,5 +1,5 @@
 """run_study: rows as runs finish, resume after an interruption, the same rows on every
-backend and any number of workers, logs on request, and errors before any run."""
+executor and any number of workers, logs on request, and errors before any run."""
 
 from __future__ import annotations
 
@@ -14,7 +14,7 @@ import pytest
 from helpers import needs_native
 from studyutil import stable, tiny_study
 
-from smcvel_pin.exceptions import SchedulerUnavailableError, StudyError
+from smcvel_pin.exceptions import SchedulerUnavailableError, StudyError, UnknownKeywordError
 from smcvel_pin.sim.log import SimulationLog
 from smcvel_pin.studies import read_rows, run_study
 from smcvel_pin.studies.runner import HEAD_COLUMNS, metric_columns
@@ -22,7 +22,7 @@ from smcvel_pin.studies.runner import HEAD_COLUMNS, metric_columns
 
 def test_serial_rows_metadata_and_csv(tmp_path: Path) -> None:
     out = tmp_path / "tiny"
-    result = run_study(tiny_study(), out, backend="serial", logs=[3])
+    result = run_study(tiny_study(), out, executor="serial", logs=[3])
     assert (result.ran, result.skipped, result.finished, result.ok) == (16, 0, 16, 16)
     df = read_rows(out)
     assert list(df["run"]) == list(range(16))
@@ -61,15 +61,15 @@ def test_interrupted_study_resumes(tmp_path: Path) -> None:
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
+        run_study(tiny_study(), out, executor="serial", batch_size=2, progress=interrupt)
     kept = read_rows(out)["run"].tolist()  # every finished row was kept (in any order:
     assert len(kept) == len(set(kept)) == 5  # lockstep groups finish together)
-    again = run_study(tiny_study(), out, backend="serial")
+    again = run_study(tiny_study(), out, executor="serial")
     assert (again.skipped, again.ran, again.finished) == (5, 11, 16)
-    nothing = run_study(tiny_study(), out, backend="serial")
+    nothing = run_study(tiny_study(), out, executor="serial")
     assert nothing.ran == 0 and nothing.finished == 16
     whole = tmp_path / "whole"
-    run_study(tiny_study(), whole, backend="serial")
+    run_study(tiny_study(), whole, executor="serial")
     pd.testing.assert_frame_equal(stable(out), stable(whole), check_exact=True)
     sessions = json.loads((out / "study.json").read_text())["sessions"]
     assert [s["interrupted"] for s in sessions] == [True, False, False]
@@ -99,7 +99,7 @@ def test_a_second_ctrl_c_while_the_rows_are_saved_waits_for_them(
             raise KeyboardInterrupt
 
     with pytest.raises(KeyboardInterrupt):
-        run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
+        run_study(tiny_study(), out, executor="serial", batch_size=2, progress=interrupt)
     monkeypatch.setattr(ResultStore, "append", real_append)
     kept = sorted(read_rows(out)["run"])
     assert len(kept) == len(set(kept)) == 5
@@ -111,17 +111,17 @@ def test_a_second_ctrl_c_while_the_rows_are_saved_waits_for_them(
 
 
 def test_limit_runs_part_of_a_study(tmp_path: Path) -> None:
-    first = run_study(tiny_study(), tmp_path, backend="serial", limit=3)
+    first = run_study(tiny_study(), tmp_path, executor="serial", limit=3)
     assert first.finished == 3 and "run the same command again" in first.text()
-    assert run_study(tiny_study(), tmp_path, backend="serial").ran == 13
+    assert run_study(tiny_study(), tmp_path, executor="serial").ran == 13
 
 
-def test_same_rows_on_every_backend_and_worker_count(tmp_path: Path) -> None:
+def test_same_rows_on_every_executor_and_worker_count(tmp_path: Path) -> None:
     study = tiny_study()
-    reference = stable(_run(study, tmp_path / "serial", backend="serial"))
+    reference = stable(_run(study, tmp_path / "serial", executor="serial"))
     for name, kw in (("processes", {"workers": 1}), ("dask", {"workers": 2})):
         out = tmp_path / name
-        _run(study, out, backend=name, **kw)
+        _run(study, out, executor=name, **kw)
         pd.testing.assert_frame_equal(stable(out), reference, check_exact=True)
     assert read_rows(tmp_path / "dask")["worker"].nunique() == 2
 
@@ -137,7 +137,7 @@ def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
     for loop in ("python", "native", "hybrid"):
         settings = dataclasses.replace(study.settings, loop=loop)
         out = tmp_path / loop
-        run_study(dataclasses.replace(study, settings=settings), out, backend="serial")
+        run_study(dataclasses.replace(study, settings=settings), out, executor="serial")
         frames[loop] = stable(out)
     pd.testing.assert_frame_equal(frames["native"], frames["python"], check_exact=True)
     pd.testing.assert_frame_equal(frames["hybrid"], frames["python"], check_exact=True)
@@ -171,14 +171,14 @@ def test_a_controller_on_the_python_loop_is_named(tmp_path: Path) -> None:
 
     mine = (ControllerSpec("mine", "helpers:gravity_pd", {}),)
     study = dataclasses.replace(tiny_study(), controllers=mine)
-    result = run_study(study, tmp_path / "auto", backend="serial")
+    result = run_study(study, tmp_path / "auto", executor="serial")
     assert result.python_loop == ("mine",)
-    assert 'mine ran on the Python loop (no native form): [settings] backend = "hybrid"' in (
+    assert 'mine ran on the Python loop (no native form): [settings] loop = "hybrid"' in (
         result.text()
     )
     hybrid = dataclasses.replace(study.settings, loop="hybrid")
     again = run_study(
-        dataclasses.replace(study, settings=hybrid), tmp_path / "hybrid", backend="serial"
+        dataclasses.replace(study, settings=hybrid), tmp_path / "hybrid", executor="serial"
     )
     assert again.python_loop == () and "Python loop" not in again.text()
     pd.testing.assert_frame_equal(
@@ -201,7 +201,7 @@ def test_diverging_and_failing_runs_are_rows(tmp_path: Path) -> None:
         sensing={"encoder_counts": 2**16},
         settings=StudySettings(duration=0.05),
     )
-    run_study(study, tmp_path, backend="serial")
+    run_study(study, tmp_path, executor="serial")
     df = read_rows(tmp_path).set_index("controller")
     assert list(df["status"]) == ["diverged", "ok"]
     div = df.loc["id"]
@@ -227,21 +227,21 @@ def test_a_study_resumes_on_another_loop(tmp_path: Path) -> None:
             study, settings=dataclasses.replace(study.settings, loop=loop)
         )
 
-    run_study(on("python"), tmp_path / "mixed", backend="serial", limit=5)
-    again = run_study(on("auto"), tmp_path / "mixed", backend="serial")
+    run_study(on("python"), tmp_path / "mixed", executor="serial", limit=5)
+    again = run_study(on("auto"), tmp_path / "mixed", executor="serial")
     assert (again.skipped, again.ran) == (5, 11)
-    run_study(study, tmp_path / "whole", backend="serial")
+    run_study(study, tmp_path / "whole", executor="serial")
     pd.testing.assert_frame_equal(
         stable(tmp_path / "mixed"), stable(tmp_path / "whole"), check_exact=True
     )
 
 
 def test_a_folder_of_another_study_is_refused(tmp_path: Path) -> None:
-    run_study(tiny_study(), tmp_path, backend="serial", limit=1)
+    run_study(tiny_study(), tmp_path, executor="serial", limit=1)
     with pytest.raises(StudyError, match=r"another study .* differs in \[study\] seed\)"):
-        run_study(tiny_study(seed=8), tmp_path, backend="serial")
+        run_study(tiny_study(seed=8), tmp_path, executor="serial")
     with pytest.raises(StudyError, match=r"differs in \[settings\] duration\)"):
-        run_study(tiny_study(duration=0.02), tmp_path, backend="serial")
+        run_study(tiny_study(duration=0.02), tmp_path, executor="serial")
 
 
 def test_out_that_cannot_be_written(tmp_path: Path) -> None:
@@ -249,7 +249,7 @@ def test_out_that_cannot_be_written(tmp_path: Path) -> None:
     blocker.write_text("x")
     for out in (blocker, blocker / "sub"):
         with pytest.raises(StudyError, match="--out"):
-            run_study(tiny_study(), out, backend="serial")
+            run_study(tiny_study(), out, executor="serial")
 
 
 def test_scheduler_that_does_not_answer_fails_fast(tmp_path: Path) -> None:
@@ -289,21 +289,28 @@ def test_a_server_that_takes_the_connection_and_never_answers(tmp_path: Path) ->
 
 
 def test_bad_call_arguments(tmp_path: Path) -> None:
-    with pytest.raises(StudyError, match="unknown backend 'mpi'"):
-        run_study(tiny_study(), tmp_path / "fresh", backend="mpi")
+    with pytest.raises(StudyError, match="unknown executor 'mpi'"):
+        run_study(tiny_study(), tmp_path / "fresh", executor="mpi")
     assert not (tmp_path / "fresh").exists()  # refused before anything is written
     with pytest.raises(
         StudyError, match=r"known: dask, processes, serial \(the loop, .*\[settings\]"
     ):
-        run_study(tiny_study(), tmp_path, backend="native")
+        run_study(tiny_study(), tmp_path, executor="native")
     with pytest.raises(StudyError, match="run index 16 is not allowed"):
-        run_study(tiny_study(), tmp_path, backend="serial", logs=[16])
-    with pytest.raises(StudyError, match="needs the dask backend"):
-        run_study(tiny_study(), tmp_path, backend="serial", scheduler="tcp://127.0.0.1:1")
+        run_study(tiny_study(), tmp_path, executor="serial", logs=[16])
+    with pytest.raises(StudyError, match="needs the dask executor"):
+        run_study(tiny_study(), tmp_path, executor="serial", scheduler="tcp://127.0.0.1:1")
     with pytest.raises(StudyError, match="workers = 0"):
-        run_study(tiny_study(), tmp_path, backend="processes", workers=0)
-    with pytest.raises(StudyError, match="workers = 2 with the serial backend"):
-        run_study(tiny_study(), tmp_path, backend="serial", workers=2)
+        run_study(tiny_study(), tmp_path, executor="processes", workers=0)
+    with pytest.raises(StudyError, match="workers = 2 with the serial executor"):
+        run_study(tiny_study(), tmp_path, executor="serial", workers=2)
+    with pytest.raises(
+        UnknownKeywordError,
+        match=r"^run_study\(\) has no keyword 'backend': it is executor= now \(where the "
+        r"runs run: serial, processes or dask\); how each run is stepped is the study's "
+        r"\[settings\] loop$",
+    ):
+        run_study(tiny_study(), tmp_path, backend="serial")
 
 
 def test_one_session_at_a_time_per_folder(tmp_path: Path) -> None:
@@ -314,10 +321,10 @@ def test_one_session_at_a_time_per_folder(tmp_path: Path) -> None:
     holder = ResultStore(tmp_path, study.to_json(), prepare(study).columns())
     try:
         with pytest.raises(StudyError, match="another session is writing"):
-            run_study(study, tmp_path, backend="serial")
+            run_study(study, tmp_path, executor="serial")
     finally:
         holder.close()
-    assert run_study(study, tmp_path, backend="serial", limit=1).ran == 1
+    assert run_study(study, tmp_path, executor="serial", limit=1).ran == 1
 
 
 def test_an_interruption_says_what_it_kept(
@@ -328,9 +335,9 @@ def test_an_interruption_says_what_it_kept(
     from studyutil import write_tiny
 
     from smcvel_pin import cli
-    from smcvel_pin.studies import backends
+    from smcvel_pin.studies import executors
 
-    real = backends.execute_points
+    real = executors.execute_points
     calls = {"n": 0, "stop_at": 1}
 
     def interrupted(*args, **kw):  # type: ignore[no-untyped-def]
@@ -339,7 +346,7 @@ def test_an_interruption_says_what_it_kept(
             raise KeyboardInterrupt
         return real(*args, **kw)
 
-    monkeypatch.setattr(backends, "execute_points", interrupted)
+    monkeypatch.setattr(executors, "execute_points", interrupted)
     toml = write_tiny(tmp_path / "tiny.toml")
     argv = ["study", "run", str(toml), "--executor", "serial", "--quiet"]
     empty = tmp_path / "empty"

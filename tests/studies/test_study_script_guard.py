@@ -14,18 +14,18 @@ from studyutil import ps_session, stop_group, write_tiny
 
 SCRIPT = """
 from smcvel_pin.studies import run_study
-print(run_study({study!r}, {serial!r}, backend="serial").ran, flush=True)
-run_study({study!r}, {out!r}, backend={backend!r}, workers=1)
+print(run_study({study!r}, {serial!r}, executor="serial").ran, flush=True)
+run_study({study!r}, {out!r}, executor={executor!r}, workers=1)
 """
 
 
-@pytest.mark.parametrize("backend", ["dask", "processes"])
-def test_a_script_without_the_main_guard_is_told_so(tmp_path: Path, backend: str) -> None:
+@pytest.mark.parametrize("executor", ["dask", "processes"])
+def test_a_script_without_the_main_guard_is_told_so(tmp_path: Path, executor: str) -> None:
     study = write_tiny(tmp_path / "tiny.toml", duration=0.002)
     script = tmp_path / "no_guard.py"
     serial, out = tmp_path / "serial", tmp_path / "out"
     script.write_text(
-        SCRIPT.format(study=str(study), serial=str(serial), out=str(out), backend=backend)
+        SCRIPT.format(study=str(study), serial=str(serial), out=str(out), executor=executor)
     )
     proc = subprocess.Popen(
         [sys.executable, str(script)],
@@ -52,7 +52,7 @@ def test_under_the_guard_the_same_script_runs(tmp_path: Path) -> None:
     study = write_tiny(tmp_path / "tiny.toml", duration=0.002)
     script = tmp_path / "guarded.py"
     body = SCRIPT.format(
-        study=str(study), serial=str(tmp_path / "s"), out=str(tmp_path / "o"), backend="processes"
+        study=str(study), serial=str(tmp_path / "s"), out=str(tmp_path / "o"), executor="processes"
     )
     guarded = "\n".join("    " + line for line in body.strip().splitlines()[1:])
     script.write_text(

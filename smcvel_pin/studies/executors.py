@@ -1,21 +1,21 @@
 """Where a study's runs execute: in this process, in local processes, or on Dask.
 
-Every backend takes tasks (tuples of run indices, :func:`~smcvel_pin.studies.runner.tasks`:
+Every executor takes tasks (tuples of run indices, :func:`~smcvel_pin.studies.runner.tasks`:
 one run, or a group stepped in lockstep) and yields ``(row, log)`` per run as tasks finish,
 in any order (rows carry their run index; nothing depends on the order). At most a few
 tasks per worker are in flight, so memory does not grow with the number of runs.
 
-- :class:`SerialBackend`: one run after the other, here.
-- :class:`ProcessBackend`: a ``ProcessPoolExecutor`` ("spawn"); a worker that dies breaks
+- :class:`SerialExecutor`: one run after the other, here.
+- :class:`ProcessExecutor`: a ``ProcessPoolExecutor`` ("spawn"); a worker that dies breaks
   the pool: the study stops with its finished rows saved (run again to resume).
-- :class:`DaskBackend`: ``dask.distributed``. By default an embedded ``LocalCluster``
+- :class:`DaskExecutor`: ``dask.distributed``. By default an embedded ``LocalCluster``
   (one single-threaded worker process per core, on 127.0.0.1, no dashboard); with a
   scheduler address or a ``Client`` an existing cluster is used unchanged. A task whose
   worker dies is run again elsewhere (the scheduler's ``allowed-failures``), and a task
   that raises is retried (``retries``). The embedded cluster and its client are closed at
   the end and on Ctrl-C; a cluster given is left running.
 
-In a script, create a process or embedded-cluster backend under
+In a script, create a process or embedded-cluster executor under
 ``if __name__ == "__main__":`` (workers are started with "spawn").
 """
 
@@ -34,15 +34,16 @@ from concurrent.futures import FIRST_COMPLETED, ProcessPoolExecutor, wait
 from typing import Any
 
 from ..exceptions import SchedulerUnavailableError, SmcvelError, StudyError
-from .runner import LOOPS, Prepared, execute_points, execute_task
+from .runner import Prepared, execute_points, execute_task
+from .schema import LOOPS
 
-#: Backend names of :func:`~smcvel_pin.studies.run_study`.
-BACKENDS = ("dask", "processes", "serial")
+#: Executor names of :func:`~smcvel_pin.studies.run_study`.
+EXECUTORS = ("dask", "processes", "serial")
 
 Result = tuple[dict[str, Any], Any]
 
 
-class SerialBackend:
+class SerialExecutor:
     """Runs in this process."""
 
     name = "serial"
@@ -59,7 +60,7 @@ class SerialBackend:
         pass
 
 
-class ProcessBackend:
+class ProcessExecutor:
     """Runs in ``workers`` local processes (started with "spawn")."""
 
     name = "processes"
@@ -93,7 +94,7 @@ class ProcessBackend:
                     if type(exc).__name__ == "BrokenProcessPool":
                         raise SmcvelError(
                             "a worker process died; the finished rows are saved: run the "
-                            "study again to resume (the dask backend retries lost runs)"
+                            "study again to resume (the dask executor retries lost runs)"
                             + (_script_hint() if not self.finished else "")
                         ) from exc
                     raise
@@ -139,7 +140,7 @@ def _normalize_address(address: str) -> str:
     return address
 
 
-class DaskBackend:
+class DaskExecutor:
     """Runs on a Dask cluster: an embedded LocalCluster, a scheduler address, or a client.
 
     Args:
@@ -269,7 +270,7 @@ class DaskBackend:
         live.clear()
 
     def close(self) -> None:
-        """Close what this backend opened (a client given to it is left open, with this
+        """Close what this executor opened (a client given to it is left open, with this
         study's unfinished tasks cancelled)."""
         if self._live:
             self.client.cancel(list(self._live))
@@ -329,7 +330,7 @@ def _starting(what: str) -> Iterator[None]:
         raise StudyError(f"{what} could not start its workers ({exc}){_script_hint()}") from exc
 
 
-def make_backend(
+def make_executor(
     name: str,
     prepared: Prepared,
     *,
@@ -338,14 +339,14 @@ def make_backend(
     client: Any = None,
     retries: int = 2,
     timeout: float = 5.0,
-) -> SerialBackend | ProcessBackend | DaskBackend:
-    """The backend called ``name`` (see :data:`BACKENDS`)."""
-    check_backend(name, prepared, workers=workers, scheduler=scheduler, client=client)
+) -> SerialExecutor | ProcessExecutor | DaskExecutor:
+    """The executor called ``name`` (see :data:`EXECUTORS`)."""
+    check_executor(name, prepared, workers=workers, scheduler=scheduler, client=client)
     if name == "serial":
-        return SerialBackend(prepared)
+        return SerialExecutor(prepared)
     if name == "processes":
-        return ProcessBackend(prepared, workers or os.cpu_count() or 1)
-    return DaskBackend(
+        return ProcessExecutor(prepared, workers or os.cpu_count() or 1)
+    return DaskExecutor(
         prepared,
         workers=workers,
         scheduler=scheduler,
@@ -355,7 +356,7 @@ def make_backend(
     )
 
 
-def check_backend(
+def check_executor(
     name: str,
     prepared: Prepared,
     *,
@@ -363,26 +364,26 @@ def check_backend(
     scheduler: str | None = None,
     client: Any = None,
 ) -> None:
-    """The typed error for a backend ``name`` or options it refuses (before anything is
+    """The typed error for an executor ``name`` or options it refuses (before anything is
     started or written)."""
-    if name not in BACKENDS:
+    if name not in EXECUTORS:
         loop = (
-            " (the loop, python, native, hybrid or lockstep, is the study's [settings] backend)"
+            " (the loop, auto, python, native or hybrid, is the study's [settings] loop)"
             if name in LOOPS
             else ""
         )
-        raise StudyError(f"unknown backend {name!r}; known: {', '.join(BACKENDS)}{loop}")
+        raise StudyError(f"unknown executor {name!r}; known: {', '.join(EXECUTORS)}{loop}")
     if workers is not None and (
         isinstance(workers, bool) or not isinstance(workers, int) or workers < 1
     ):
         raise StudyError(f"workers = {workers!r} is not allowed: an integer >= 1")
     if name == "serial" and workers not in (None, 1):
         raise StudyError(
-            f"workers = {workers} with the serial backend, which runs in this process: "
-            "--workers is for the processes and dask backends"
+            f"workers = {workers} with the serial executor, which runs in this process: "
+            "--workers is for the processes and dask executors"
         )
     if (scheduler is not None or client is not None) and name != "dask":
-        raise StudyError(f"a scheduler or a client needs the dask backend, not {name!r}")
+        raise StudyError(f"a scheduler or a client needs the dask executor, not {name!r}")
     if (scheduler is not None or client is not None) and workers is not None:
         raise StudyError("--workers is for the embedded cluster; an existing cluster keeps its own")
     if name != "serial":
@@ -391,15 +392,15 @@ def check_backend(
             raise StudyError(
                 f"controller(s) {', '.join(local)} come from a factory defined in __main__, "
                 f"which {name} workers cannot import; move it to a module or use the serial "
-                "backend"
+                "executor"
             )
 
 
 __all__ = [
-    "BACKENDS",
-    "DaskBackend",
-    "ProcessBackend",
-    "SerialBackend",
-    "check_backend",
-    "make_backend",
+    "EXECUTORS",
+    "DaskExecutor",
+    "ProcessExecutor",
+    "SerialExecutor",
+    "check_executor",
+    "make_executor",
 ]
