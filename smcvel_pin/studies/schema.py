@@ -23,8 +23,8 @@ import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, create_model
 from pydantic.fields import FieldInfo
 
-from ..control.sliding_mode import BETA_ON, LAWS, SWITCHING_FUNCTIONS
 from .._validation import known_keywords
+from ..control.sliding_mode import BETA_ON, LAWS, SWITCHING_FUNCTIONS
 from ..exceptions import StudyError
 from ..model.motor import DRIVE_KINDS
 from ..sim.plant import INTEGRATORS
