@@ -223,9 +223,7 @@ def test_a_study_resumes_on_another_loop(tmp_path: Path) -> None:
     study = tiny_study()
 
     def on(loop: str):  # type: ignore[no-untyped-def]
-        return dataclasses.replace(
-            study, settings=dataclasses.replace(study.settings, loop=loop)
-        )
+        return dataclasses.replace(study, settings=dataclasses.replace(study.settings, loop=loop))
 
     run_study(on("python"), tmp_path / "mixed", executor="serial", limit=5)
     again = run_study(on("auto"), tmp_path / "mixed", executor="serial")
