@@ -15,7 +15,7 @@ import sys
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
-from .. import __version__
+from .._version import __version__
 from ..exceptions import SmcvelError
 from . import experiments, studies, tools
 from .args import negative_values, with_default

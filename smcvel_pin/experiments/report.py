@@ -19,7 +19,7 @@ from .sweep import SweepRow
 def machine_info() -> dict[str, Any]:
     """Versions and machine, for summaries: smcvel-pin (the running code's
     ``smcvel_pin.__version__``), pinocchio, numpy, Python, the platform and processor."""
-    from .. import __version__
+    from .._version import __version__
 
     def version(dist: str) -> str | None:
         try:

@@ -27,14 +27,16 @@ from __future__ import annotations
 import io
 from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from matplotlib.figure import Figure
 
 from .. import _validation as val
 from .._io import atomic_open
 from ..exceptions import InvalidInputError
-from ..sim.log import SIGNAL_PREFIX, SimulationLog
+
+if TYPE_CHECKING:  # logs are drawn here, never built: sim.log imports this module to plot
+    from ..sim.log import SimulationLog
 
 LABELS = {"id": "inverse dynamics", "smc": "ID + sliding-mode compensation"}
 # inverse dynamics drawn over the compensated run: the latter's chattering is a dense band
@@ -240,9 +242,9 @@ SIGNAL_TEX = {
 }
 
 
-def _describe(name: str) -> str:
-    """The legend text of a quantity: its name and, when known, what it is."""
-    key = name.removeprefix(SIGNAL_PREFIX)
+def _describe(name: str, key: str) -> str:
+    """The legend text of a quantity: its name and, when known, what it is (``key``: the
+    controller signal's name, :meth:`SimulationLog.signal_key`)."""
     tex = FIELD_TEX[name] if name in FIELD_TEX else SIGNAL_TEX.get(key, "")
     return f"{name}: {tex}" if tex else name
 
@@ -275,9 +277,15 @@ def signals_figure(
     for k, name in enumerate(names):
         c = units.index(log.unit(name))
         for j in range(log.nv):
-            axes[j, c].plot(log.t, data[name][:, j], color=colors[k], lw=1.0, label=_describe(name))
+            axes[j, c].plot(
+                log.t,
+                data[name][:, j],
+                color=colors[k],
+                lw=1.0,
+                label=_describe(name, log.signal_key(name)),
+            )
     for name in names:
-        if name.removeprefix(SIGNAL_PREFIX) == "s" and deltas is not None:
+        if log.signal_key(name) == "s" and deltas is not None:
             for j in range(log.nv):
                 _band(axes[j, units.index(log.unit(name))], deltas[j])
     for j in range(log.nv):
