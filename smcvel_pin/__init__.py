@@ -19,6 +19,7 @@ Carlo over the uncertainty, on Dask), :mod:`smcvel_pin.design` (bounds of eq. 33
 the boundary layer from them, verified by studies).
 """
 
+from ._version import __version__ as __version__
 from .control import (
     LAWS,
     PAPER_SLIDING_MODE_GAINS,
@@ -45,17 +46,22 @@ from .control import (
     phi,
 )
 from .exceptions import (
+    CommandShapeError,
     CommandSizeError,
     ControllerFailedError,
+    DesignFileError,
     DimensionError,
+    InfeasibleDesignError,
     InvalidInputError,
     LogFormatError,
     LogTooLargeError,
     ModelError,
     ModelNotFoundError,
+    NativeUnavailableError,
     OutputPathError,
     ReferenceFailedError,
     SchedulerUnavailableError,
+    ServerTimeoutError,
     SimulationDivergedError,
     SimulationStoppedError,
     SmcvelError,
@@ -96,24 +102,25 @@ from .sim import (
 )
 from .studies import Study, StudySettings, report_study, run_study
 
-__version__ = "0.2.0"
-
 __all__ = [
     "BoundaryLayerGains",
     "BoundaryLayerSlidingModeController",
     "CachedReference",
     "CallableReference",
+    "CommandShapeError",
     "CommandSizeError",
     "ConstantCommand",
     "Controller",
     "ControllerFailedError",
     "DRIVE_KINDS",
+    "DesignFileError",
     "DimensionError",
     "Drive",
     "EXAMPLE_ROBOTS",
     "FloatController",
     "GainCondition",
     "INTEGRATORS",
+    "InfeasibleDesignError",
     "InvalidInputError",
     "InverseDynamicsVelocityController",
     "LAWS",
@@ -124,6 +131,7 @@ __all__ = [
     "ModelError",
     "ModelNotFoundError",
     "MotorParameters",
+    "NativeUnavailableError",
     "OutputPathError",
     "PAPER_SLIDING_MODE_GAINS",
     "PAPER_VELOCITY_GAINS",
@@ -141,6 +149,7 @@ __all__ = [
     "SampledReference",
     "SchedulerUnavailableError",
     "Sensing",
+    "ServerTimeoutError",
     "SimulationDivergedError",
     "SimulationLog",
     "SimulationResult",

@@ -66,8 +66,27 @@ class SchedulerUnavailableError(StudyError):
     """A Dask scheduler address did not answer (or is not a scheduler address)."""
 
 
+class DesignFileError(InvalidInputError):
+    """A file given as a design is not one (not JSON, another format, fields missing)."""
+
+
+class InfeasibleDesignError(InvalidInputError):
+    """No boundary layer meets the margins at this controller period (the message says
+    which margin fails, by how much, and what would satisfy it)."""
+
+
+class CommandShapeError(DimensionError):
+    """A :class:`~smcvel_pin.control.Controller`'s ``compute`` returned a command of the
+    wrong shape (the loop reports it as what the controller returned, not as something it
+    raised)."""
+
+
+class ServerTimeoutError(SmcvelError, TimeoutError):
+    """The meshcat server did not answer in time."""
+
+
 class NativeUnavailableError(SmcvelError):
-    """``backend="native"`` was asked for a run the native loop cannot take: the extension
+    """The native loop was asked for a run it cannot take (``loop="native"``): the extension
     is not built (no C++ compiler at install time) or a part of the run (a user's controller,
     a plant subclass...) has no native form; the message names the part and the reason."""
 
@@ -152,9 +171,12 @@ class SimulationDivergedError(SimulationStoppedError):
 
 
 __all__ = [
+    "CommandShapeError",
     "CommandSizeError",
     "ControllerFailedError",
+    "DesignFileError",
     "DimensionError",
+    "InfeasibleDesignError",
     "InvalidInputError",
     "LogFormatError",
     "LogTooLargeError",
@@ -164,6 +186,7 @@ __all__ = [
     "OutputPathError",
     "ReferenceFailedError",
     "SchedulerUnavailableError",
+    "ServerTimeoutError",
     "SimulationDivergedError",
     "SimulationStoppedError",
     "SmcvelError",

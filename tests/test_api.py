@@ -27,3 +27,31 @@ def test_console_script() -> None:
     assert exe.is_file(), "the package is installed with its console script"
     out = subprocess.run([str(exe), "--version"], capture_output=True, text=True, check=True)
     assert out.stdout.strip() == f"smcvel-pin {smcvel_pin.__version__}"
+
+
+def test_every_public_exception_is_exported() -> None:
+    """Every exception class of the package (raised anywhere) is defined in
+    smcvel_pin.exceptions and exported there and at the top level."""
+    import importlib
+    import pkgutil
+
+    import smcvel_pin.exceptions as exceptions
+
+    found = {}
+    for info in pkgutil.walk_packages(smcvel_pin.__path__, "smcvel_pin."):
+        if info.name.rsplit(".", 1)[-1].startswith("_native") or info.name.endswith("__main__"):
+            continue
+        module = importlib.import_module(info.name)
+        for name, obj in vars(module).items():
+            if (
+                isinstance(obj, type)
+                and issubclass(obj, BaseException)
+                and obj.__module__.startswith("smcvel_pin")
+                and not name.startswith("_")
+            ):
+                found[name] = obj
+    assert {"NativeUnavailableError", "CommandShapeError", "ServerTimeoutError"} <= set(found)
+    for name, cls in found.items():
+        assert cls.__module__ == "smcvel_pin.exceptions", (name, cls.__module__)
+        assert name in exceptions.__all__ and name in smcvel_pin.__all__, name
+        assert getattr(smcvel_pin, name) is cls

@@ -38,7 +38,7 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _validation as val
-from ..exceptions import DimensionError, InvalidInputError, SmcvelError
+from ..exceptions import CommandShapeError, DimensionError, InvalidInputError, SmcvelError
 
 if TYPE_CHECKING:
     from ..sim.references import ReferenceSample
@@ -89,11 +89,6 @@ def gain_vector(value: float | Sequence[float], n: int, name: str) -> list[float
 def plain(g: Any) -> Any:
     """A gain for JSON: a float or a list."""
     return list(g) if isinstance(g, tuple) else g
-
-
-class CommandShapeError(DimensionError):
-    """A :class:`Controller`'s ``compute`` returned a command of the wrong shape (the
-    loop reports it as what the controller returned, not as something it raised)."""
 
 
 @val.known_keywords

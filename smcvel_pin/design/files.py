@@ -19,17 +19,13 @@ from typing import Any, NamedTuple
 from .. import _validation as val
 from .._io import write_json
 from ..control import SlidingModeGains, VelocityGains
-from ..exceptions import InvalidInputError
+from ..exceptions import DesignFileError, InvalidInputError
 from .gains import GainDesign
 
 #: The ``"format"`` entry of a design file.
 FORMAT = "smcvel-pin design"
 #: Its version.
 VERSION = 1
-
-
-class DesignFileError(InvalidInputError):
-    """A file given as a design is not one (not JSON, another format, fields missing)."""
 
 
 @val.known_keywords

@@ -46,15 +46,10 @@ from typing import Any, NamedTuple
 
 from .. import _validation as val
 from ..control import PAPER_VELOCITY_GAINS, SlidingModeGains, VelocityGains
-from ..exceptions import InvalidInputError
+from ..exceptions import InfeasibleDesignError, InvalidInputError
 from ..model.motor import MotorParameters
 from .assessment import Assessment, Requirements, _assess, _Gains, _meets
 from .bounds import UncertaintyBounds
-
-
-class InfeasibleDesignError(InvalidInputError):
-    """No boundary layer meets the margins at this controller period (the message says
-    which margin fails, by how much, and what would satisfy it)."""
 
 
 @val.known_keywords

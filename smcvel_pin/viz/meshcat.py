@@ -35,17 +35,13 @@ import umsgpack
 import zmq
 
 from .. import _validation as val
-from ..exceptions import InvalidInputError, SmcvelError
+from ..exceptions import InvalidInputError, ServerTimeoutError, SmcvelError
 from ..model.robot import RobotModel
 from .html import PATHS, _polish, _Scene
 from .trajectory import _positive, _samples, check_trajectory, log_trajectory, resample
 
 #: Points kept in a live trail; seconds to wait for the meshcat server.
 MAX_TRAIL_POINTS, SERVER_TIMEOUT = 5000, 30.0
-
-
-class ServerTimeoutError(SmcvelError, TimeoutError):
-    """The meshcat server did not answer in time."""
 
 
 # ---------------------------------------------------------------------------- server
