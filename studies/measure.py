@@ -1,15 +1,15 @@
 """Measurements behind the README's study figures (a benchmark, not a test).
 
     python studies/measure.py rss [N ...]            # driver peak RSS at 100 and 1000 runs
-    python studies/measure.py mc [LIMIT [BACKEND]]   # part of montecarlo_1000.toml on Dask
+    python studies/measure.py mc [LIMIT [EXECUTOR]]   # part of montecarlo_1000.toml on Dask
 
 ``rss``: a study of N short trips (1 ms, 100 steps: the question is the number of runs,
 not their length) through the embedded Dask cluster, each N in a fresh interpreter, which
 prints its own peak RSS (``getrusage``; the workers are other processes).
 
 ``mc``: the first LIMIT (60) runs of ``montecarlo_1000.toml`` through the embedded
-cluster (or BACKEND "processes"); prints the measured wall time, the runs' own time,
-the backend's overhead (wall × workers / Σ run wall − 1) and the extrapolation to all
+cluster (or EXECUTOR "processes"); prints the measured wall time, the runs' own time,
+the executor's overhead (wall × workers / Σ run wall − 1) and the extrapolation to all
 1000 runs, with the load average before and after (the machine may be shared).
 """
 
@@ -66,20 +66,20 @@ def cmd_rss(runs: list[int], workers: int = 2) -> None:
         print(out.stdout.strip().splitlines()[-1], flush=True)
 
 
-def cmd_mc(limit: int, backend: str = "dask", out: str | None = None) -> None:
+def cmd_mc(limit: int, executor: str = "dask", out: str | None = None) -> None:
     from smcvel_pin.studies import load_study, run_study
 
     study = load_study(HERE / "montecarlo_1000.toml")
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
-        r = run_study(study, Path(out or tmp), backend=backend, limit=limit, progress=True)
+        r = run_study(study, Path(out or tmp), executor=executor, limit=limit, progress=True)
     load1 = os.getloadavg()
     per_run = r.run_time / r.ran
     n = study.n_runs
     print(
         json.dumps(
             {
-                "backend": r.backend,
+                "executor": r.executor,
                 "workers": r.workers,
                 "ran": r.ran,
                 "startup_s": r.startup_time,
@@ -99,7 +99,7 @@ def cmd_mc(limit: int, backend: str = "dask", out: str | None = None) -> None:
 
 
 def main(argv: list[str]) -> None:
-    """``rss [N ...]``, ``mc [LIMIT [BACKEND [OUT]]]`` (no option parser: see the docstring)."""
+    """``rss [N ...]``, ``mc [LIMIT [EXECUTOR [OUT]]]`` (no option parser: see the docstring)."""
     cmd, rest = (argv[0], argv[1:]) if argv else ("", [])
     if cmd == "rss":
         cmd_rss([int(x) for x in rest] or [100, 1000])

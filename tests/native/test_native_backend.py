@@ -153,38 +153,38 @@ def test_info_prints_the_build(capsys: Any) -> None:
     assert len(lines) == 1 and "on (Pinocchio 4.1.0" in lines[0] and "-O3" in lines[0]
 
 
-@pytest.mark.parametrize("backend", ["python", "native", "auto"])
-def test_the_cli_passes_backend_through(tmp_path: Any, backend: str) -> None:
+@pytest.mark.parametrize("loop", ["python", "native", "auto"])
+def test_the_cli_passes_the_loop_through(tmp_path: Any, loop: str) -> None:
     import json
 
     from smcvel_pin.cli import main
 
-    if backend == "native" and not native.available():
+    if loop == "native" and not native.available():
         pytest.skip(f"the native loop is off: {native.unavailable_reason()}")
     out = tmp_path / "paper"
-    args = ["paper", "--backend", backend, "--duration", "0.002", "--no-figures", "--no-html"]
+    args = ["paper", "--loop", loop, "--duration", "0.002", "--no-figures", "--no-html"]
     assert main([*args, "--quiet", "--out", str(out)]) == 0
     summary = json.loads((out / "summary.json").read_text())
-    ran = "native" if backend == "auto" and native.available() else backend
+    ran = "native" if loop == "auto" and native.available() else loop
     ran = "python" if ran == "auto" else ran
-    assert summary["settings"]["backend"] == backend
-    assert summary["id"]["backend"] == summary["smc"]["backend"] == ran
+    assert summary["settings"]["loop"] == loop
+    assert summary["id"]["loop"] == summary["smc"]["loop"] == ran
 
 
-def test_a_study_passes_backend_through(tmp_path: Any) -> None:
+def test_a_study_passes_the_loop_through(tmp_path: Any) -> None:
     from smcvel_pin.exceptions import StudyError
     from smcvel_pin.studies import Study, StudySettings, run_study
 
-    def study(backend: str) -> Study:
+    def study(loop: str) -> Study:
         return Study(
             name="tiny",
             controllers=["id"],
             samples=1,
-            settings=StudySettings(step=1e-4, duration=0.002, backend=backend),
+            settings=StudySettings(step=1e-4, duration=0.002, loop=loop),
         )
 
-    for backend in ("python", "native") if native.available() else ("python",):
-        result = run_study(study(backend), tmp_path / backend, backend="serial", progress=False)
+    for loop in ("python", "native") if native.available() else ("python",):
+        result = run_study(study(loop), tmp_path / loop, executor="serial", progress=False)
         assert result.ran == 1
-    with pytest.raises(StudyError, match="not known"):
-        run_study(study("gpu"), tmp_path / "gpu", backend="serial", progress=False)
+    with pytest.raises(StudyError, match="loop = 'gpu' is not allowed"):
+        run_study(study("gpu"), tmp_path / "gpu", executor="serial", progress=False)
