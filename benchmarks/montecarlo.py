@@ -15,7 +15,6 @@ executor (embedded Dask cluster by default) into a temporary folder and measures
 
 from __future__ import annotations
 
-import inspect
 import statistics
 import tempfile
 import threading
@@ -70,11 +69,10 @@ def measure(b: Any, floor_trip: Callable[[Any, Any], Callable[[], float]]) -> di
     floor = floor_trip(b, rs)
     floor()  # warm-up
     before = [floor() for _ in range(5)]
-    where = "executor" if "executor" in inspect.signature(run_study).parameters else "backend"
     b.log(f"montecarlo: {study.name}, limit {cfg.limit}, {cfg.executor}...")
     with tempfile.TemporaryDirectory() as out, TreeMemory() as mem:
         t0 = time.perf_counter()
-        r = run_study(study, out, limit=cfg.limit, progress=True, **{where: cfg.executor})
+        r = run_study(study, out, limit=cfg.limit, progress=True, executor=cfg.executor)
         end_to_end = time.perf_counter() - t0
         steps = int(read_rows(out)["steps"].sum())
     after = [floor() for _ in range(5)]
