@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-stamp
 OUT ?= results/paper
 PYTEST_ARGS ?=
 
-.PHONY: paper test bench profile lint typecheck venv clean
+.PHONY: paper test bench profile lint typecheck venv docs clean
 
 venv: $(STAMP)
 
@@ -34,6 +34,21 @@ bench: $(STAMP)
 profile: $(STAMP)
 	$(PY) benchmarks/profile_trip.py --html results/profile.html
 
+# The documentation site, built with warnings as errors into docs/_build/html (the gallery's
+# examples run during the build). The docs extra's packages (pyproject.toml) are installed
+# into .venv when missing, without reinstalling (recompiling) the package itself.
+DOCS_STAMP := $(VENV)/.docs-stamp
+DOCS_REQS := $(PY) -c "import sys; t = __import__('tomllib' if sys.version_info >= (3, 11) \
+	else 'tomli'); print(*t.load(open('pyproject.toml', 'rb'))['project']['optional-dependencies']['docs'], sep='\n')"
+$(DOCS_STAMP): $(STAMP) pyproject.toml
+	$(DOCS_REQS) > $(VENV)/docs-requirements.txt
+	$(PY) -m pip install --quiet -r $(VENV)/docs-requirements.txt
+	touch $(DOCS_STAMP)
+
+docs: $(DOCS_STAMP)
+	$(PY) -m sphinx -b html -W --keep-going docs docs/_build/html
+	@echo "the site: docs/_build/html/index.html"
+
 lint: $(STAMP)
 	$(VENV)/bin/ruff check smcvel_pin tests benchmarks examples
 	$(VENV)/bin/ruff format --check smcvel_pin tests benchmarks examples
@@ -42,4 +57,4 @@ typecheck: $(STAMP)
 	$(VENV)/bin/mypy smcvel_pin
 
 clean:
-	rm -rf $(VENV) results test-artifacts .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) results test-artifacts .pytest_cache .mypy_cache .ruff_cache docs/_build docs/auto_examples

@@ -1,5 +1,5 @@
-"""The example scripts run as a user runs them (short trips), print what their docstrings
-say, and write what they promise."""
+"""The example scripts (the documentation's gallery, examples/plot_*.py) run as a user runs
+them (short trips), print what their docstrings say, and write what they promise."""
 
 from __future__ import annotations
 
@@ -30,7 +30,7 @@ def l2_values(text: str) -> list[float]:
 
 
 def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
-    out = run("custom_controller.py", "--duration", "0.02")
+    out = run("plot_custom_controller.py", "--duration", "0.02")
     assert out.splitlines()[0].endswith("T = 0.02 s, h = 1e-05 s")
     pi, smc = l2_values(out)
     assert "gravity + PI" in out and "paper SMC" in out and pi > 10 * smc
@@ -38,7 +38,7 @@ def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
     from smcvel_pin.sim import native
 
     for backend in ("hybrid", "python") if native.available() else ("python",):
-        other = run("custom_controller.py", "--duration", "0.02", "--backend", backend)
+        other = run("plot_custom_controller.py", "--duration", "0.02", "--backend", backend)
         assert l2_values(other) == [pi, smc] and f"{backend} loop" in other
 
 
@@ -46,20 +46,18 @@ def test_custom_controller_offers_only_the_loops_it_can_run() -> None:
     """GravityPI has no native form: "native" is not offered (a one-line usage error, not a
     NativeUnavailableError traceback), and --help says why."""
     done = subprocess.run(
-        [sys.executable, str(EXAMPLES / "custom_controller.py"), "--backend", "native"],
+        [sys.executable, str(EXAMPLES / "plot_custom_controller.py"), "--backend", "native"],
         capture_output=True,
         text=True,
         timeout=120,
     )
     assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
     assert "argument --backend: invalid choice: 'native'" in done.stderr
-    text = " ".join(run("custom_controller.py", "--help").split())
+    text = " ".join(run("plot_custom_controller.py", "--help").split())
     assert "no native: GravityPI is a Python controller with no C++ form" in text
 
 
-@pytest.mark.parametrize(
-    "script", ["custom_controller.py", "design_gains.py", "inspect_run.py", "ur5_tracking.py"]
-)
+@pytest.mark.parametrize("script", sorted(p.name for p in EXAMPLES.glob("plot_*.py")))
 def test_example_help_keeps_the_docstring_lines(script: str) -> None:
     """The usage line of the docstring stays a line of --help, not run into a paragraph."""
     doc = (EXAMPLES / script).read_text().split('"""')[1]
@@ -71,7 +69,7 @@ def test_example_help_keeps_the_docstring_lines(script: str) -> None:
 
 
 def test_ur5_tracking_writes_logs_and_replays(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    out = run("ur5_tracking.py", "--duration", "0.02", "--out", str(tmp_path))
+    out = run("plot_ur5_tracking.py", "--duration", "0.02", "--out", str(tmp_path))
     ident, smc = l2_values(out)
     assert smc < ident and "2000 steps" in out
     for name in ("id", "smc"):
@@ -79,7 +77,7 @@ def test_ur5_tracking_writes_logs_and_replays(tmp_path) -> None:  # type: ignore
 
 
 def test_inspect_run_prints_short_summaries_and_writes_csv_and_figure(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    out = run("inspect_run.py", "--duration", "0.02", "--out", str(tmp_path))
+    out = run("plot_inspect_run.py", "--duration", "0.02", "--out", str(tmp_path))
     lines = out.splitlines()
     assert lines[0].startswith("SimulationResult(robot='dd3dof'") and len(lines[0]) < 300
     assert lines[1].startswith("SimulationLog(robot='dd3dof', nv=3, rows=21")
@@ -91,11 +89,30 @@ def test_inspect_run_prints_short_summaries_and_writes_csv_and_figure(tmp_path) 
 
 def test_design_gains_prints_what_its_docstring_says() -> None:
     """Run with its defaults (about 6 s): the numbers its docstring states."""
-    out = run("design_gains.py")
-    doc = (EXAMPLES / "design_gains.py").read_text()
+    out = run("plot_design_gains.py")
+    doc = (EXAMPLES / "plot_design_gains.py").read_text()
     for figure in ("alpha1 = 335.4 rad/s^2", "delta = 0.9953 rad/s"):
         assert figure in out and figure.replace("\n", " ") in " ".join(doc.split()), figure
     ident, designed = l2_values(out)
     assert (ident, designed) == (0.3255, 0.007386)
     assert "0.3255 rad/s (id) and 0.007386 rad/s (designed)" in " ".join(doc.split())
     assert ident > 30 * designed  # the design's goal at Tc = 1e-3 s
+
+
+GALLERY = sorted(p.name for p in EXAMPLES.glob("plot_*.py"))
+
+
+@pytest.mark.parametrize("script", GALLERY)
+def test_gallery_script_has_a_title_and_runs_a_short_trip(script: str) -> None:
+    """sphinx-gallery's header (a reST title, its underline as long) and a run with a
+    short trip that prints an L2_T (design_gains has its own test, at its defaults)."""
+    doc = (EXAMPLES / script).read_text().split('"""')[1].strip().splitlines()
+    assert len(doc) > 2 and set(doc[1]) == {"="} and len(doc[1]) == len(doc[0]), doc[:2]
+    if script == "plot_design_gains.py":
+        return
+    out = run(script, "--duration", "0.02")
+    assert re.search(r"L2(_T)?\b", out) and "nan" not in out.lower(), out
+
+
+def test_the_gallery_has_at_least_eight_examples() -> None:
+    assert len(GALLERY) >= 8, GALLERY

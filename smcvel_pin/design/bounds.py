@@ -311,7 +311,7 @@ def estimate_bounds(
         reference: the velocity reference of the trips the gains are for.
         q0: start pose [rad] (default zeros).
         duration: trip time T [s]; states are sampled along [0, T].
-        tube: the tracking errors covered (default :class:`Tube`()).
+        tube: the tracking errors covered (default ``Tube()``).
         plants: plants sampled (the corners x = 0, x = 1 and a Latin hypercube), >= 3.
         times: reference times per plant (stratified), >= 1.
         errors: error draws per (plant, time), >= 1 (the first is zero).
