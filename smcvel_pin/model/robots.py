@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import importlib.metadata
 import sys
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -119,24 +120,38 @@ def tool_frame_name(value: Any) -> str | None:
 
 
 @known_keywords
-def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel:
+def load_robot(
+    name: str | Path, *, tool_frame: str | None = None, locked_joints: Sequence[str] = ()
+) -> RobotModel:
     """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
     ("ur5", "panda", ...; see :func:`example_robot_names`) or the path of a .urdf file.
 
     ``tool_frame``: the frame a payload is attached to, instead of the robot's own (the
     shipped arms' tool, a URDF's last frame, which for a URDF without a tip link is the
-    last joint's)."""
+    last joint's).
+
+    ``locked_joints``: joint names held at zero and removed from the model (a gripper's
+    jaw, say), besides those an example robot locks already (its fingers)."""
     from .robot import RobotModel
 
     tool_frame_name(tool_frame)
+    if isinstance(locked_joints, str) or not all(isinstance(j, str) for j in locked_joints):
+        raise InvalidInputError(
+            f"locked_joints must be a list of joint names, got {locked_joints!r}"
+        )
+    locked = tuple(dict.fromkeys(locked_joints))
     if _is_urdf(name):
-        return RobotModel.from_urdf(name, tool_frame=tool_frame)
+        return RobotModel.from_urdf(name, tool_frame=tool_frame, locked_joints=locked)
     if not isinstance(name, str):
         raise InvalidInputError(f"robot must be a name or a .urdf path, got {name!r}")
     if name in PAPER_ARM_NAMES:
         path = paper_arm_urdf()
         return RobotModel.from_urdf(
-            path, tool_frame=tool_frame or "tool", package_dirs=[path.parent], name="dd3dof"
+            path,
+            tool_frame=tool_frame or "tool",
+            package_dirs=[path.parent],
+            locked_joints=locked,
+            name="dd3dof",
         )
     entry = EXAMPLE_ROBOTS.get(name)
     if entry is None:
@@ -149,7 +164,7 @@ def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel
         root / entry.urdf,
         tool_frame=tool_frame or entry.tool_frame,
         package_dirs=[root.parent.parent],
-        locked_joints=entry.locked_joints,
+        locked_joints=tuple(dict.fromkeys((*entry.locked_joints, *locked))),
         name=name,
     )
 

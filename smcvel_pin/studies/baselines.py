@@ -17,25 +17,13 @@ from ..control import PAPER_SLIDING_MODE_GAINS, Controller, SlidingModeGains, Ve
 from ..experiments.compare import Tuning, controller_factories
 from ..experiments.paper import PaperExperiment
 from ..model.robot import RobotModel
+from .schema import BaselineOptions
 
 if TYPE_CHECKING:
     from .controllers import ControllerContext
 
-#: Options every baseline takes.
-OPTIONS = (
-    "kv",
-    "ki",
-    "c",
-    "alpha",
-    "beta",
-    "gamma",
-    "delta",
-    "switching",
-    "law",
-    "beta_on",
-    "bound",
-    "layer_bandwidth",
-)
+#: Options every baseline takes (declared, with their types and ranges, in the schema).
+OPTIONS = tuple(BaselineOptions.model_fields)
 _SMC = ("c", "alpha", "beta", "gamma", "delta", "switching", "law", "beta_on")
 
 

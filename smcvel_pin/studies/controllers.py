@@ -46,11 +46,17 @@ from ..control import (
 )
 from ..exceptions import SmcvelError, StudyError
 from ..model.robot import RobotModel
+from . import schema
 
 ControllerFactory = Callable[..., Controller]
 
-_VELOCITY = ("kv", "ki")
+_VELOCITY = tuple(schema.VelocityOptions.model_fields)
 _SMC = tuple(f.name for f in fields(SlidingModeGains))
+#: The declared options (their types, defaults and ranges) of the built-in types.
+OPTION_MODELS: dict[str, type[schema.BaseModel]] = {
+    "id": schema.VelocityOptions,
+    "smc": schema.SlidingModeOptions,
+}
 
 
 @dataclass(frozen=True)
@@ -113,7 +119,9 @@ def _path(factory: Callable[..., Any]) -> str:
 
 _REGISTRY: dict[str, ControllerEntry] = {
     "id": ControllerEntry("id", inverse_dynamics, _VELOCITY, _path(inverse_dynamics)),
-    "smc": ControllerEntry("smc", sliding_mode, _VELOCITY + _SMC, _path(sliding_mode)),
+    "smc": ControllerEntry(
+        "smc", sliding_mode, tuple(schema.SlidingModeOptions.model_fields), _path(sliding_mode)
+    ),
 }
 
 
@@ -125,6 +133,7 @@ def _register_baselines() -> None:
         return
     for name, factory in baselines.FACTORIES.items():
         _REGISTRY[name] = ControllerEntry(name, factory, baselines.OPTIONS, _path(factory))
+        OPTION_MODELS[name] = schema.BaselineOptions
 
 
 @val.known_keywords
@@ -219,7 +228,8 @@ def import_factory(path: str, where: str = "the study") -> ControllerFactory:
 
 
 def check_options(entry: ControllerEntry, options: Mapping[str, Any], where: str) -> None:
-    """Unknown option names of a declared factory are refused, listing the known ones."""
+    """Unknown option names of a declared factory are refused, listing the known ones; the
+    built-in types' values are checked against their models (:data:`OPTION_MODELS`)."""
     if entry.options is None:
         return
     unknown = sorted(set(options) - set(entry.options))
@@ -228,6 +238,9 @@ def check_options(entry: ControllerEntry, options: Mapping[str, Any], where: str
             f"unknown option(s) {', '.join(unknown)} for controller {where} "
             f"(type {entry.name!r}); known: {', '.join(entry.options)}"
         )
+    model = OPTION_MODELS.get(entry.name)
+    if model is not None and _REGISTRY.get(entry.name) is entry:
+        schema.validate(model, options, where)
 
 
 def build(

@@ -33,7 +33,6 @@ these arms: joint j moves link j). Integer parameters are rounded after drawing.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping
 from dataclasses import dataclass
 from typing import Any
 
@@ -228,45 +227,15 @@ class Normal:
 
 
 Distribution = Uniform | Normal
-_DIST_KEYS = {
-    "uniform": ("dist", "low", "high", "per"),
-    "normal": ("dist", "mean", "std", "per", "min", "max"),
-}
-
-
-def _number(value: Any, where: str) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise StudyError(f"{where} = {value!r} is not allowed: it must be a number")
-    x = float(value)
-    if not math.isfinite(x):
-        raise StudyError(f"{where} = {x} is not allowed: it must be finite")
-    return x
 
 
 def parse_distribution(name: str, value: Any, where: str) -> Distribution:
-    """A distribution from its table (``{dist = "uniform", low = 0.5, high = 1.5}``) or an
-    existing :class:`Uniform` / :class:`Normal`, checked against the parameter's domain."""
+    """A distribution from its table, already checked key by key against
+    :class:`~smcvel_pin.studies.schema.UniformTable` or ``NormalTable`` (an object with
+    their attributes), checked here against the parameter's domain."""
     p = parameter(name, where)
     here = f"{where}.{name}"
-    if isinstance(value, Uniform | Normal):
-        value = value.as_dict()
-    if not isinstance(value, Mapping):
-        raise StudyError(
-            f'{here} must be a table such as {{dist = "uniform", low = ..., high = ...}}, '
-            f"got {value!r}"
-        )
-    kind = value.get("dist")
-    if kind not in _DIST_KEYS:
-        raise StudyError(f"{here}: unknown distribution {kind!r}; known: normal, uniform")
-    unknown = sorted(set(value) - set(_DIST_KEYS[kind]))
-    if unknown:
-        raise StudyError(
-            f"{here}: unknown key(s) {', '.join(unknown)} for a {kind} distribution; "
-            f"known: {', '.join(_DIST_KEYS[kind])}"
-        )
-    per = value.get("per", "common")
-    if per not in PER:
-        raise StudyError(f"{here}: per = {per!r} is not allowed; known: {', '.join(PER)}")
+    kind, per = value.dist, value.per
     if per != "common" and p.scope == "common":
         raise StudyError(
             f"{here}: per = {per!r} is not allowed: {name} is one value for the arm "
@@ -274,25 +243,13 @@ def parse_distribution(name: str, value: Any, where: str) -> Distribution:
         )
     dist: Distribution
     if kind == "uniform":
-        for key in ("low", "high"):
-            if key not in value:
-                raise StudyError(f"{here}: a uniform distribution needs low and high")
-        low, high = _number(value["low"], f"{here}.low"), _number(value["high"], f"{here}.high")
+        low, high = float(value.low), float(value.high)
         if high < low:
             raise StudyError(f"{here}: the range is inverted: low = {low:g} > high = {high:g}")
         dist = Uniform(low, high, per)
     else:
-        for key in ("mean", "std"):
-            if key not in value:
-                raise StudyError(f"{here}: a normal distribution needs mean and std")
-        mean, std = _number(value["mean"], f"{here}.mean"), _number(value["std"], f"{here}.std")
-        if std < 0:
-            raise StudyError(f"{here}: std = {std:g} is not allowed: it must be >= 0")
-        bounds = [
-            None if value.get(k) is None else _number(value[k], f"{here}.{k}")
-            for k in ("min", "max")
-        ]
-        lo, hi = bounds
+        mean, std = float(value.mean), float(value.std)
+        lo, hi = (None if b is None else float(b) for b in (value.min, value.max))
         if lo is not None and hi is not None and hi <= lo:
             raise StudyError(f"{here}: the truncation is empty: min = {lo:g} >= max = {hi:g}")
         if std > 0 and (
@@ -311,42 +268,25 @@ def parse_distribution(name: str, value: Any, where: str) -> Distribution:
 
 
 def parse_axis(name: str, value: Any, where: str) -> tuple[float, ...]:
-    """A grid axis: a list of values or ``{start, stop, num[, scale = "log"]}``."""
+    """A grid axis: a list of values, or ``{start, stop, num[, scale = "log"]}`` already
+    checked key by key against :class:`~smcvel_pin.studies.schema.GridRange` (an object
+    with its attributes); the values are checked here against the parameter's domain."""
     p = parameter(name, where)
     here = f"{where}.{name}"
-    if isinstance(value, Mapping):
-        unknown = sorted(set(value) - {"start", "stop", "num", "scale"})
-        if unknown:
-            raise StudyError(
-                f"{here}: unknown key(s) {', '.join(unknown)}; known: start, stop, num, scale"
-            )
-        for key in ("start", "stop", "num"):
-            if key not in value:
-                raise StudyError(f"{here}: an evenly spaced axis needs start, stop and num")
-        num = value["num"]
-        if isinstance(num, bool) or not isinstance(num, int) or num < 1:
-            raise StudyError(
-                f"{here}: num = {num!r} gives an empty axis: it must be an integer >= 1"
-            )
-        start, stop = (
-            _number(value["start"], f"{here}.start"),
-            _number(value["stop"], f"{here}.stop"),
-        )
-        if stop < start:
-            raise StudyError(f"{here}: the range is inverted: start = {start:g} > stop = {stop:g}")
-        scale = value.get("scale", "linear")
-        if scale not in ("linear", "log"):
-            raise StudyError(f"{here}: scale = {scale!r} is not allowed; known: linear, log")
-        if scale == "log" and start <= 0:
-            raise StudyError(f"{here}: a log axis needs start > 0, got {start:g}")
-        space = np.geomspace if scale == "log" else np.linspace
-        values = [float(x) for x in space(start, stop, num)]
-        if p.integer:
-            values = [float(round(x)) for x in values]
-    elif isinstance(value, list | tuple):
+    if isinstance(value, list | tuple):
         if not value:
             raise StudyError(f"{here} is empty: give at least one value")
         values = [_number(x, f"{here}[{k}]") for k, x in enumerate(value)]
+    elif hasattr(value, "num"):
+        start, stop = float(value.start), float(value.stop)
+        if stop < start:
+            raise StudyError(f"{here}: the range is inverted: start = {start:g} > stop = {stop:g}")
+        if value.scale == "log" and start <= 0:
+            raise StudyError(f"{here}: a log axis needs start > 0, got {start:g}")
+        space = np.geomspace if value.scale == "log" else np.linspace
+        values = [float(x) for x in space(start, stop, value.num)]
+        if p.integer:
+            values = [float(round(x)) for x in values]
     else:
         raise StudyError(f"{here} must be a list of values or {{start, stop, num}}, got {value!r}")
     for k, x in enumerate(values):
@@ -354,6 +294,15 @@ def parse_axis(name: str, value: Any, where: str) -> tuple[float, ...]:
     if len(set(values)) != len(values):
         raise StudyError(f"{here} repeats a value: {values}")
     return tuple(values)
+
+
+def _number(value: Any, where: str) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise StudyError(f"{where} = {value!r} is not allowed: it must be a number")
+    x = float(value)
+    if not math.isfinite(x):
+        raise StudyError(f"{where} = {x} is not allowed: it must be finite")
+    return x
 
 
 def check_fixed(name: str, value: Any, where: str) -> float | tuple[float, ...]:

@@ -124,7 +124,9 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
     """Load the robot and check what needs it (per-joint lengths, the reference, each
     controller built once on the nominal model, the backend option), before any run."""
     try:
-        nominal = load_robot(study.robot, tool_frame=study.tool_frame)
+        nominal = load_robot(
+            study.robot, tool_frame=study.tool_frame, locked_joints=study.locked_joints
+        )
     except SmcvelError as exc:
         raise StudyError(f"[study] robot: {exc}") from exc
     n = nominal.nv
@@ -148,7 +150,7 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
         c.label: registry.resolve(c.type, f"[controllers.{c.label}]").path
         for c in study.controllers
     }
-    backend = study.settings.backend
+    backend = study.settings.loop
     if backend is not None and backend not in LOOPS:
         raise StudyError(
             f"[settings] backend = {backend!r} is not known; known: {', '.join(LOOPS)}"
@@ -273,7 +275,7 @@ def simulate_point(
     plant, sensing, controller = _objects(prepared, point)
     settings = _settings(study, point, log)
     st = study.settings
-    loop = "python" if st.backend == "lockstep" else st.backend  # one run: by itself
+    loop = "python" if st.loop == "lockstep" else st.loop  # one run: by itself
     kw: dict[str, Any] = {} if loop is None else {"backend": loop}
     try:
         result = simulate(

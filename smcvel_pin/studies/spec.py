@@ -2,11 +2,11 @@
 
 The file's tables (every one optional but ``[controllers]``; defaults: the paper's)::
 
-    [study]            name, description, robot, tool_frame, seed, samples (random draws
-                       per grid point)
+    [study]            name, description, robot, tool_frame, locked_joints, seed,
+                       samples (random draws per grid point)
     [reference]        kind = "default" | "paper" | "sinusoid"; speed_fraction, max_speed
     [settings]         step [s], controller_period [s], duration [s], integrator,
-                       max_speed [rad/s], backend (passed to simulate(); unset by default),
+                       max_speed [rad/s], loop = "auto" | "python" | "native" | "hybrid",
                        initial_current = "zero" | "holding"
     [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V]
     [motor]            the nominal motor: resistance [Ω], inductance [H], back_emf [V·s/rad],
@@ -17,9 +17,15 @@ The file's tables (every one optional but ``[controllers]``; defaults: the paper
     [uncertainty.grid]      parameter = [values] or {start, stop, num, scale}
     [uncertainty.random]    parameter = {dist = "uniform" | "normal", ..., per}
 
-Parameter names are those of :mod:`smcvel_pin.studies.parameters`. Every mistake is a
-:class:`~smcvel_pin.exceptions.StudyError` with one line naming the value and what is
-allowed; a file that does not parse names its line. :meth:`Study.to_dict` gives the
+Every table is declared as a model in :mod:`smcvel_pin.studies.schema` (each key's type,
+default, allowed values and unit; :func:`~smcvel_pin.studies.schema.key_reference` lists
+them); parameter names are those of :mod:`smcvel_pin.studies.parameters`. Every mistake is
+a :class:`~smcvel_pin.exceptions.StudyError` with one line naming the key, the value and
+what is allowed; a file that does not parse names its line.
+
+Old files keep loading: ``[settings] backend = "native" | "python" | "hybrid"`` is read as
+``loop`` (the old name), and ``backend = "lockstep"`` (a loop that is being removed) as
+``loop = "auto"``. :meth:`Study.to_dict` gives the
 normalized tables back (what result metadata records and what workers receive).
 """
 
@@ -28,6 +34,7 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
+import typing
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field, fields
 from pathlib import Path
@@ -38,11 +45,10 @@ from .._validation import known_keywords
 from ..exceptions import SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
 from ..model.robots import robot_spec, tool_frame_name
-from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import SimulationSettings
 from . import controllers as registry
+from . import schema
 from .parameters import (
-    PARAMETERS,
     Distribution,
     Normal,
     Uniform,
@@ -51,37 +57,13 @@ from .parameters import (
     parse_distribution,
 )
 
-TABLES = (
-    "study",
-    "reference",
-    "settings",
-    "drive",
-    "motor",
-    "plant",
-    "sensing",
-    "controllers",
-    "uncertainty",
-)
-_STUDY_KEYS = ("name", "description", "robot", "tool_frame", "seed", "samples")
-_REFERENCE_KINDS = ("default", "paper", "sinusoid")
-_REFERENCE_KEYS = ("kind", "speed_fraction", "max_speed")
-_DRIVE_KEYS = ("kind", "voltage_limit")
+TABLES = tuple(schema.StudyFile.model_fields)
 
 
-def _unknown(table: Mapping[str, Any], known: Sequence[str], where: str) -> None:
-    extra = [k for k in table if k not in known]
-    if extra:
-        raise StudyError(
-            f"unknown key(s) {', '.join(map(repr, extra))} in {where}; known: {', '.join(known)}"
-        )
-
-
-def _table(value: Any, where: str) -> Mapping[str, Any]:
-    if value is None:
-        return {}
-    if not isinstance(value, Mapping):
-        raise StudyError(f"{where} must be a table, got {value!r}")
-    return value
+def _given(model: type[schema.BaseModel], table: Any, where: str | None = None) -> dict[str, Any]:
+    """``table`` checked against its model: the keys it sets, with their values."""
+    checked = schema.validate(model, table, where)
+    return {k: getattr(checked, k) for k in checked.model_fields_set}
 
 
 def _wrap(where: str, build: Any, *args: Any, **kw: Any) -> Any:
@@ -94,6 +76,30 @@ def _wrap(where: str, build: Any, *args: Any, **kw: Any) -> Any:
         raise StudyError(f"{where}: {exc}") from exc
 
 
+def _axis(name: str, value: Any) -> tuple[float, ...]:
+    if isinstance(value, Mapping):
+        value = schema.validate(schema.GridRange, value, f"[uncertainty.grid].{name}")
+    return parse_axis(name, value, "[uncertainty.grid]")
+
+
+def _distribution(name: str, value: Any) -> Distribution:
+    where = f"[uncertainty.random].{name}"
+    if isinstance(value, Uniform | Normal):
+        value = value.as_dict()
+    if not isinstance(value, Mapping):
+        raise StudyError(
+            f'{where} must be a table such as {{dist = "uniform", low = ..., high = ...}}, '
+            f"got {value!r}"
+        )
+    models = {"uniform": schema.UniformTable, "normal": schema.NormalTable}
+    model = models.get(value.get("dist"))
+    if model is None:
+        raise StudyError(
+            f"{where}: unknown distribution {value.get('dist')!r}; known: normal, uniform"
+        )
+    return parse_distribution(name, schema.validate(model, value, where), "[uncertainty.random]")
+
+
 @known_keywords
 @dataclass(frozen=True)
 class StudySettings:
@@ -103,10 +109,10 @@ class StudySettings:
         step: integration step h [s]; duration: trip time T [s] (a multiple of h);
         controller_period: Tc [s] (a multiple of h), None: h;
         integrator: "euler" or "rk4"; max_speed: divergence limit [rad/s];
-        backend: the loop: "native", "hybrid" or "python" (passed to ``simulate``), or
-            "lockstep" (the built-in id and smc controllers' runs stepped together in Python,
-            :func:`~smcvel_pin.sim.lockstep.simulate_lockstep`; others as "python"); None:
-            natively where it can, else in lockstep where it can, else in Python;
+        loop: how each run is stepped, "native", "hybrid" or "python" (passed to
+            ``simulate``); None or "auto" (read as None): natively where it can, else in
+            Python. Every loop gives the same rows, bit for bit. (Study files may still
+            say ``backend``, the old name; ``"lockstep"`` is read as "auto".)
         initial_current: "zero" or "holding" (None: "zero"), as in SimulationSettings.
     """
 
@@ -115,18 +121,19 @@ class StudySettings:
     controller_period: float | None = None
     integrator: str = "euler"
     max_speed: float = 1e4
-    backend: str | None = None
+    loop: str | None = None
     initial_current: str | None = None
 
     def __post_init__(self) -> None:
+        schema.validate(schema.SettingsTable, self.as_dict())
+        if self.loop == "auto":
+            object.__setattr__(self, "loop", None)
         s = _wrap("[settings]", self.simulation, 0, None)
         object.__setattr__(self, "step", s.step)
         object.__setattr__(self, "duration", s.duration)
         object.__setattr__(self, "max_speed", s.max_speed)
         if self.controller_period is not None:
             object.__setattr__(self, "controller_period", s.controller_period)
-        if self.backend is not None and not isinstance(self.backend, str):
-            raise StudyError(f"[settings] backend must be a name, got {self.backend!r}")
 
     def simulation(self, seed: int, log_rate: float | None) -> SimulationSettings:
         """The run's settings; ``log_rate`` None logs only at t = 0 and T (metrics only)."""
@@ -168,9 +175,10 @@ class ControllerSpec:
         if not isinstance(kind, str):
             raise StudyError(f"[controllers.{self.label}] type must be a name, got {kind!r}")
         object.__setattr__(self, "type", kind)
-        object.__setattr__(
-            self, "options", dict(_table(self.options, f"[controllers.{self.label}]"))
-        )
+        where = f"[controllers.{self.label}]"
+        if not isinstance(self.options, Mapping):
+            raise StudyError(f"{where} must be a table, got {self.options!r}")
+        object.__setattr__(self, "options", dict(self.options))
         if registry.CHECK_FACTORIES.get():
             entry = registry.resolve(kind, f"[controllers.{self.label}]")
             registry.check_options(entry, self.options, f"[controllers.{self.label}]")
@@ -183,7 +191,7 @@ def _controllers(value: Any) -> tuple[ControllerSpec, ...]:
     if isinstance(value, Mapping):
         specs = []
         for label, options in value.items():
-            options = dict(_table(options, f"[controllers.{label}]"))
+            options = _given(schema.ControllerTable, options, f"[controllers.{label}]")
             kind = options.pop("type", None)
             specs.append(ControllerSpec(label, kind, options))
         out = tuple(specs)
@@ -224,6 +232,8 @@ class Study:
         reference: ``kind`` "default" (the paper's for dd3dof, else a sinusoid within the
             robot's limits), "paper" or "sinusoid" (``speed_fraction``, ``max_speed`` [rad/s]).
         name, description: for reports.
+        locked_joints: joint names held at zero and removed from the model the controllers
+            and the plant use (``load_robot(..., locked_joints=...)``).
 
     The order of the grid axes and of the controllers is the order of the runs (see
     :mod:`smcvel_pin.studies.plan`); it is part of what identifies a study's results.
@@ -244,6 +254,7 @@ class Study:
     name: str = "study"
     description: str = ""
     tool_frame: str | None = None
+    locked_joints: Sequence[str] = ()
 
     def __post_init__(self) -> None:
         if not isinstance(self.robot, str | Path) or not str(self.robot):
@@ -255,75 +266,52 @@ class Study:
             tool_frame_name(self.tool_frame)
         except SmcvelError as exc:
             raise StudyError(f"[study] {exc}") from None
+        head = _given(
+            schema.StudyTable,
+            {
+                "name": self.name,
+                "description": self.description,
+                "seed": self.seed,
+                "samples": self.samples,
+                "locked_joints": self.locked_joints,
+            },
+        )
+        object.__setattr__(self, "locked_joints", tuple(head["locked_joints"]))
         object.__setattr__(self, "controllers", _controllers(self.controllers))
-        for key, minimum in (("samples", 1), ("seed", 0)):
-            v = getattr(self, key)
-            if isinstance(v, bool) or not isinstance(v, int) or v < minimum:
-                raise StudyError(f"[study] {key} = {v!r} is not allowed: an integer >= {minimum}")
         if not isinstance(self.settings, StudySettings):
             raise StudyError(f"settings must be a StudySettings, got {self.settings!r}")
         if not isinstance(self.motor, MotorParameters):
             raise StudyError(f"motor must be a MotorParameters, got {self.motor!r}")
-        grid = {
-            n: parse_axis(n, v, "[uncertainty.grid]")
-            for n, v in _table(self.grid, "[uncertainty.grid]").items()
-        }
-        rand = {
-            n: parse_distribution(n, v, "[uncertainty.random]")
-            for n, v in _table(self.random, "[uncertainty.random]").items()
-        }
+        unc = _given(schema.UncertaintyTable, {"grid": self.grid, "random": self.random})
+        grid = {n: _axis(n, v) for n, v in unc["grid"].items()}
+        rand = {n: _distribution(n, v) for n, v in unc["random"].items()}
         object.__setattr__(self, "grid", grid)
         object.__setattr__(self, "random", rand)
         both = sorted(set(grid) & set(rand))
         if both:
             raise StudyError(f"{', '.join(both)}: both a grid axis and a distribution; pick one")
-        object.__setattr__(self, "plant", self._fixed("plant", {"joint_friction": True}))
-        object.__setattr__(self, "sensing", self._fixed("sensing", {"velocity": "measured"}))
-        jf, vel = self.plant["joint_friction"], self.sensing["velocity"]
-        if not isinstance(jf, bool):
-            raise StudyError(f"[plant] joint_friction = {jf!r} is not allowed: true or false")
-        if vel not in VELOCITY_SOURCES:
-            raise StudyError(f"[sensing] velocity = {vel!r}; known: {', '.join(VELOCITY_SOURCES)}")
-        drive = dict(_table(self.drive, "[drive]"))
-        _unknown(drive, _DRIVE_KEYS, "[drive]")
-        drive.setdefault("kind", "torque")
+        object.__setattr__(self, "plant", self._fixed(schema.PlantTable, "joint_friction"))
+        object.__setattr__(self, "sensing", self._fixed(schema.SensingTable, "velocity"))
+        drive = {"kind": "torque", **_given(schema.DriveTable, self.drive)}
         _wrap("[drive]", Drive, drive["kind"], drive.get("voltage_limit"))
         object.__setattr__(self, "drive", drive)
-        ref = dict(_table(self.reference, "[reference]"))
-        _unknown(ref, _REFERENCE_KEYS, "[reference]")
-        ref.setdefault("kind", "default")
-        if ref["kind"] not in _REFERENCE_KINDS:
-            raise StudyError(
-                f"[reference] kind = {ref['kind']!r}; known: {', '.join(_REFERENCE_KINDS)}"
-            )
-        for key in ("speed_fraction", "max_speed"):
-            x = ref.get(key)
-            if x is not None and (
-                isinstance(x, bool)
-                or not isinstance(x, int | float)
-                or not math.isfinite(x)
-                or x <= 0
-            ):
-                raise StudyError(f"[reference] {key} = {x!r} is not allowed: it must be > 0")
+        ref = {"kind": "default", **_given(schema.ReferenceTable, self.reference)}
         object.__setattr__(self, "reference", ref)
         if self.n_runs > 10_000_000:
             raise StudyError(f"the study has {self.n_runs} runs; at most 10 000 000")
 
-    def _fixed(self, section: str, extra: dict[str, Any]) -> dict[str, Any]:
-        table = dict(_table(getattr(self, section), f"[{section}]"))
-        out: dict[str, Any] = dict(extra)
-        known = [*extra, *(n for n, p in PARAMETERS.items() if p.section == section)]
+    def _fixed(self, model: type[schema.BaseModel], option: str) -> dict[str, Any]:
+        """A [plant] or [sensing] table: its ``option`` (always there) and fixed values."""
+        where = typing.cast(Any, model).TABLE
+        table = _given(model, getattr(self, where.strip("[]")))
+        out: dict[str, Any] = {option: model.model_fields[option].default}
         for name, value in table.items():
-            if name in extra:
+            if name == option:
                 out[name] = value
                 continue
-            if name not in known:
-                raise StudyError(
-                    f"unknown key {name!r} in [{section}]; known: {', '.join(sorted(known))}"
-                )
             if name in self.grid or name in self.random:
-                raise StudyError(f"{name} is fixed in [{section}] and varied in [uncertainty]")
-            out[name] = check_fixed(name, value, f"[{section}]")
+                raise StudyError(f"{name} is fixed in {where} and varied in [uncertainty]")
+            out[name] = check_fixed(name, value, where)
         return out
 
     # ----------------------------------------------------------------- sizes
@@ -355,35 +343,40 @@ class Study:
         """A study from the tables of a study file (see the module docstring)."""
         if not isinstance(data, Mapping):
             raise StudyError(f"a study is a table of tables, got {type(data).__name__}")
-        _unknown(data, TABLES, "the study file")
-        head = dict(_table(data.get("study"), "[study]"))
-        _unknown(head, _STUDY_KEYS, "[study]")
-        unc = _table(data.get("uncertainty"), "[uncertainty]")
-        _unknown(unc, ("grid", "random"), "[uncertainty]")
-        settings = dict(_table(data.get("settings"), "[settings]"))
-        _unknown(settings, [f.name for f in fields(StudySettings)], "[settings]")
-        motor = dict(_table(data.get("motor"), "[motor]"))
-        _unknown(motor, [f.name for f in fields(MotorParameters)], "[motor]")
-        if "controllers" not in data:
+        if isinstance(data, Mapping) and "controllers" not in data:
             raise StudyError(
                 "the study has no [controllers]; e.g. [controllers.id] and [controllers.smc]"
             )
+        tables = schema.validate(schema.StudyFile, data)
+        head = _given(schema.StudyTable, tables.study)
+        unc = _given(schema.UncertaintyTable, tables.uncertainty)
+        settings = _given(schema.SettingsTable, tables.settings)
+        old = settings.pop("backend", None)
+        if old is not None:
+            if "loop" in settings:
+                raise StudyError(
+                    f"[settings] has loop = {settings['loop']!r} and backend = {old!r}, its "
+                    "old name: keep loop only"
+                )
+            settings["loop"] = schema.OLD_BACKENDS[old]
+        motor = _given(schema.MotorTable, tables.motor)
         return cls(
             robot=head.get("robot", "dd3dof"),
-            controllers=data["controllers"],
+            controllers=tables.controllers,
             grid=unc.get("grid", {}),
             random=unc.get("random", {}),
             samples=head.get("samples", 1),
             seed=head.get("seed", 0),
             settings=_wrap("[settings]", StudySettings, **settings),
-            plant=data.get("plant", {}),
-            sensing=data.get("sensing", {}),
+            plant=tables.plant,
+            sensing=tables.sensing,
             motor=_wrap("[motor]", MotorParameters, **motor),
-            drive=data.get("drive", {}),
-            reference=data.get("reference", {}),
-            name=str(head.get("name", "study")),
-            description=str(head.get("description", "")),
+            drive=tables.drive,
+            reference=tables.reference,
+            name=head.get("name", "study"),
+            description=head.get("description", ""),
             tool_frame=head.get("tool_frame"),
+            locked_joints=head.get("locked_joints", ()),
         )
 
     @classmethod
@@ -422,6 +415,7 @@ class Study:
                 "description": self.description,
                 "robot": self.robot,
                 **({} if self.tool_frame is None else {"tool_frame": self.tool_frame}),
+                **({"locked_joints": list(self.locked_joints)} if self.locked_joints else {}),
                 "seed": self.seed,
                 "samples": self.samples,
             },

@@ -42,10 +42,11 @@ LOGS_DIR = "logs"
 
 def fingerprint(study_json: str) -> str:
     """A short hash identifying a study's definition: what its rows depend on, so not the
-    simulation loop (``[settings] backend``: every loop gives the same rows, bit for bit),
-    which a session may change (natively here, in lockstep where nothing is compiled)."""
+    simulation loop (``[settings] loop``, ``backend`` in older results: every loop gives
+    the same rows, bit for bit), which a session may change."""
     data = json.loads(study_json)
-    data.get("settings", {}).pop("backend", None)
+    for key in ("loop", "backend"):
+        data.get("settings", {}).pop(key, None)
     return _hash(json.dumps(data, separators=(",", ":")))
 
 

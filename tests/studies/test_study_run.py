@@ -128,64 +128,19 @@ def test_same_rows_on_every_backend_and_worker_count(tmp_path: Path) -> None:
 
 @needs_native
 def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
-    """[settings] backend: the Python loop, the native one and the hybrid one (the
+    """[settings] loop: the Python loop, the native one and the hybrid one (the
     controllers' Python steps in the native loop) give the same rows, bit for bit."""
     import dataclasses
 
     study = tiny_study()
     frames = {}
     for loop in ("python", "native", "hybrid"):
-        settings = dataclasses.replace(study.settings, backend=loop)
+        settings = dataclasses.replace(study.settings, loop=loop)
         out = tmp_path / loop
         run_study(dataclasses.replace(study, settings=settings), out, backend="serial")
         frames[loop] = stable(out)
     pd.testing.assert_frame_equal(frames["native"], frames["python"], check_exact=True)
     pd.testing.assert_frame_equal(frames["hybrid"], frames["python"], check_exact=True)
-
-
-def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
-    """[settings] backend = "lockstep": the runs of each controller stepped together, in
-    groups a task, on any backend; the same rows, bit for bit, as one by one in Python,
-    half of them diverging at different steps (a speed limit of 1 rad/s)."""
-    import dataclasses
-
-    from smcvel_pin.studies.runner import prepare, tasks
-
-    study = tiny_study(duration=0.03)
-    frames, results = {}, {}
-    for loop, backend, kw in (
-        ("python", "serial", {}),
-        ("lockstep", "serial", {}),
-        ("lockstep", "dask", {"workers": 2}),
-    ):
-        settings = dataclasses.replace(study.settings, backend=loop, max_speed=1.0)
-        out = tmp_path / f"{loop}-{backend}"
-        results[loop, backend] = run_study(
-            dataclasses.replace(study, settings=settings), out, backend=backend, **kw
-        )
-        frames[loop, backend] = stable(out)
-    python = frames["python", "serial"]
-    assert (python["status"] == "diverged").sum() == 8 and python["diverged_at"].nunique() > 4
-    pd.testing.assert_frame_equal(frames["lockstep", "serial"], python, check_exact=True)
-    pd.testing.assert_frame_equal(frames["lockstep", "dask"], python, check_exact=True)
-    done = results["lockstep", "dask"]
-    assert done.lockstep == ("smc", "id") and "smc, id ran in lockstep" in done.text()
-    for backend in ("serial", "dask"):  # it did run in lockstep: a group's rows share its time
-        walls = read_rows(tmp_path / f"lockstep-{backend}")["wall_time"]
-        assert walls.nunique() == 2, backend  # one group of 8 runs per controller
-    assert read_rows(tmp_path / "python-serial")["wall_time"].nunique() == 16
-    assert results["python", "serial"].lockstep == ()
-    lockstep = dataclasses.replace(study.settings, backend="lockstep")
-    prepared = prepare(dataclasses.replace(study, settings=lockstep))
-    work = tasks(prepared, list(range(16)), {3}, workers=2)
-    assert (3,) in work and sorted(i for t in work for i in t) == list(range(16))
-    assert all(len({i % 2 for i in t}) == 1 for t in work)  # one controller a group
-    assert sorted(len(t) for t in work) == [1, 7, 8]  # at least 8 a group: one a controller
-    many = tasks(prepared, list(range(200)), set(), workers=2)  # 100 a controller: 4 groups
-    assert sorted(len(t) for t in many) == [25] * 8
-    rk4 = dataclasses.replace(lockstep, integrator="rk4")  # asked for, and not possible: said
-    with pytest.raises(StudyError, match=r'"lockstep": controller .smc.: .* "euler" only'):
-        prepare(dataclasses.replace(study, settings=rk4))
 
 
 def test_without_the_extension_the_hybrid_loop_is_not_offered(
@@ -221,7 +176,7 @@ def test_a_controller_on_the_python_loop_is_named(tmp_path: Path) -> None:
     assert 'mine ran on the Python loop (no native form): [settings] backend = "hybrid"' in (
         result.text()
     )
-    hybrid = dataclasses.replace(study.settings, backend="hybrid")
+    hybrid = dataclasses.replace(study.settings, loop="hybrid")
     again = run_study(
         dataclasses.replace(study, settings=hybrid), tmp_path / "hybrid", backend="serial"
     )
@@ -262,18 +217,18 @@ def test_diverging_and_failing_runs_are_rows(tmp_path: Path) -> None:
 
 def test_a_study_resumes_on_another_loop(tmp_path: Path) -> None:
     """The loop is not part of a study's identity (every loop gives the same rows): begun
-    in Python, resumed in lockstep, the rows are those of one session."""
+    in Python, resumed on the default loop, the rows are those of one session."""
     import dataclasses
 
     study = tiny_study()
 
     def on(loop: str):  # type: ignore[no-untyped-def]
         return dataclasses.replace(
-            study, settings=dataclasses.replace(study.settings, backend=loop)
+            study, settings=dataclasses.replace(study.settings, loop=loop)
         )
 
     run_study(on("python"), tmp_path / "mixed", backend="serial", limit=5)
-    again = run_study(on("lockstep"), tmp_path / "mixed", backend="serial")
+    again = run_study(on("auto"), tmp_path / "mixed", backend="serial")
     assert (again.skipped, again.ran) == (5, 11)
     run_study(study, tmp_path / "whole", backend="serial")
     pd.testing.assert_frame_equal(

@@ -79,7 +79,7 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
     [
         ("[study\nrobot = 1", r"not valid TOML: .*line 1"),
         ("[controllers.smc]\n\nx = = 1", r"line 3"),
-        (BASE + "[studdy]\n", r"unknown key\(s\) 'studdy' in the study file; known: study,"),
+        (BASE + "[studdy]\n", r"unknown key 'studdy' in the study file; known: study,"),
         (
             BASE + "[plant]\npayloadd = 1\n",
             r"unknown key 'payloadd' in \[plant\]; known: .*payload",
@@ -90,7 +90,10 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ),
         (BASE + "[uncertainty.grid]\npayload = []\n", r"payload is empty"),
         (BASE + "[uncertainty.grid]\npayload = {start = 2, stop = 1, num = 3}\n", r"inverted"),
-        (BASE + "[uncertainty.grid]\npayload = {start = 0, stop = 1, num = 0}\n", r"empty axis"),
+        (
+            BASE + "[uncertainty.grid]\npayload = {start = 0, stop = 1, num = 0}\n",
+            r"\[uncertainty.grid\].payload num = 0 is not allowed: an integer >= 1",
+        ),
         (BASE + "[uncertainty.grid]\npayload = [-1, 2]\n", r"payload must be >= 0"),
         (
             BASE + '[uncertainty.random]\npayload = {dist = "uniform", low = 3, high = 1}\n',
@@ -115,7 +118,7 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ),
         (
             BASE + '[uncertainty.random]\npayload = {dist = "uniform", lo = 0, high = 1}\n',
-            r"unknown key\(s\) lo for a uniform distribution",
+            r"unknown key 'lo' in \[uncertainty.random\].payload; known: dist, low, high, per",
         ),
         (
             BASE + "[plant]\npayload = 1\n[uncertainty.grid]\npayload = [1, 2]\n",
@@ -125,7 +128,7 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         (BASE + "[sensing]\ndelay = 0.5\n", r"delay is a whole number"),
         (
             BASE + '[sensing]\nvelocity = "tacho"\n',
-            r"velocity = 'tacho'; known: measured, difference",
+            r"velocity = 'tacho' is not allowed: 'measured', 'difference'",
         ),
         (
             BASE + "[plant]\njoint_friction = false\n[uncertainty.grid]\nviscous = [0, 1]\n",
@@ -133,7 +136,10 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ),
         ("[controllers.pid]\n", r"unknown controller type 'pid' .*known: .*id, .*smc"),
         ("[controllers.smc]\nalfa = 1\n", r"unknown option\(s\) alfa .*known: kv, ki, c, alpha"),
-        ("[controllers.smc]\nlaw = 'printed'\n", r"unknown law 'printed'"),
+        (
+            "[controllers.smc]\nlaw = 'printed'\n",
+            r"\[controllers.smc\] law = 'printed' is not allowed: 'paper', 'reduced', 'theorem'",
+        ),
         ("[study]\nrobot = 'r2d2'\n[controllers.smc]\n", r"unknown robot 'r2d2'"),
         (
             "[study]\nrobot = 'ur5'\n[reference]\nkind = 'paper'\n[controllers.smc]\n",
@@ -141,29 +147,48 @@ BASE = "[controllers.smc]\n[settings]\nduration = 0.01\n"
         ),
         ("[study]\nsamples = 0\n[controllers.smc]\n", r"samples = 0 is not allowed"),
         ("[controllers.smc]\n[settings]\nduration = 0.01\nstep = 3e-3\n", r"whole multiple"),
-        ("[controllers.smc]\n[settings]\nbackend = 'gpu'\n", r"backend = 'gpu' is not known"),
+        (
+            "[controllers.smc]\n[settings]\nloop = 'gpu'\n",
+            r"\[settings\] loop = 'gpu' is not allowed: 'auto', 'python', 'native', 'hybrid'",
+        ),
+        (
+            "[controllers.smc]\n[settings]\nbackend = 'gpu'\n",
+            r"\[settings\] backend = 'gpu' is not allowed: 'native', 'python', 'hybrid'",
+        ),
+        (
+            "[controllers.smc]\n[settings]\nloop = 'native'\nbackend = 'python'\n",
+            r"loop = 'native' and backend = 'python', its old name: keep loop only",
+        ),
+        ("[study]\nlocked_joints = 'gripper'\n[controllers.smc]\n", r"a list of names"),
+        ("[study]\nlocked_joints = ['elbow']\n[controllers.smc]\n", r"locked joints \['elbow'\]"),
         (
             "[controllers.smc]\n[settings]\ninitial_current = 'full'\n",
-            r"\[settings\].*unknown initial_current 'full'; known: holding, zero",
+            r"\[settings\] initial_current = 'full' is not allowed: 'zero', 'holding'",
         ),
-        ("[controllers.smc]\n[motor]\nresistance = -1\n", r"\[motor\]: resistance = -1"),
-        ("[controllers.smc]\n[drive]\nkind = 'hydraulic'\n", r"unknown drive 'hydraulic'"),
+        (
+            "[controllers.smc]\n[motor]\nresistance = -1\n",
+            r"\[motor\] resistance = -1 is not allowed: a number > 0, or a list of them",
+        ),
+        (
+            "[controllers.smc]\n[drive]\nkind = 'hydraulic'\n",
+            r"\[drive\] kind = 'hydraulic' is not allowed: 'ideal', 'torque', 'voltage'",
+        ),
         ("[study]\nrobot = 'dd3dof'\n", r"no \[controllers\]"),
         (
             "[controllers.smc]\n[settings]\nduration = '0.05'\n",
-            r"\[settings\]: duration must be a number, got the string '0.05'",
+            r"\[settings\] duration = '0.05' is not allowed: a number > 0",
         ),
         (
             "[controllers.smc]\n[settings]\nstep = '1e-5'\n",
-            r"step must be a number, got the string",
+            r"step = '1e-5' is not allowed: a number > 0",
         ),
         (
             "[controllers.smc]\ndelta = '0.01'\n" + BASE[len("[controllers.smc]\n") :],
-            r"controller 'smc': delta must be a number, got the string '0.01'",
+            r"\[controllers.smc\] delta = '0.01' is not allowed: a number > 0, or a list of them",
         ),
         (
             BASE + "[plant]\npayload = '3'\n",
-            r"\[plant\].payload = '3' is not allowed: it must be a number",
+            r"\[plant\] payload = '3' is not allowed: a number >= 0",
         ),
     ],
 )
@@ -229,3 +254,29 @@ def test_a_factory_beside_the_study_file_needs_pythonpath() -> None:
             controllers={"mine": {"type": "nosuch_module_xyz:factory"}},
             settings=StudySettings(duration=0.005),
         )
+
+
+def test_old_backend_key_reads_as_loop(tmp_path: Path) -> None:
+    """Old files say ``[settings] backend``; "lockstep" (a loop being removed) reads as auto."""
+    for old, loop in (("native", "native"), ("python", "python"), ("hybrid", "hybrid")):
+        path = tmp_path / f"{old}.toml"
+        path.write_text(f"{BASE}backend = '{old}'\n")
+        study = load_study(path)
+        assert study.settings.loop == loop
+        assert study.to_dict()["settings"]["loop"] == loop and "backend" not in study.to_dict()
+    path.write_text(f"{BASE}backend = 'lockstep'\n")
+    auto = load_study(path)
+    path.write_text(BASE)
+    assert auto.settings.loop is None and auto.to_json() == load_study(path).to_json()
+    path.write_text(f"{BASE}loop = 'auto'\n")
+    assert load_study(path).to_json() == auto.to_json()
+
+
+def test_locked_joints_reach_the_robot(tmp_path: Path) -> None:
+    path = tmp_path / "locked.toml"
+    path.write_text("[study]\nlocked_joints = ['joint3']\n[reference]\nkind = 'sinusoid'\n" + BASE)
+    study = load_study(path)
+    assert study.locked_joints == ("joint3",)
+    assert Study.from_dict(study.to_dict()) == study
+    prepared = prepare(study, check=False)
+    assert prepared.nominal.nv == 2
