@@ -17,6 +17,22 @@ sys.path.insert(0, str(HERE / "_ext"))
 
 import smcvel_pin  # noqa: E402
 
+# The benchmark figure is drawn by `make bench` (benchmarks/run.py) into
+# docs/figures/benchmarks.png, with the machine it ran on in its title; until a run has
+# drawn it, the page says how to.
+GENERATED = HERE / "_generated"
+GENERATED.mkdir(exist_ok=True)
+_figure = HERE / "figures" / "benchmarks.png"
+_text = (
+    "![Per-step cost of each loop and robot against the C++ floor](../figures/benchmarks.png)\n"
+    if _figure.is_file()
+    else "No benchmark figure in this build: `make bench` draws `docs/figures/benchmarks.png`.\n"
+)
+if not (GENERATED / "benchmarks_figure.md").is_file() or (
+    (GENERATED / "benchmarks_figure.md").read_text() != _text
+):
+    (GENERATED / "benchmarks_figure.md").write_text(_text)
+
 project = "smcvel-pin"
 author = "the smcvel-pin authors"
 copyright = "2026, the smcvel-pin authors"
@@ -35,7 +51,7 @@ extensions = [
 ]
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
-exclude_patterns = ["_build", "auto_examples/*.ipynb", "auto_examples/*.py", "**.zip"]
+exclude_patterns = ["_build", "_generated", "auto_examples/*.ipynb", "auto_examples/*.py", "**.zip"]
 myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 

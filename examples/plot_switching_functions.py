@@ -2,9 +2,9 @@
 Switching functions and the boundary layer δ
 ============================================
 
-The robust term Δu_sl = [α + β|q̃̇| + γ|ξ|] φ(s) (eq. 47) switches with φ. The paper's
-eq. 56 is the continuous sign s/(|s| + δ); ``sat`` is the saturation of s/δ. Inside the
-layer |s| < δ the loop gain is about α/δ: the paper's δ = 0.001 is so narrow that the
+The robust term ``Δu_sl = [α + β|q̃̇| + γ|ξ|] φ(s)`` (eq. 47) switches with φ. The
+paper's eq. 56 is the continuous sign ``s/(|s| + δ)``; ``sat`` is the saturation of s/δ. Inside the
+layer ``|s| < δ`` the loop gain is about α/δ: the paper's δ = 0.001 is so narrow that the
 sampled loop is unstable inside it and chatters; a wider δ is smooth and, up to a point,
 more accurate (see the page on the paper, "what the figures say").
 

@@ -68,7 +68,7 @@ class StudyKeys(SphinxDirective):
             by_table[item.table].append(item)
         out: list[nodes.Node] = []
         for name, items in by_table.items():
-            out.append(nodes.rubric(text=f"[{name}]", ids=[nodes.make_id(f"keys-{name}")]))
+            out.append(nodes.rubric(text=name, ids=[nodes.make_id(f"keys-{name}")]))
             out.append(_table(items))
         return out
 

@@ -17,7 +17,8 @@ with two choices, stated:
 - **Ĉ q̇ instead of Ĉ q̇_r.** One RNEA call at (q, q̇, a) gives Ĉ(q, q̇) q̇; Ĉ q̇_r would need
   C formed (or a second pass). The difference Ĉ s vanishes on the surface and is small
   next to the κ s term near it; their adaptive proof needs Ĉ q̇_r (skew-symmetry), the
-  robust law with a boundary layer does not. M and C are never formed (DESIGN point 3).
+  robust law with a boundary layer does not. M and C are never formed (one RNEA call, as
+  for eqs. 4 and 30).
 - **Gains scaled by M̂(q), not constant diagonal matrices.** K_D = M̂(q) κ and
   K = M̂(q) k, so κ [1/s] and k [rad/s²] are in acceleration units, k the same kind of
   bound as the paper's α. A constant diagonal K_D, K scaled by diag M̂(0) was tried on the

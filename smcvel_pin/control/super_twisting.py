@@ -9,11 +9,11 @@ The inverse-dynamics velocity law of eqs. (4)-(6) plus, per joint,
     u_st = k1 |s|^(1/2) sign(s) + w,    ẇ = k2 sign(s)    [rad/s²]
     τ    = M̂(q) [v + u_st] + Ĉ(q, q̇) q̇ + ĝ(q) = RNEA_nominal(q, q̇, v + u_st)    eq. (30)
 
-with v = q̈_d + Kv q̃̇ + Ki ξ (eq. 5). u_st replaces the whole u_sl of eq. (46): there is
-no −Ki s1 term (DESIGN point 6). Signs follow the paper's: s > 0 means the joint is too
-slow and u_st pushes it forward. The command is continuous in time (|s|^(1/2) sign(s) is
-continuous, w is an integral): the discontinuity of sign(s) sits under an integrator,
-which is the point of a second-order sliding mode, no boundary layer needed.
+with v = q̈_d + Kv q̃̇ + Ki ξ (eq. 5). u_st replaces the whole u_sl of eq. (46): there is no −Ki s1
+term (the printed law's unstable mode: the docs' "The paper read closely"). Signs follow the
+paper's: s > 0 means the joint is too slow and u_st pushes it forward. The command is continuous in
+time (|s|^(1/2) sign(s) is continuous, w is an integral): the discontinuity of sign(s) sits under an
+integrator, which is the point of a second-order sliding mode, no boundary layer needed.
 
 With the exact model, ṡ = −u_st + ρ where ρ = (C − Kv) q̃̇ − Ki ξ + (model error); if
 |ρ̇| <= L, s = ṡ = 0 is reached in finite time for Levant's gains k1 = 1.5 √L,

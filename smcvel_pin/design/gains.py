@@ -24,7 +24,7 @@
 
 The design uses the reduced law (u_sl = Δu_sl) by default, or ``law="theorem"`` (u_sl =
 C q̃̇ + (Kv C − Ki) ξ + Δu_sl, the one Theorem 1's proof covers); never the printed law, whose
-hidden root (DESIGN.md fact 6) makes its loop unstable for any δ
+hidden root (the docs: "The paper read closely") makes its loop unstable for any δ
 (:func:`~smcvel_pin.design.assess_gains` reports it for the paper's hand gains).
 
 The designed φ is the saturation by default, not eq. (56)'s s/(|s| + δ). Both steps above

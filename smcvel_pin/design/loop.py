@@ -21,8 +21,8 @@ every Tc with a zero-order hold and no computation delay (the simulator's loop),
 built with python-control (``ss``, ``c2d``, ``series``) and measured with
 ``control.stability_margins`` on its frequency response up to the Nyquist frequency (gain
 margin as a ratio, phase margin in degrees) and the closed loop's poles. With the printed
-law the closed loop always has a slow unstable pole near z = e^(Tc Ki/(k + Kv)) (DESIGN.md
-fact 6); with the reduced law it is stable when the margins are positive.
+law the closed loop always has a slow unstable pole near z = e^(Tc Ki/(k + Kv)) (the docs'
+"The paper read closely"); with the reduced law it is stable when the margins are positive.
 
 For Tc ≪ L/R the loop is, near its crossover, λ(Kv + k)/(p² L/R) behind the hold, and its
 stability boundary is λ(Kv + k)·Tc ≈ 2, whatever L/R: the README's hand rule.

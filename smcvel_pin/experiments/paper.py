@@ -1,10 +1,10 @@
 """The paper's experiment (Sec. VIII).
 
-Set-up (DESIGN.md point 8): the nominal 3-DOF arm for the controllers; the true plant is
-that arm with every link's mass and rotational inertia ×1.5 ("50 % variation") and a
-3 kg payload at the tool, driven through the PMDC motors (torque drive by default);
-Kv = 60, Ki = 900, C = 60, α = 750, β = 1650, γ = 7.5, δ = 0.001; h = 1e-5 s, T = 4 s,
-start at rest at q = 0 (arm stretched horizontally), the references of Sec. VIII-A.
+Set-up (the docs' page "The paper read closely"): the nominal 3-DOF arm for the controllers; the
+true plant is that arm with every link's mass and rotational inertia ×1.5 ("50 % variation") and a 3
+kg payload at the tool, driven through the PMDC motors (torque drive by default); Kv = 60, Ki = 900,
+C = 60, α = 750, β = 1650, γ = 7.5, δ = 0.001; h = 1e-5 s, T = 4 s, start at rest at q = 0 (arm
+stretched horizontally), the references of Sec. VIII-A.
 The figure of merit is eq. (58).
 
 :func:`run_paper_experiment` runs inverse dynamics alone ("id") and with sliding-mode
