@@ -1,4 +1,5 @@
-"""The README's quick start and the examples run as written (short trips)."""
+"""The README's quick start and the code of the docs' pages run as written (short trips);
+the README stays short and points at what exists."""
 
 from __future__ import annotations
 
@@ -42,9 +43,9 @@ def test_custom_controller_block_runs() -> None:
 
 
 def test_float_kernel_block_matches_the_numpy_controller() -> None:
-    readme = (ROOT / "README.md").read_text(encoding="utf-8")
-    gravity_pi = next(b for b in _python_blocks(readme) if "class GravityPI" in b)
-    fast = next(b for b in _python_blocks(readme) if "class FastGravityPI" in b)
+    page = (ROOT / "docs" / "tutorials" / "own_controller.md").read_text(encoding="utf-8")
+    gravity_pi = next(b for b in _python_blocks(page) if "class GravityPI" in b)
+    fast = next(b for b in _python_blocks(page) if "class FastGravityPI" in b)
     ns: dict[str, Any] = {}
     exec(compile(gravity_pi.replace("duration=1.0", "duration=0.02"), "README", "exec"), ns)
     exec(compile(fast, "README fast controller", "exec"), ns)
@@ -65,8 +66,8 @@ def test_float_kernel_block_matches_the_numpy_controller() -> None:
 
 def test_examples_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
     for script, args in [
-        ("custom_controller.py", ["--duration", "0.02"]),
-        ("ur5_tracking.py", ["--duration", "0.02", "--out", str(tmp_path)]),
+        ("plot_custom_controller.py", ["--duration", "0.02"]),
+        ("plot_ur5_tracking.py", ["--duration", "0.02", "--out", str(tmp_path)]),
     ]:
         proc = subprocess.run(
             [sys.executable, str(ROOT / "examples" / script), *args],
@@ -78,3 +79,25 @@ def test_examples_run(tmp_path) -> None:  # type: ignore[no-untyped-def]
         assert proc.returncode == 0, proc.stderr
         assert "L2_T" in proc.stdout
     assert (tmp_path / "smc.html").is_file() and (tmp_path / "id.npz").is_file()
+
+
+def test_readme_is_short_and_points_at_what_exists() -> None:
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    assert len(readme.splitlines()) <= 200
+    for path in re.findall(r"\]\(([^)#]+)\)", readme):  # every linked file is there
+        assert (ROOT / path).is_file(), path
+    assert "make docs" in readme and "docs/_build/html/index.html" in readme
+    assert "make paper" in readme and "make test" in readme
+    assert "DESIGN" not in readme  # no file a user does not have
+    assert (ROOT / "CHANGELOG.md").is_file()
+
+
+def test_the_commands_of_the_readme_exist() -> None:
+    """Every `smcvel-pin <command>` the README shows is a subcommand of the CLI."""
+    from smcvel_pin.cli import build_parser
+
+    sub = next(a for a in build_parser()._actions if a.dest == "command")
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    shell = "".join(re.findall(r"```sh\n(.*?)```", readme, flags=re.S))
+    for command in re.findall(r"^smcvel-pin (\w+)", shell, flags=re.M):
+        assert command in sub.choices, command
