@@ -76,8 +76,9 @@ sphinx_gallery_conf = {
     "min_reported_time": 1,
     "abort_on_example_error": True,
     "only_warn_on_example_error": False,
-    # examples are plain scripts with argparse: sys.argv is reset, they run with their
-    # defaults (sphinx-gallery's default reset_argv)
+    # examples are plain scripts with argparse: they run with their defaults, or the
+    # shorter trips docs/_ext/gallery_args.py gives
+    "reset_argv": "gallery_args.reset_argv",
 }
 
 html_theme = "furo"
