@@ -52,6 +52,8 @@ extensions = [
 
 source_suffix = {".rst": "restructuredtext", ".md": "markdown"}
 exclude_patterns = ["_build", "_generated", "auto_examples/*.ipynb", "auto_examples/*.py", "**.zip"]
+# quotes and ellipses only: "--duration" stays two hyphens in usage lines
+smartquotes_action = "qe"
 myst_enable_extensions = ["colon_fence", "deflist"]
 myst_heading_anchors = 3
 

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import fcntl
 import os
 import subprocess
 import sys
@@ -24,16 +25,21 @@ def _require(what: str) -> None:
 def site() -> Path:
     """The built site's folder: ``make docs``'s output, or built now (the full build, the
     gallery executed, warnings as errors) when its index is missing."""
-    if not (SITE / "index.html").is_file():
-        try:
-            import sphinx  # noqa: F401
-            import sphinx_gallery  # noqa: F401
-        except ImportError:
-            _require("Sphinx and sphinx-gallery")
-        done = subprocess.run(
-            [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q",
-             str(ROOT / "docs"), str(SITE)],
-            capture_output=True, text=True, timeout=1800, cwd=ROOT,
-        )  # fmt: skip
-        assert done.returncode == 0, done.stderr[-4000:]
+    if (SITE / "index.html").is_file():
+        return SITE
+    try:
+        import sphinx  # noqa: F401
+        import sphinx_gallery  # noqa: F401
+    except ImportError:
+        _require("Sphinx and sphinx-gallery")
+    SITE.parent.mkdir(parents=True, exist_ok=True)
+    with open(SITE.parent / ".build.lock", "w") as lock:  # one build for all xdist workers
+        fcntl.flock(lock, fcntl.LOCK_EX)
+        if not (SITE / "index.html").is_file():
+            done = subprocess.run(
+                [sys.executable, "-m", "sphinx", "-b", "html", "-W", "--keep-going", "-q",
+                 str(ROOT / "docs"), str(SITE)],
+                capture_output=True, text=True, timeout=1800, cwd=ROOT,
+            )  # fmt: skip
+            assert done.returncode == 0, done.stderr[-4000:]
     return SITE
