@@ -101,3 +101,15 @@ def test_the_commands_of_the_readme_exist() -> None:
     shell = "".join(re.findall(r"```sh\n(.*?)```", readme, flags=re.S))
     for command in re.findall(r"^smcvel-pin (\w+)", shell, flags=re.M):
         assert command in sub.choices, command
+
+
+def test_docs_quick_start_is_the_readmes_and_the_robot_block_runs(capsys) -> None:  # type: ignore[no-untyped-def]
+    readme = (ROOT / "README.md").read_text(encoding="utf-8")
+    quick = _python_blocks(readme[readme.index("<!-- quickstart") :])[0]
+    docs = ROOT / "docs"
+    assert quick in _python_blocks((docs / "index.md").read_text(encoding="utf-8"))
+    assert quick in _python_blocks((docs / "get_started.md").read_text(encoding="utf-8"))
+    page = (docs / "tutorials" / "own_robot.md").read_text(encoding="utf-8")
+    block = next(b for b in _python_blocks(page) if "for_robot" in b)
+    exec(compile(block, "own_robot.md", "exec"), {})
+    assert capsys.readouterr().out.startswith("SimulationResult(robot='ur5'")
