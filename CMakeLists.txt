@@ -13,12 +13,6 @@ set(SMCVEL_OPT_LEVEL "3" CACHE STRING "Optimisation level of the native module: 
 set(SMCVEL_PINOCCHIO_VERSION "4.1.0" CACHE STRING
     "Pinocchio version the headers must have (must equal pin== in pyproject.toml)")
 
-# The paper arm's URDF, for non-editable installs (smcvel_pin.model.robots.paper_arm_urdf
-# looks in the source tree, then in <prefix>/share/smcvel-pin/urdf).
-if(DEFINED SKBUILD_DATA_DIR)
-  install(FILES urdf/dd3dof.urdf DESTINATION "${SKBUILD_DATA_DIR}/share/smcvel-pin/urdf")
-endif()
-
 function(smcvel_native_off reason)
   message(WARNING "smcvel-pin: the native closed loop is OFF (${reason}); installing the "
                   "pure-Python package only (simulate() runs its Python loop).")
@@ -58,7 +52,10 @@ set(CMAKE_CXX_STANDARD_REQUIRED ON)
 set(CMAKE_CXX_EXTENSIONS OFF)
 
 # ---- Python and nanobind ----------------------------------------------------------------
-find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module)
+# SKBUILD_SABI_COMPONENT is Development.SABIModule when scikit-build-core builds an abi3
+# wheel (wheel.py-api = "cp312" on Python >= 3.12), else empty.
+find_package(Python 3.10 REQUIRED COMPONENTS Interpreter Development.Module
+             ${SKBUILD_SABI_COMPONENT})
 
 # A persistent build dir outlives pip's isolated build environments, whose paths change on
 # every run: never trust a cached location of a build requirement.
@@ -120,8 +117,10 @@ message(STATUS "Boost ${Boost_VERSION}: ${Boost_DIR}")
 # aba.cpp, rnea.cpp (rnea, gravity) and model.cpp (the model and its Data) instantiate
 # Pinocchio (1.5, 1 and 0.5 min, up to 3 GB each); the others are light. aba.cpp, the
 # longest, is listed first, so that with two jobs the others compile beside it. NOMINSIZE: nanobind would add -Os in Release, after
-# -O3. NB_STATIC (the default) links nanobind's own small library statically.
-nanobind_add_module(_native NOMINSIZE NB_STATIC
+# -O3. NB_STATIC (the default) links nanobind's own small library statically. STABLE_ABI:
+# on Python >= 3.12 with Python::SABIModule (an abi3 wheel build) the module uses the
+# limited API only (_native.abi3.so, one wheel for 3.12+); elsewhere nanobind ignores it.
+nanobind_add_module(_native NOMINSIZE NB_STATIC STABLE_ABI
   cpp/aba.cpp
   cpp/rnea.cpp
   cpp/model.cpp

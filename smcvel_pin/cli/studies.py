@@ -25,12 +25,11 @@ def study_source(text: str) -> str:
     first."""
     import difflib
 
-    from ..studies import spec
+    from ..data import data_dir, shipped_study, shipped_study_names
 
-    if Path(text).exists() or (Path(text).suffix == "" and spec.shipped_study(text)):
+    if Path(text).exists() or (Path(text).suffix == "" and shipped_study(text)):
         return text
-    folder = Path(spec.__file__).resolve().parents[2] / "studies"  # where shipped_study looks
-    names = sorted(p.stem for p in folder.glob("*.toml") if spec.shipped_study(p.stem))
+    folder, names = data_dir("studies"), shipped_study_names()
     message = f"study file {text!r} does not exist"
     if names:
         stem = Path(text).name.removesuffix(".toml")

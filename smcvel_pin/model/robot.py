@@ -143,7 +143,7 @@ class RobotModel:
     @classmethod
     @val.known_keywords
     def paper_arm(cls) -> RobotModel:
-        """The paper's 3-DOF direct-drive arm (``urdf/dd3dof.urdf``), nominal parameters."""
+        """The paper's 3-DOF direct-drive arm (``data/urdf/dd3dof.urdf``), nominal parameters."""
         from .robots import load_robot
 
         return load_robot("dd3dof")
@@ -188,7 +188,7 @@ class RobotModel:
 
     @property
     def is_paper_arm(self) -> bool:
-        """True when loaded from the paper arm's URDF (``urdf/dd3dof.urdf``), whatever its
+        """True when loaded from the paper arm's URDF (``data/urdf/dd3dof.urdf``), whatever its
         name: it then gets the paper's references."""
         return self.urdf_path == str(self.paper_arm_path().resolve())
 

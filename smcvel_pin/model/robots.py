@@ -9,7 +9,6 @@ nothing is downloaded.
 from __future__ import annotations
 
 import importlib.metadata
-import sys
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -84,17 +83,10 @@ def example_robot_data_dir() -> Path:
 
 
 def paper_arm_urdf() -> Path:
-    """Path of ``dd3dof.urdf``: the source tree's ``urdf/`` or the installed data files."""
-    candidates = [
-        Path(__file__).resolve().parents[2] / "urdf" / PAPER_ARM_URDF,
-        Path(sys.prefix) / "share" / "smcvel-pin" / "urdf" / PAPER_ARM_URDF,
-    ]
-    for path in candidates:
-        if path.is_file():
-            return path
-    raise ModelNotFoundError(
-        f"{PAPER_ARM_URDF} not found; looked in: " + ", ".join(str(p) for p in candidates)
-    )
+    """Path of ``dd3dof.urdf``, shipped in the package (:mod:`smcvel_pin.data`)."""
+    from ..data import shipped_urdf
+
+    return shipped_urdf(PAPER_ARM_URDF)
 
 
 def _is_urdf(name: Any) -> bool:

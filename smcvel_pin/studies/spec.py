@@ -35,6 +35,7 @@ from typing import Any
 
 from .. import _validation as val
 from .._validation import known_keywords
+from ..data import shipped_study
 from ..exceptions import SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
 from ..model.robots import robot_spec, tool_frame_name
@@ -462,7 +463,7 @@ def _replace_name(study: Study, name: str) -> Study:
 @known_keywords
 def load_study(source: str | Path | Study | Mapping[str, Any]) -> Study:
     """A :class:`Study` from itself, its tables, a TOML file, or the name of a shipped study
-    (a file of the source tree's ``studies/`` folder, e.g. "paper_robustness")."""
+    (e.g. "paper_robustness": see :func:`smcvel_pin.data.shipped_study`)."""
     if isinstance(source, Study):
         return source
     if isinstance(source, Mapping):
@@ -471,12 +472,6 @@ def load_study(source: str | Path | Study | Mapping[str, Any]) -> Study:
     if not path.exists() and path.suffix == "" and (shipped := shipped_study(str(source))):
         path = shipped
     return Study.from_toml(path)
-
-
-def shipped_study(name: str) -> Path | None:
-    """The path of a study shipped in the source tree's ``studies/`` folder, or None."""
-    path = Path(__file__).resolve().parents[2] / "studies" / f"{name}.toml"
-    return path if path.is_file() else None
 
 
 __all__ = [

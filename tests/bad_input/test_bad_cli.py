@@ -123,7 +123,8 @@ def test_options_out_of_range_name_the_option(tmp_path: Path, argv: list[str], w
 
 
 def test_study_run_of_a_mistyped_shipped_study_names_the_shipped_ones(tmp_path: Path) -> None:
-    shipped = sorted(p.stem for p in (Path(__file__).parents[2] / "studies").glob("*.toml"))
+    folder = Path(__file__).parents[2] / "smcvel_pin" / "data" / "studies"
+    shipped = sorted(p.stem for p in folder.glob("*.toml"))
     assert "paper_robustness" in shipped
     proc = run_cli("study", "run", "paper_robustnes", cwd=tmp_path)
     assert_one_line_error(

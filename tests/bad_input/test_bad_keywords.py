@@ -74,7 +74,7 @@ def _positional(name: str) -> tuple[Any, ...]:
     """What the callables that take ``**options`` (checked inside) need before them."""
     return {
         "smcvel_pin.SlidingModeCompensatedController.paper": (RobotModel.paper_arm(),),
-        "smcvel_pin.design.run_design": ("studies/paper_robustness.toml", 1e-4),
+        "smcvel_pin.design.run_design": ("paper_robustness", 1e-4),
     }.get(name, ())
 
 

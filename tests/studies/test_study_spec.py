@@ -13,7 +13,7 @@ from smcvel_pin.exceptions import InvalidInputError, StudyError
 from smcvel_pin.studies import Normal, Study, StudySettings, Uniform, load_study, prepare
 from smcvel_pin.studies.spec import shipped_study
 
-SHIPPED = Path(__file__).resolve().parents[2] / "studies"
+SHIPPED = Path(__file__).resolve().parents[2] / "smcvel_pin" / "data" / "studies"
 
 
 def test_toml_and_python_forms_are_the_same_study(tmp_path: Path) -> None:

@@ -1,13 +1,13 @@
 """Measurements behind the README's study figures (a benchmark, not a test).
 
-    python studies/measure.py rss [N ...]            # driver peak RSS at 100 and 1000 runs
-    python studies/measure.py mc [LIMIT [BACKEND]]   # part of montecarlo_1000.toml on Dask
+    python benchmarks/study_scale.py rss [N ...]            # driver peak RSS at 100 and 1000 runs
+    python benchmarks/study_scale.py mc [LIMIT [BACKEND]]   # part of montecarlo_1000 on Dask
 
 ``rss``: a study of N short trips (1 ms, 100 steps: the question is the number of runs,
 not their length) through the embedded Dask cluster, each N in a fresh interpreter, which
 prints its own peak RSS (``getrusage``; the workers are other processes).
 
-``mc``: the first LIMIT (60) runs of ``montecarlo_1000.toml`` through the embedded
+``mc``: the first LIMIT (60) runs of the shipped ``montecarlo_1000`` through the embedded
 cluster (or BACKEND "processes"); prints the measured wall time, the runs' own time,
 the backend's overhead (wall × workers / Σ run wall − 1) and the extrapolation to all
 1000 runs, with the load average before and after (the machine may be shared).
@@ -23,8 +23,6 @@ import sys
 import tempfile
 import time
 from pathlib import Path
-
-HERE = Path(__file__).resolve().parent
 
 
 def _rss_child(runs: int, workers: int) -> None:
@@ -69,7 +67,7 @@ def cmd_rss(runs: list[int], workers: int = 2) -> None:
 def cmd_mc(limit: int, backend: str = "dask", out: str | None = None) -> None:
     from smcvel_pin.studies import load_study, run_study
 
-    study = load_study(HERE / "montecarlo_1000.toml")
+    study = load_study("montecarlo_1000")  # a shipped study
     load0 = os.getloadavg()
     with tempfile.TemporaryDirectory() as tmp:
         r = run_study(study, Path(out or tmp), backend=backend, limit=limit, progress=True)
