@@ -9,7 +9,7 @@ STAMP := $(VENV)/.installed-stamp
 OUT ?= results/paper
 PYTEST_ARGS ?=
 
-.PHONY: paper test bench profile lint typecheck venv clean
+.PHONY: paper test bench profile lint typecheck venv clean wheel wheel-check
 
 venv: $(STAMP)
 
@@ -41,5 +41,17 @@ lint: $(STAMP)
 typecheck: $(STAMP)
 	$(VENV)/bin/mypy smcvel_pin
 
+# Wheels a user installs without a compiler (packaging/build_wheels.sh): the sdist, and from
+# it one repaired manylinux wheel with the native loop inside per CPython of PYTHONS, into
+# dist/ (cp310, cp311, and one cp312-abi3 for 3.12+; 3-6 min of compiling each on 2 cores).
+PYTHONS ?= 3.10 3.11 3.12
+wheel:
+	PYTHONS="$(PYTHONS)" bash packaging/build_wheels.sh
+
+# The wheel of $(PYTHON) built from the sdist, installed into a fresh venv without a
+# compiler and used from outside the checkout (packaging/check_wheel.sh; CI runs it).
+wheel-check:
+	PYTHON="$(PYTHON)" bash packaging/check_wheel.sh
+
 clean:
-	rm -rf $(VENV) results test-artifacts .pytest_cache .mypy_cache .ruff_cache
+	rm -rf $(VENV) results test-artifacts .pytest_cache .mypy_cache .ruff_cache dist

@@ -24,6 +24,24 @@ namespace smcvel
 {
   namespace nb = nanobind;
 
+  // The list and float accessors. The stable ABI (an abi3 build: nanobind's STABLE_ABI
+  // defines Py_LIMITED_API) has no unchecked macros, so there they are the checked
+  // functions: the same values (on exact lists and floats), a call each instead of a load.
+  namespace cpython
+  {
+#ifdef Py_LIMITED_API
+    inline Py_ssize_t list_size(PyObject * list) { return PyList_Size(list); }
+    inline PyObject * list_item(PyObject * list, int j) { return PyList_GetItem(list, j); }
+    inline void fill_list(PyObject * list, int j, PyObject * x) { PyList_SetItem(list, j, x); }
+    inline double float_value(PyObject * x) { return PyFloat_AsDouble(x); }
+#else
+    inline Py_ssize_t list_size(PyObject * list) { return PyList_GET_SIZE(list); }
+    inline PyObject * list_item(PyObject * list, int j) { return PyList_GET_ITEM(list, j); }
+    inline void fill_list(PyObject * list, int j, PyObject * x) { PyList_SET_ITEM(list, j, x); }
+    inline double float_value(PyObject * x) { return PyFloat_AS_DOUBLE(x); }
+#endif
+  } // namespace cpython
+
   class PythonController final : public Controller
   {
   public:
@@ -52,7 +70,7 @@ namespace smcvel
       const int n = n_;
       // new lists with sensors, or when the controller resized ours (not allowed, but no
       // reason to fail here)
-      if (fresh_lists_ || PyList_GET_SIZE(q_.ptr()) != n || PyList_GET_SIZE(v_.ptr()) != n)
+      if (fresh_lists_ || cpython::list_size(q_.ptr()) != n || cpython::list_size(v_.ptr()) != n)
       {
         q_ = list_of(q, n);
         v_ = list_of(v, n);
@@ -77,14 +95,14 @@ namespace smcvel
         throw nb::python_error();
       // command() checked the controller's command and made it a list of n floats
       PyObject * cmd = out.ptr();
-      if (!PyList_CheckExact(cmd) || PyList_GET_SIZE(cmd) != n)
+      if (!PyList_CheckExact(cmd) || cpython::list_size(cmd) != n)
         throw std::logic_error("HybridRun.command must return a list of n floats");
       for (int j = 0; j < n; ++j)
       {
-        PyObject * x = PyList_GET_ITEM(cmd, j);
+        PyObject * x = cpython::list_item(cmd, j);
         if (!PyFloat_CheckExact(x))
           throw std::logic_error("HybridRun.command must return a list of n floats");
-        u[j] = PyFloat_AS_DOUBLE(x);
+        u[j] = cpython::float_value(x);
       }
     }
 
@@ -107,7 +125,7 @@ namespace smcvel
       if (!list.is_valid())
         throw nb::python_error();
       for (int j = 0; j < n; ++j)
-        PyList_SET_ITEM(list.ptr(), j, float_of(x == nullptr ? 0.0 : x[j]));
+        cpython::fill_list(list.ptr(), j, float_of(x == nullptr ? 0.0 : x[j]));
       return list;
     }
 
