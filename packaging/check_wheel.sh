@@ -6,8 +6,9 @@
 #   2. a fresh virtual environment that installs it with `pip install --only-binary=:all:`
 #      on a PATH that holds no compiler (the venv's bin/ and a link to env), with
 #      CC=/bin/false CXX=/bin/false;
-#   3. from a folder outside the checkout: the quick start on the native loop, `smcvel-pin
-#      info`, and a shipped study by name (`study run ur5`, one run).
+#   3. from a folder outside the checkout: the quick start on the native loop (and the native
+#      and hybrid loops against the Python loop, bit for bit), `smcvel-pin info`, and a
+#      shipped study by name (`study run ur5`, one run).
 #
 # It prints the time of each step, the wheel's size and the install's.
 set -euo pipefail
@@ -81,6 +82,27 @@ controller = SlidingModeCompensatedController.paper(arm)
 result = simulate(plant, controller, PaperReference(), settings, backend="native")
 assert result.backend == "native" and result.completed, result
 print(f"quick start, native loop: L2_T = {result.metrics.L2:.3g} rad/s ({installed})")
+
+# the wheel's module gives the Python loop's numbers bit for bit: the native loop, and
+# the hybrid one (the controller's Python step called from C++: the stable-ABI code path)
+import numpy as np
+
+from smcvel_pin.sim import LOG_FIELDS
+
+def trip(backend):
+    plant = Plant(arm.perturbed(inertia_scale=1.5, payload=3.0))
+    law = SlidingModeCompensatedController.paper(arm)
+    run = simulate(plant, law, PaperReference(), SimulationSettings(duration=0.05),
+                   backend=backend)
+    assert run.backend == backend, (run.backend, backend)
+    return run
+
+python = trip("python")
+for other in (trip("native"), trip("hybrid")):
+    for name in ("t", *LOG_FIELDS):
+        np.testing.assert_array_equal(getattr(python.log, name), getattr(other.log, name))
+    assert python.metrics.L2 == other.metrics.L2
+print("native and hybrid loops: the Python loop's log bit for bit (0.05 s trip)")
 EOF
 "${clean[@]}" smcvel-pin info
 "${clean[@]}" smcvel-pin study run ur5 --limit 1 --executor serial --quiet --out "$work/ur5"

@@ -1,7 +1,7 @@
 # Functions of packaging/build_wheels.sh and packaging/check_wheel.sh (sourced, from the
 # checkout's root). Progress goes to stderr; a function's result (a path) to stdout.
 
-TOOLS=${TOOLS:-build/wheel-tools}
+TOOLS=$(realpath -m "${TOOLS:-build/wheel-tools}")
 shopt -s inherit_errexit  # a failing step inside $(...) fails the script
 
 # The virtual environment of packaging/wheel-tools.txt (build, scikit-build-core,
@@ -38,22 +38,29 @@ build_sdist() {
     echo "   sdist built in $((SECONDS - start)) s" >&2
 }
 
-# The repaired wheel of interpreter $1 built from sdist $2, into folder $3.
+# The repaired wheel of interpreter $1 built from sdist $2, into folder $3. The sdist is
+# unpacked and built as a folder of a new name: pip caches the wheels it builds by their
+# source's path, and would hand back a stale one for a rebuilt sdist of the same path.
 build_wheel() {
-    local python=$1 sdist=$2 out=$3 raw start=$SECONDS wheel
-    raw=$(mktemp -d)
+    local python=$1 sdist=$2 out=$3 tmp start=$SECONDS wheel
+    tmp=$(mktemp -d)
     echo "== wheel for $("$python" -V) from $(basename "$sdist")" >&2
-    "$python" -m pip wheel --no-deps --wheel-dir "$raw" "$sdist" >&2
-    echo "   built in $((SECONDS - start)) s: $(ls "$raw")" >&2
+    tar -xzf "$sdist" -C "$tmp"
+    "$python" -m pip wheel --no-deps --wheel-dir "$tmp/raw" "$tmp"/smcvel_pin-*/ >&2
+    "$python" -m pip cache remove smcvel_pin >/dev/null 2>&1 || true  # pip kept a copy
+    echo "   built in $((SECONDS - start)) s: $(ls "$tmp/raw")" >&2
     # the native module must be inside: a wheel without it is the pure-Python package
-    if ! "$TOOLS/bin/python" -m zipfile -l "$raw"/*.whl | grep -q "smcvel_pin/_native"; then
+    if ! "$TOOLS/bin/python" -c 'import sys, zipfile
+names = zipfile.ZipFile(sys.argv[1]).namelist()
+sys.exit(not any(n.startswith("smcvel_pin/_native") for n in names))' "$tmp"/raw/*.whl; then
         echo "the wheel has no smcvel_pin/_native module (no C++ compiler?)" >&2
         return 1
     fi
-    "$TOOLS/bin/auditwheel" repair --wheel-dir "$out" "$raw"/*.whl >&2
+    # auditwheel runs patchelf, which the tools venv has from its PyPI wheel
+    PATH="$TOOLS/bin:$PATH" "$TOOLS/bin/auditwheel" repair --wheel-dir "$out" "$tmp"/raw/*.whl >&2
     wheel="$out/$(cd "$out" && ls -t smcvel_pin-*manylinux*.whl | head -1)"
     "$TOOLS/bin/auditwheel" show "$wheel" >&2
-    rm -rf "$raw"
+    rm -rf "$tmp"
     echo "   built and repaired in $((SECONDS - start)) s" >&2
     echo "$wheel"
 }
