@@ -165,11 +165,14 @@ def cmd_study_report(args: argparse.Namespace) -> int:
 
 def add_study_parser(sub: Any, formatter: Any) -> None:
     """``study run FILE`` and ``study report DIR``."""
+    from ..data import shipped_study_names
+
     st = sub.add_parser(
         "study",
         help="robustness studies: grids and Monte Carlo over the uncertainty, on Dask",
-        description="Run a study defined in a TOML file (see studies/ for examples) into a "
-        "resumable Parquet dataset, or report on one.",
+        description="Run a study defined in a TOML file, or a shipped study by name ("
+        + ", ".join(shipped_study_names())
+        + "), into a resumable Parquet dataset, or report on one.",
     )
     ss = st.add_subparsers(dest="study_command", required=True)
     r = ss.add_parser("run", help="run a study's missing runs", formatter_class=formatter)
