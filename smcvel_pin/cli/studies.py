@@ -35,12 +35,11 @@ def study_source(text: str) -> str:
     first."""
     import difflib
 
-    from ..studies import spec
+    from ..data import data_dir, shipped_study, shipped_study_names
 
-    if Path(text).exists() or (Path(text).suffix == "" and spec.shipped_study(text)):
+    if Path(text).exists() or (Path(text).suffix == "" and shipped_study(text)):
         return text
-    folder = Path(spec.__file__).resolve().parents[2] / "studies"  # where shipped_study looks
-    names = sorted(p.stem for p in folder.glob("*.toml") if spec.shipped_study(p.stem))
+    folder, names = data_dir("studies"), shipped_study_names()
     message = f"study file {text!r} does not exist"
     if names:
         stem = Path(text).name.removesuffix(".toml")
@@ -176,11 +175,14 @@ def cmd_study_report(args: argparse.Namespace) -> int:
 
 def add_study_parser(sub: Any, formatter: Any) -> None:
     """``study run FILE`` and ``study report DIR``."""
+    from ..data import shipped_study_names
+
     st = sub.add_parser(
         "study",
         help="robustness studies: grids and Monte Carlo over the uncertainty, on Dask",
-        description="Run a study defined in a TOML file (see studies/ for examples) into a "
-        "resumable Parquet dataset, or report on one.",
+        description="Run a study defined in a TOML file, or a shipped study by name ("
+        + ", ".join(shipped_study_names())
+        + "), into a resumable Parquet dataset, or report on one.",
     )
     ss = st.add_subparsers(dest="study_command", required=True)
     r = ss.add_parser("run", help="run a study's missing runs", formatter_class=formatter)
