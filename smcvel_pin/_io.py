@@ -2,6 +2,11 @@
 and fsync'ed, then renamed over it (``os.replace`` is atomic on POSIX), and the folder is
 fsync'ed so that the rename itself survives a crash.
 
+A save killed midway (SIGKILL, power loss) leaves its temporary file,
+``.NAME.XXXXXXXX.tmp``, beside the intact target: the next save of NAME removes such
+leftovers (:func:`remove_leftovers`). A save in progress holds a lock on its temporary file,
+so a leftover is told from another process' save by whether it can be locked.
+
 A new file gets the mode ``0o666 & ~umask`` (what ``open()`` would give it); a file that is
 replaced keeps its mode. Where the output goes is checked first, by
 :func:`check_output_file` and :func:`check_output_dir`, which the command line and every
@@ -13,9 +18,11 @@ a folder is (or in the way of one), a read-only folder, each raises
 from __future__ import annotations
 
 import contextlib
+import fcntl
 import json
 import math
 import os
+import re
 import stat
 import tempfile
 from collections.abc import Callable, Iterator
@@ -146,6 +153,39 @@ def _fsync_folder(folder: Path) -> None:
         os.close(fd)
 
 
+def _leftover_pattern(name: str) -> re.Pattern[str]:
+    """The names of :func:`atomic_open`'s temporary files for a file called ``name``."""
+    return re.compile(rf"\.{re.escape(name)}\.[A-Za-z0-9_]{{8}}\.tmp")
+
+
+def remove_leftovers(target: Path) -> list[Path]:
+    """Remove the temporary files of interrupted saves of ``target`` (those no running save
+    holds locked); returns the files removed."""
+    pattern = _leftover_pattern(target.name)
+    removed: list[Path] = []
+    try:
+        names = os.listdir(target.parent)
+    except OSError:
+        return removed
+    for name in names:
+        if not pattern.fullmatch(name):
+            continue
+        path = target.parent / name
+        try:
+            fd = os.open(path, os.O_RDONLY | getattr(os, "O_NOFOLLOW", 0))
+        except OSError:
+            continue
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)  # another save's: it holds it
+            os.unlink(path)
+            removed.append(path)
+        except OSError:
+            pass
+        finally:
+            os.close(fd)
+    return removed
+
+
 @contextlib.contextmanager
 def atomic_open(
     path: str | os.PathLike[str], mode: str = "wb", *, what: str = "output file"
@@ -164,9 +204,13 @@ def atomic_open(
     except OSError as exc:
         raise OutputPathError(f"{what} {str(target)!r}: {exc.strerror or exc}") from exc
     tmp: str | None = None
+    hold = -1  # a second descriptor of the temporary file: its lock lasts until the rename
     try:
         target.parent.mkdir(parents=True, exist_ok=True)
+        remove_leftovers(target)
         fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".tmp", dir=target.parent)
+        fcntl.flock(fd, fcntl.LOCK_EX)  # ours until renamed: not a leftover to remove
+        hold = os.dup(fd)
         os.fchmod(fd, file_mode)  # mkstemp makes 0600 files
         handle: IO[Any] = (
             os.fdopen(fd, mode)
@@ -188,6 +232,8 @@ def atomic_open(
         if tmp is not None:
             with contextlib.suppress(OSError):
                 os.unlink(tmp)
+        if hold >= 0:
+            os.close(hold)
 
 
 def atomic_write_with(

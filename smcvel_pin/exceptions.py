@@ -49,12 +49,42 @@ class OutputPathError(InvalidInputError, OSError):
     system refused a write (disk full...). Also an :class:`OSError`."""
 
 
+class ForeignFileError(InvalidInputError):
+    """A file given to a command belongs to something else: a design made for another robot
+    or uncertainty set, a study part of another study, a log of another robot. The message
+    names the file, what it belongs to and the way out (the right file, or a flag)."""
+
+
+class DamagedFileError(InvalidInputError):
+    """A file cannot be read whole (truncated, not of its format); the message names it and
+    what is wrong."""
+
+
 class LogTooLargeError(InvalidInputError):
     """A run's log would not fit in the memory available; the message gives the estimate."""
 
 
 class LogFormatError(SmcvelError, ValueError):
     """A saved simulation log could not be read back."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, a batch scheduler, a container stop) during a study, raised where
+    Ctrl-C raises :class:`KeyboardInterrupt` and handled the same way (finished rows saved,
+    workers stopped); the command line then exits with status 143 (128 + 15)."""
+
+
+class SmcvelWarning(UserWarning):
+    """Root of the warnings of smcvel-pin (the command line prints them as one line)."""
+
+
+class DamagedFileWarning(SmcvelWarning):
+    """A damaged file was set aside (a study part moved to ``rows/damaged/``)."""
+
+
+class ModelWarning(SmcvelWarning):
+    """A robot model loads, but with something the user should know (a moving link without
+    ``<inertial>``, taken as massless); the message names the link."""
 
 
 class StudyError(InvalidInputError):
@@ -154,12 +184,16 @@ class SimulationDivergedError(SimulationStoppedError):
 __all__ = [
     "CommandSizeError",
     "ControllerFailedError",
+    "DamagedFileError",
+    "DamagedFileWarning",
     "DimensionError",
+    "ForeignFileError",
     "InvalidInputError",
     "LogFormatError",
     "LogTooLargeError",
     "ModelError",
     "ModelNotFoundError",
+    "ModelWarning",
     "NativeUnavailableError",
     "OutputPathError",
     "ReferenceFailedError",
@@ -167,7 +201,9 @@ __all__ = [
     "SimulationDivergedError",
     "SimulationStoppedError",
     "SmcvelError",
+    "SmcvelWarning",
     "StudyError",
+    "Terminated",
     "UnknownKeywordError",
     "UnknownNameError",
 ]

@@ -13,11 +13,12 @@ import argparse
 import os
 import re
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from .. import __version__
-from ..exceptions import SmcvelError
+from ..exceptions import SmcvelError, SmcvelWarning, Terminated
 from . import experiments, studies, tools
 from .args import HelpFormatter
 from .experiments import add_experiment_options, experiment
@@ -56,6 +57,26 @@ def _os_error_text(exc: OSError) -> str:
     return str(exc)
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """The project's warnings as one line, ``smcvel-pin: warning: ...``; others as Python
+    shows them."""
+    if issubclass(category, SmcvelWarning):
+        text = "; ".join(x.strip() for x in str(message).splitlines() if x.strip())
+        print(f"smcvel-pin: warning: {text}", file=sys.stderr if file is None else file)
+    else:
+        _python_show_warning(message, category, filename, lineno, file, line)
+
+
+_python_show_warning = warnings.showwarning
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="smcvel-pin",
@@ -76,6 +97,7 @@ def build_parser() -> argparse.ArgumentParser:
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
     args = parser.parse_args(argv)
+    warnings.showwarning = _show_warning
     try:
         return int(args.func(args))
     except SmcvelError as exc:
@@ -88,7 +110,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # an output or input the OS refused: the user's to fix
         print(_error_line(_os_error_text(exc)), file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, Terminated):
+            print("smcvel-pin: terminated", file=sys.stderr)
+            return 143
         print("smcvel-pin: interrupted", file=sys.stderr)
         return 130
 

@@ -12,7 +12,7 @@ from typing import Any
 
 from .._io import check_output_dir
 from ..control import SWITCHING_FUNCTIONS
-from ..exceptions import SmcvelError, StudyError
+from ..exceptions import SmcvelError, StudyError, Terminated
 from ..sim.settings import INITIAL_CURRENTS
 from .args import nonnegative, nonnegative_int, positive, positive_int
 
@@ -106,9 +106,11 @@ def cmd_study_run(args: argparse.Namespace) -> int:
             timeout=args.timeout,
             flush_interval=args.flush_interval,
         )
-    except KeyboardInterrupt:
-        print(f"interrupted: {_saved(out, before)}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated): the same handling
+        terminated = isinstance(exc, Terminated)
+        word = "terminated" if terminated else "interrupted"
+        print(f"{word}: {_saved(out, before)}", file=sys.stderr)
+        return 143 if terminated else 130
     print(result.text())
     return 0
 

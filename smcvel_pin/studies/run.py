@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from .._validation import known_keywords
-from ..exceptions import StudyError
+from ..exceptions import StudyError, Terminated
 from .backends import check_backend, make_backend, refuse_worker_import
 from .runner import execute_point, prepare, tasks
 from .spec import Study, load_study
@@ -189,35 +189,62 @@ def run_study(
             "retries": retries,
             "timeout": timeout,
         }
-        return _session(
-            prepared,
-            store,
-            backend,
-            options,
-            want_logs,
-            limit,
-            batch_size,
-            flush_interval,
-            progress,
-            csv,
-        )
+        with _sigterm_as_interrupt():
+            return _session(
+                prepared,
+                store,
+                backend,
+                options,
+                want_logs,
+                limit,
+                batch_size,
+                flush_interval,
+                progress,
+                csv,
+            )
     finally:
         store.close()
 
 
+def _raise_terminated(number: int, frame: Any) -> None:
+    raise Terminated(f"terminated by signal {number}")
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Within the block SIGTERM raises :class:`~smcvel_pin.exceptions.Terminated` (a
+    KeyboardInterrupt) where Ctrl-C raises KeyboardInterrupt: the session saves its finished
+    rows and stops its workers alike."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
+
+
 @contextlib.contextmanager
 def _deferred_interrupt() -> Iterator[None]:
-    """Hold Ctrl-C (SIGINT) back while the block runs, then raise it: rows on disk and in
-    memory stay in step (none lost to a second Ctrl-C, none written twice)."""
+    """Hold Ctrl-C (SIGINT) and SIGTERM back while the block runs, then raise the first:
+    rows on disk and in memory stay in step (none lost to a second signal, none written
+    twice)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     held: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda number, frame: held.append(number))
+    previous = {
+        number: signal.signal(number, lambda number, frame: held.append(number))
+        for number in (signal.SIGINT, signal.SIGTERM)
+    }
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    if held and held[0] == signal.SIGTERM:
+        raise Terminated(f"terminated by signal {held[0]}")
     if held:
         raise KeyboardInterrupt
 

@@ -13,6 +13,13 @@ The schema is fixed (:func:`row_schema`: int64, string or float64 by column) and
 against the parts already there; resuming reads back the run indices of the parts present
 and skips them. Files whose name starts with "." (temporaries) are ignored. One session at
 a time writes into a folder (a lock on ``.lock``).
+
+Each part carries the study's fingerprint in its Parquet schema metadata
+(``smcvel_pin.fingerprint``); a folder whose ``study.json`` says ``"parts_fingerprinted":
+true`` (every folder this version creates) accepts only parts with its own fingerprint: a
+part of another study dropped into ``rows/`` is refused with its name and both fingerprints.
+A part that cannot be read (truncated, not Parquet) is moved to ``rows/damaged/`` with a
+:class:`DamagedFileWarning` naming it and what is wrong; its runs are run again.
 """
 
 from __future__ import annotations
@@ -23,6 +30,7 @@ import hashlib
 import json
 import os
 import tempfile
+import warnings
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -32,12 +40,25 @@ import pyarrow.parquet as pq
 
 from .. import _validation as val
 from .._io import atomic_open, write_json
-from ..exceptions import StudyError
+from ..exceptions import DamagedFileError, DamagedFileWarning, ForeignFileError, StudyError
 
 ROWS_DIR = "rows"
+#: Where a resume moves the parts it cannot read (below ``rows/``).
+DAMAGED_DIR = "damaged"
+#: The key of a part's fingerprint in its Parquet schema metadata.
+PART_KEY = b"smcvel_pin.fingerprint"
 META_FILE = "study.json"
 CSV_FILE = "runs.csv"
 LOGS_DIR = "logs"
+
+
+class ForeignPartError(StudyError, ForeignFileError):
+    """A file in a study's ``rows/`` is not one of its parts (another study's fingerprint,
+    other columns)."""
+
+
+class DamagedPartError(StudyError, DamagedFileError):
+    """A study's part cannot be read (a resume sets such parts aside)."""
 
 
 def fingerprint(study_json: str) -> str:
@@ -95,6 +116,9 @@ class ResultStore:
             self.schema = row_schema(self.columns)
             self._next_part = 0
             meta = self.out / META_FILE
+            #: every part must carry this fingerprint (folders made before parts had one
+            #: accept unmarked parts)
+            self._strict = True
             if meta.is_file():
                 try:
                     old = json.loads(meta.read_text(encoding="utf-8"))
@@ -109,14 +133,12 @@ class ResultStore:
                         f"{old.get('fingerprint')}; it differs in {changed}): its rows would "
                         "not be this study's; give another --out or remove it"
                     )
-            parts = self.parts()
-            if parts:
-                schema = pq.read_schema(parts[0]).remove_metadata()
-                if not schema.equals(self.schema):
-                    raise StudyError(
-                        f"{parts[0]} has columns {schema.names}, expected {self.columns}"
-                    )
-                self._next_part = max(int(p.stem.split("-")[1]) for p in parts) + 1
+                self._strict = bool(old.get("parts_fingerprinted", False))
+            numbers = [_part_number(p) for p in self.parts()]
+            self._check_parts()
+            if not self.parts():  # nothing unmarked to accept: from now on, marked parts only
+                self._strict = True
+            self._next_part = max(numbers, default=-1) + 1
         except BaseException:
             self.close()
             raise
@@ -130,11 +152,61 @@ class ResultStore:
     def parts(self) -> list[Path]:
         return sorted(p for p in self.rows_dir.glob("part-*.parquet") if not p.name.startswith("."))
 
+    def _check_parts(self) -> None:
+        """Every part is this study's (fingerprint, columns); a part that cannot be read is
+        set aside (:meth:`set_aside`). Temporary files of saves killed midway are removed
+        (the folder's lock is held: no other session is writing)."""
+        for leftover in self.rows_dir.glob(".part-*.tmp"):
+            leftover.unlink(missing_ok=True)
+        for part in self.parts():
+            try:
+                schema = pq.read_schema(part)
+            except (pa.ArrowException, OSError) as exc:
+                self.set_aside(part, exc)
+                continue
+            mark = (schema.metadata or {}).get(PART_KEY)
+            if mark is None and self._strict or mark not in (None, self.fingerprint.encode()):
+                whose = "no fingerprint" if mark is None else f"fingerprint {mark.decode()!r}"
+                raise ForeignPartError(
+                    f"{part} is not a part of this study: it has {whose}, this study's is "
+                    f"{self.fingerprint!r} (a file of another study or folder?); move it out "
+                    f"of {self.rows_dir}/ and run again"
+                )
+            plain = schema.remove_metadata()
+            if not plain.equals(self.schema):
+                raise ForeignPartError(
+                    f"{part} has columns {plain.names}, expected {self.columns}; move it out "
+                    f"of {self.rows_dir}/ and run again"
+                )
+
+    def set_aside(self, part: Path, error: BaseException) -> Path:
+        """Move a part that cannot be read to ``rows/damaged/`` with a warning naming it
+        and what is wrong; its runs count as not run."""
+        folder = self.rows_dir / DAMAGED_DIR
+        folder.mkdir(exist_ok=True)
+        target = folder / part.name
+        k = 1
+        while target.exists():
+            target, k = folder / f"{part.stem}.{k}{part.suffix}", k + 1
+        os.replace(part, target)
+        reason = " ".join(str(error).split()) or type(error).__name__
+        warnings.warn(
+            f"{part} is damaged ({reason}): moved to {target}; its runs will be run again",
+            DamagedFileWarning,
+            stacklevel=2,
+        )
+        return target
+
     def finished(self) -> set[int]:
-        """Run indices already saved."""
+        """Run indices already saved (a part that cannot be read is set aside)."""
         done: set[int] = set()
         for part in self.parts():
-            done.update(pq.read_table(part, columns=["run"]).column("run").to_pylist())
+            try:
+                runs = pq.read_table(part, columns=["run"]).column("run").to_pylist()
+            except (pa.ArrowException, OSError) as exc:
+                self.set_aside(part, exc)
+                continue
+            done.update(runs)
         return done
 
     def append(self, rows: Sequence[dict[str, Any]]) -> Path | None:
@@ -142,7 +214,8 @@ class ResultStore:
         if not rows:
             return None
         data = {c: [r[c] for r in rows] for c in self.columns}
-        table = pa.table(data, schema=self.schema)
+        schema = self.schema.with_metadata({PART_KEY: self.fingerprint.encode()})
+        table = pa.table(data, schema=schema)
         path = self.rows_dir / f"part-{self._next_part:06d}.parquet"
         self._next_part += 1
         with atomic_open(path, "wb") as f:
@@ -150,7 +223,7 @@ class ResultStore:
         return path
 
     def write_metadata(self, meta: dict[str, Any]) -> Path:
-        meta = {**meta, "fingerprint": self.fingerprint}
+        meta = {**meta, "fingerprint": self.fingerprint, "parts_fingerprinted": self._strict}
         return write_json(self.out / META_FILE, meta, strict=True)  # NaN overhead: null
 
     def read_metadata(self) -> dict[str, Any]:
@@ -158,6 +231,14 @@ class ResultStore:
 
     def save_log(self, index: int, log: Any) -> Path:
         return Path(log.save_npz(self.out / LOGS_DIR / f"run-{index:06d}.npz"))
+
+
+def _part_number(part: Path) -> int:
+    """N of ``part-N.parquet`` (-1 for a name with no number)."""
+    try:
+        return int(part.stem.split("-", 1)[1])
+    except (IndexError, ValueError):
+        return -1
 
 
 def _differences(old: Any, new: Any, where: str = "") -> str:
@@ -194,14 +275,28 @@ def read_rows(out: str | Path) -> Any:
     row yet: no rows, the study's columns)."""
     out = Path(out)
     meta = read_metadata(out)
-    parts = sorted(p for p in (out / ROWS_DIR).glob("part-*.parquet"))
+    parts = sorted(
+        p for p in (out / ROWS_DIR).glob("part-*.parquet") if not p.name.startswith(".")
+    )
     if not parts:
         import pandas as pd
 
         return pd.DataFrame(columns=list(meta.get("columns", [])))
-    table = pa.concat_tables(pq.read_table(p) for p in parts)
+    table = pa.concat_tables(_read_part(p) for p in parts)
     df = table.to_pandas()
     return df.sort_values("run", kind="stable").drop_duplicates("run").reset_index(drop=True)
+
+
+def _read_part(part: Path) -> pa.Table:
+    try:
+        table = pq.read_table(part)
+    except (pa.ArrowException, OSError) as exc:
+        reason = " ".join(str(exc).split())
+        raise DamagedPartError(
+            f"{part} is damaged ({reason}); run the study again (smcvel-pin study run) to set "
+            "it aside and run its runs again"
+        ) from exc
+    return table.replace_schema_metadata(None)
 
 
 def export_csv(out: str | Path) -> Path:
@@ -239,6 +334,9 @@ __all__ = [
     "LOGS_DIR",
     "META_FILE",
     "ROWS_DIR",
+    "DAMAGED_DIR",
+    "DamagedPartError",
+    "ForeignPartError",
     "ResultStore",
     "check_writable",
     "export_csv",
