@@ -165,7 +165,7 @@ class ResultStore:
                 self.set_aside(part, exc)
                 continue
             mark = (schema.metadata or {}).get(PART_KEY)
-            if mark is None and self._strict or mark not in (None, self.fingerprint.encode()):
+            if (mark is None and self._strict) or mark not in (None, self.fingerprint.encode()):
                 whose = "no fingerprint" if mark is None else f"fingerprint {mark.decode()!r}"
                 raise ForeignPartError(
                     f"{part} is not a part of this study: it has {whose}, this study's is "
@@ -275,9 +275,7 @@ def read_rows(out: str | Path) -> Any:
     row yet: no rows, the study's columns)."""
     out = Path(out)
     meta = read_metadata(out)
-    parts = sorted(
-        p for p in (out / ROWS_DIR).glob("part-*.parquet") if not p.name.startswith(".")
-    )
+    parts = sorted(p for p in (out / ROWS_DIR).glob("part-*.parquet") if not p.name.startswith("."))
     if not parts:
         import pandas as pd
 

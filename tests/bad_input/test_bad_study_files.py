@@ -132,12 +132,30 @@ def test_cli_resume_with_a_damaged_part_warns_in_one_line(tmp_path: Path) -> Non
         'law = "reduced"\n[uncertainty.grid]\npayload = [0.0, 1.0]\n'
     )
     out = tmp_path / "out"
-    first = run_cli("study", "run", str(toml), "--executor", "serial", "--quiet", "--out",
-                    str(out), cwd=tmp_path)
+    first = run_cli(
+        "study",
+        "run",
+        str(toml),
+        "--executor",
+        "serial",
+        "--quiet",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
     assert first.returncode == 0, first.stderr
     parts(out)[0].write_bytes(b"garbage")
-    again = run_cli("study", "run", str(toml), "--executor", "serial", "--quiet", "--out",
-                    str(out), cwd=tmp_path)
+    again = run_cli(
+        "study",
+        "run",
+        str(toml),
+        "--executor",
+        "serial",
+        "--quiet",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
     assert again.returncode == 0, again.stderr
     assert "Traceback" not in again.stderr
     warned = [x for x in again.stderr.splitlines() if x.startswith("smcvel-pin: warning: ")]
@@ -197,11 +215,31 @@ def test_sigterm_is_handled_as_ctrl_c_in_a_study(tmp_path: Path) -> None:
         'law = "reduced"\n[uncertainty.grid]\npayload = {start = 0.0, stop = 5.0, num = 12}\n'
     )
     out = tmp_path / "out"
-    argv = [*_command(), "study", "run", str(toml), "--executor", "processes", "--workers",
-            "2", "--flush-interval", "0.01", "--quiet", "--out", str(out)]
+    argv = [
+        *_command(),
+        "study",
+        "run",
+        str(toml),
+        "--executor",
+        "processes",
+        "--workers",
+        "2",
+        "--flush-interval",
+        "0.01",
+        "--quiet",
+        "--out",
+        str(out),
+    ]
     env = {**os.environ, "MPLBACKEND": "Agg"}
-    proc = subprocess.Popen(argv, cwd=tmp_path, env=env, stdout=subprocess.PIPE,
-                            stderr=subprocess.PIPE, text=True, start_new_session=True)
+    proc = subprocess.Popen(
+        argv,
+        cwd=tmp_path,
+        env=env,
+        stdout=subprocess.PIPE,
+        stderr=subprocess.PIPE,
+        text=True,
+        start_new_session=True,
+    )
     try:
         deadline = time.monotonic() + 120
         while time.monotonic() < deadline and not parts(out):
@@ -229,8 +267,17 @@ def test_sigterm_is_handled_as_ctrl_c_in_a_study(tmp_path: Path) -> None:
     assert alive == []  # the workers were stopped (exited: zombies not yet reaped count not)
     meta = json.loads((out / "study.json").read_text())
     assert meta["sessions"][-1]["interrupted"] is True
-    again = run_cli("study", "run", str(toml), "--executor", "serial", "--quiet", "--out",
-                    str(out), cwd=tmp_path)
+    again = run_cli(
+        "study",
+        "run",
+        str(toml),
+        "--executor",
+        "serial",
+        "--quiet",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
     assert again.returncode == 0, again.stderr
     whole = tmp_path / "whole"
     run_study(toml, whole, backend="serial")
@@ -271,6 +318,15 @@ def test_cli_study_with_a_foreign_part_is_one_line(tmp_path: Path) -> None:
     run_study(toml, out, backend="serial", limit=1)
     run_study(small(), tmp_path / "other", backend="serial")
     shutil.copy(parts(tmp_path / "other")[0], out / "rows" / "part-000042.parquet")
-    proc = run_cli("study", "run", str(toml), "--executor", "serial", "--quiet", "--out",
-                   str(out), cwd=tmp_path)
+    proc = run_cli(
+        "study",
+        "run",
+        str(toml),
+        "--executor",
+        "serial",
+        "--quiet",
+        "--out",
+        str(out),
+        cwd=tmp_path,
+    )
     assert_one_line_error(proc, "part-000042.parquet", "not a part of this study", "move it")
