@@ -20,6 +20,7 @@ from typing import Any, NoReturn
 from .. import __version__
 from ..exceptions import SmcvelError, SmcvelWarning, Terminated
 from . import experiments, studies, tools
+from .applicability import check_options, typed_options
 from .args import HelpFormatter
 from .experiments import add_experiment_options, experiment
 
@@ -96,9 +97,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
+    argv = sys.argv[1:] if argv is None else list(argv)
     args = parser.parse_args(argv)
     warnings.showwarning = _show_warning
     try:
+        check_options(args, typed_options(build_parser, argv), parser)
         return int(args.func(args))
     except SmcvelError as exc:
         print(_error_line(exc), file=sys.stderr)

@@ -136,6 +136,11 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
         help="a design.json (smcvel-pin design): its Kv, Ki and sliding-mode gains for the "
         "controller period, instead of the paper's (overrides --delta, --law, --switching)",
     )
+    g.add_argument(
+        "--force-gains",
+        action="store_true",
+        help="with --gains: use a design made for another robot or uncertainty set",
+    )
 
 
 def experiment(args: argparse.Namespace) -> Any:
@@ -149,10 +154,15 @@ def experiment(args: argparse.Namespace) -> Any:
         SlidingModeGains(delta=args.delta, law=law, switching=args.switching),
     )
     if getattr(args, "gains", None) is not None:
-        from ..design import load_design
+        from ..design.files import check_design, load_design
 
         period = args.step if args.controller_period is None else args.controller_period
-        gains, smc = load_design(args.gains, period)[:2]
+        design = load_design(args.gains, period)
+        if not args.force_gains:
+            plant = {"inertia_scale": args.inertia_scale, "payload": args.payload}
+            plant.update(viscous=args.viscous, coulomb=args.coulomb)
+            check_design(design, args.gains, robot=args.robot, plant=plant)
+        gains, smc = design[:2]
     return PaperExperiment(
         robot=args.robot,
         tool_frame=args.tool_frame,

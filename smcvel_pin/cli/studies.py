@@ -53,18 +53,20 @@ def _executor_option(group: Any, default: str, text: str) -> None:
     )
 
 
-def _with_design(study: Any, path: Path) -> Any:
+def _with_design(study: Any, path: Path, force: bool = False) -> Any:
     """The study with the gains of a design file (``smcvel-pin design``) in place of the
     options of its "smc" controllers (the design for the study's control period). Those
     controllers all become the same one: the first keeps the gains, the others are dropped
     (with a note on stderr) rather than run twice."""
     import dataclasses
 
-    from ..design import load_design
+    from ..design.files import check_design, load_design
     from ..studies import ControllerSpec
 
     s = study.settings
     design = load_design(path, s.controller_period if s.controller_period else s.step)
+    if not force:
+        check_design(design, path, robot=study.robot, study=study)
     smc = [c for c in study.controllers if c.type == "smc"]
     if not smc:
         raise SmcvelError(f"--gains {path}: the study has no smc controller to take them")
@@ -89,7 +91,7 @@ def cmd_study_run(args: argparse.Namespace) -> int:
 
     study = load_study(study_source(args.file))
     if args.gains is not None:
-        study = _with_design(study, args.gains)
+        study = _with_design(study, args.gains, args.force_gains)
     out = args.out if args.out is not None else Path("results/studies") / study.name
     check_output_dir(out, "--out")
     before = _sessions(out)
@@ -188,6 +190,11 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
     )
     r.add_argument(
         "--gains", type=Path, default=None, help="a design.json: its gains for the smc controllers"
+    )
+    r.add_argument(
+        "--force-gains",
+        action="store_true",
+        help="with --gains: use a design made for another robot or uncertainty set",
     )
     r.add_argument(
         "--workers",

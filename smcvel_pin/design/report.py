@@ -94,7 +94,7 @@ def run_design(
     files: dict[str, str] = {}
     if out is not None:
         folder = Path(out)
-        files["design"] = str(save_design(designs, folder / DESIGN_FILE))
+        files["design"] = str(save_design(designs, folder / DESIGN_FILE, study=s))
         if figure:
             files["figure"] = str(save_loop_figure(designs, folder / FIGURE_FILE))
     return DesignRun(s, bounds, designs, paper, files)
