@@ -157,6 +157,8 @@ def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     :func:`scalar` refuses them.
     """
     if not (isinstance(value, np.ndarray) and value.dtype == np.float64):
+        if value is None:
+            raise InvalidInputError(f"{name} is None: give a vector of {size} numbers ({owner})")
         if has_bool(value):
             raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")
         if has_string(value):
@@ -166,6 +168,10 @@ def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     except (TypeError, ValueError) as exc:
         raise InvalidInputError(f"{name} must be a vector of numbers, got {value!r}") from exc
     if arr.ndim == 0:
+        if size != 1:
+            raise DimensionError(
+                f"{name} is a single number ({value!r}), expected a vector of {size} ({owner})"
+            )
         arr = arr.reshape(1)
     if arr.ndim != 1:
         raise DimensionError(f"{name} must be a 1-D vector, got an array of shape {arr.shape}")

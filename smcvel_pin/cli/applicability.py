@@ -19,7 +19,6 @@ from __future__ import annotations
 import argparse
 from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
 
 from ..exceptions import InvalidInputError
 
@@ -230,9 +229,7 @@ def subparsers(parser: argparse.ArgumentParser) -> dict[str, argparse.ArgumentPa
             if isinstance(action, argparse._SubParsersAction):
                 for name, child in action.choices.items():
                     full = f"{prefix} {name}".strip()
-                    inner = any(
-                        isinstance(a, argparse._SubParsersAction) for a in child._actions
-                    )
+                    inner = any(isinstance(a, argparse._SubParsersAction) for a in child._actions)
                     if not inner:
                         found[full] = child
                     walk(child, full)

@@ -96,6 +96,11 @@ class CommandShapeError(DimensionError):
     loop reports it as what the controller returned, not as something it raised)."""
 
 
+class CommandValueError(InvalidInputError):
+    """A :class:`Controller`'s ``compute`` returned something that is not numbers (strings,
+    booleans, objects); the loop reports it as what the controller returned."""
+
+
 @val.known_keywords
 class Controller(ABC):
     """Base class of every controller; see the module docstring for the protocol.
@@ -216,7 +221,18 @@ def step_function(controller: Controller) -> StepFunction:
 
         r = np.array(ref)
         sample = ReferenceSample._make((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
-        out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
+        value = controller.compute(t, np.array(q), np.array(v), sample)
+        try:
+            out = np.asarray(value)
+            if out.dtype.kind not in "fiu":  # strings, booleans, objects: not a command
+                raise TypeError
+            out = out.astype(np.float64, copy=False)
+        except (TypeError, ValueError):
+            shown = repr(value) if len(repr(value)) < 80 else repr(value)[:77] + "..."
+            raise CommandValueError(
+                f"{name}.compute returned {shown}, expected {n} numbers (one per joint, "
+                "an array of floats)"
+            ) from None
         if out.shape != (n,):
             raise CommandShapeError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
         result: list[float] = out.tolist()

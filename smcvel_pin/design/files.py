@@ -15,14 +15,13 @@ file or ``--force-gains``). Files written before this record are taken as they a
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import fields
 from pathlib import Path
 from typing import Any, NamedTuple
-
-import hashlib
 
 from .. import _validation as val
 from .._io import write_json

@@ -1,8 +1,12 @@
 """Is a model physical? The checks a :class:`~smcvel_pin.model.robot.RobotModel` passes at
 load: a fixed base, one-degree-of-freedom joints, links whose mass and inertia are
-physical (mass > 0 on moving links, inertia positive semi-definite and within the triangle
-inequality) and a positive definite mass matrix M(q); a URDF's ``<inertial>`` values are
-checked before Pinocchio parses them (it reads a mass that fails to parse as 0).
+physical (mass > 0 on moving links, at most :data:`MAX_MASS`, inertia positive
+semi-definite and within the triangle inequality) and a positive definite mass matrix M(q);
+a URDF's ``<inertial>`` values are checked before Pinocchio parses them (it reads a mass
+that fails to parse as 0), and so is its tree: one root link, no mimic joint (which
+Pinocchio's parser would load as an independent, actuated joint) unless it is locked. A
+moving link without ``<inertial>`` loads as massless with a
+:class:`~smcvel_pin.exceptions.ModelWarning` naming it.
 """
 
 from __future__ import annotations
@@ -13,7 +17,15 @@ from xml.etree import ElementTree
 import numpy as np
 import pinocchio as pin
 
-from ..exceptions import ModelError
+from .. import _validation as val
+from ..exceptions import ModelError, ModelWarning
+
+#: The largest mass [kg] and inertia entry [kg·m²] of a URDF's link taken as physical: no
+#: arm's link comes near (the paper's are 100 kg); beyond, M(q) loses the other links' terms
+#: to round-off (1e300 kg overflows it) and its failures are blamed on the wrong link.
+#: (Models built in code may use larger values on purpose, a rotor held by a huge inertia.)
+MAX_MASS = 1e9
+MAX_MOMENT = 1e9
 
 #: Joints of more than one degree of freedom, by Pinocchio's short name: what to call them.
 _MULTI_DOF = {
@@ -83,8 +95,18 @@ def _check_inertia(
             f"{where}: {what} has mass {mass:g} kg; a mass must be > 0 (or 0 for a massless "
             "link on a fixed joint)"
         )
+    if strict and mass > MAX_MASS:
+        raise ModelError(
+            f"{where}: {what} has mass {mass:g} kg, more than any arm's link: a mass must be "
+            f"at most {MAX_MASS:g} kg (a typo in its <mass value>?)"
+        )
     if not np.all(np.isfinite(inertia)):
         raise ModelError(f"{where}: {what} has an inertia that is not finite")
+    if strict and float(np.max(np.abs(inertia))) > MAX_MOMENT:
+        raise ModelError(
+            f"{where}: {what} has an inertia entry of {float(np.max(np.abs(inertia))):g} "
+            f"kg m^2: it must be at most {MAX_MOMENT:g} kg m^2 (a typo in its <inertia>?)"
+        )
     moments = np.linalg.eigvalsh(0.5 * (inertia + inertia.T))
     tol = 1e-9 * max(1e-12, float(np.max(np.abs(moments))))
     a, b, c = moments
@@ -130,14 +152,21 @@ def _check_mass_matrix(model: pin.Model, name: str) -> None:
         )
 
 
-def check_urdf_inertials(path: str) -> None:
+def check_urdf_inertials(path: str, locked: tuple[str, ...] | list[str] = ()) -> None:
     """The links' ``<inertial>`` as written in the URDF, before Pinocchio reads it (it reads
     a number it cannot parse as 0, with a warning on stderr): masses and inertias numbers,
-    physical, and a mass > 0 on every link a moving joint carries; no floating joint."""
+    physical, and a mass > 0 on every link a moving joint carries; no floating joint; one
+    root link; no mimic joint among those not ``locked``. A moving link without
+    ``<inertial>`` gives a :class:`~smcvel_pin.exceptions.ModelWarning`."""
     try:
         root = ElementTree.parse(path).getroot()
     except (ElementTree.ParseError, OSError) as exc:
         raise ModelError(f"URDF file {path!r} could not be parsed: {exc}") from exc
+    if root.tag != "robot":
+        raise ModelError(
+            f"URDF file {path!r}: its root element is <{root.tag}>, a URDF's is <robot>"
+        )
+    _check_tree(root, path, locked)
     moved = {}
     for joint in root.iter("joint"):
         kind, child = joint.get("type", ""), joint.find("child")
@@ -157,6 +186,14 @@ def check_urdf_inertials(path: str) -> None:
     for link in root.iter("link"):
         inertial = link.find("inertial")
         if inertial is None:
+            lname = link.get("name")
+            if lname in moved and moved[lname] not in locked:
+                val.warn_user(
+                    f"{where}: link {lname!r}, moved by joint {moved[lname]!r}, has no "
+                    "<inertial>: it is taken as massless (give it one, with its mass and "
+                    "inertia, if it has any)",
+                    ModelWarning,
+                )
             continue
         lname = link.get("name")
         mass_el, inertia_el = inertial.find("mass"), inertial.find("inertia")
@@ -173,6 +210,30 @@ def check_urdf_inertials(path: str) -> None:
             raise ModelError(
                 f"{where}: link {lname!r} has mass 0 but joint {moved[lname]!r} moves it; "
                 "give it a mass > 0 (only links on fixed joints may be massless)"
+            )
+
+
+def _check_tree(root: ElementTree.Element, path: str, locked: tuple[str, ...] | list[str]) -> None:
+    """One root link (what urdfdom says only on stderr) and no mimic joint left free."""
+    links = [link.get("name") for link in root.iter("link")]
+    children = {
+        c.get("link") for joint in root.iter("joint") if (c := joint.find("child")) is not None
+    }
+    roots = [name for name in links if name not in children]
+    if len(roots) > 1:
+        shown = ", ".join(map(repr, roots[:4])) + (" ..." if len(roots) > 4 else "")
+        raise ModelError(
+            f"URDF file {path!r} has {len(roots)} root links ({shown}): every link but the "
+            "base must be the child of a joint; attach the others with a joint or remove them"
+        )
+    for joint in root.iter("joint"):
+        mimic, name = joint.find("mimic"), joint.get("name")
+        if mimic is not None and name not in locked:
+            raise ModelError(
+                f"URDF file {path!r}: joint {name!r} mimics joint {mimic.get('joint')!r} "
+                "(<mimic>): mimic joints are not supported (they would move as independent, "
+                f"actuated joints); lock it (locked_joints=[{name!r}], --locked-joints "
+                f"{name}) or remove its <mimic>"
             )
 
 

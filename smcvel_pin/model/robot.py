@@ -16,7 +16,10 @@ frame, and rotor inertias on the joints. The nominal model is never touched.
 
 from __future__ import annotations
 
-from collections.abc import Sequence
+import contextlib
+import os
+import sys
+from collections.abc import Callable, Iterator, Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -131,13 +134,20 @@ class RobotModel:
             name: a short name for tables and plots; default: the URDF robot name.
         """
         path = Path(path)
+        if path.is_dir():
+            inside = sorted(p.name for p in path.glob("*.urdf"))[:4]
+            hint = f" (it holds {', '.join(inside)})" if inside else " (it holds no .urdf)"
+            raise ModelNotFoundError(
+                f"URDF file {str(path)!r} is a folder, not a URDF file: give the .urdf "
+                f"file's path{hint}"
+            )
         if not path.is_file():
             raise ModelNotFoundError(f"URDF file {str(path)!r} does not exist")
         if package_dirs is None:
             package_dirs = [path.resolve().parent, *path.resolve().parents]
         dirs = tuple(str(Path(p).resolve()) for p in package_dirs)  # a log replays anywhere
         source = _UrdfSource(str(path.resolve()), dirs, tuple(locked_joints))
-        model = _reduced(_parse_urdf(source.path), source)[0]
+        model = _reduced(_parse_urdf(source.path, source.locked_joints), source)[0]
         return cls(model, name=name or model.name, tool_frame=tool_frame, source=source)
 
     @classmethod
@@ -446,12 +456,47 @@ class RobotModel:
         return self.perturbed(factors.tolist(), payload=payload, armature=armature)
 
 
-def _parse_urdf(path: str) -> pin.Model:
-    check_urdf_inertials(path)
+def _parse_urdf(path: str, locked: tuple[str, ...] = ()) -> pin.Model:
+    check_urdf_inertials(path, locked)
+    error: Exception | None = None
+    with _captured_stderr() as said:
+        try:
+            model = pin.buildModelFromUrdf(path)
+        except (RuntimeError, ValueError) as exc:
+            error = exc
+    if error is None:
+        if said():  # what the parser said on a success (warnings) is shown as it was
+            sys.stderr.write("\n".join(said()) + "\n")
+        return model
+    # urdfdom writes its reason on the process' stderr (file descriptor 2), not in exc
+    reason = "; ".join(x.strip() for x in said() if x.strip() and not x.strip().startswith("at "))
+    raise ModelError(
+        f"URDF file {path!r} could not be parsed: {error}" + (f" ({reason})" if reason else "")
+    ) from error
+
+
+@contextlib.contextmanager
+def _captured_stderr() -> Iterator[Callable[[], list[str]]]:
+    """What C++ code writes on file descriptor 2 during the block (given back as lines
+    after it, and not shown)."""
+    import tempfile
+
+    lines: list[str] = []
     try:
-        return pin.buildModelFromUrdf(path)
-    except (RuntimeError, ValueError) as exc:
-        raise ModelError(f"URDF file {path!r} could not be parsed: {exc}") from exc
+        sys.stderr.flush()
+        saved = os.dup(2)
+    except (OSError, ValueError):  # no usable descriptor 2: nothing to capture
+        yield lambda: lines
+        return
+    with tempfile.TemporaryFile(mode="w+b") as tmp:
+        os.dup2(tmp.fileno(), 2)
+        try:
+            yield lambda: lines
+        finally:
+            os.dup2(saved, 2)
+            os.close(saved)
+            tmp.seek(0)
+            lines.extend(tmp.read().decode("utf-8", "replace").splitlines())
 
 
 def _reduced(
@@ -472,7 +517,7 @@ def _reduced(
 
 
 def _load_visual(source: _UrdfSource) -> pin.GeometryModel | None:
-    full = _parse_urdf(source.path)
+    full = _parse_urdf(source.path, source.locked_joints)
     try:
         visual = pin.buildGeomFromUrdf(
             full, source.path, pin.GeometryType.VISUAL, package_dirs=list(source.package_dirs)

@@ -152,13 +152,25 @@ def _load_csv(path: Path) -> SimulationLog:
     for key in ("joint_names", "signals", "fields"):
         if not isinstance(header.get(key), list):
             raise _NotALog(f"its metadata file {str(side)!r} has no list {key!r}")
+    cols = first.strip().split(",")
+    named = [c[len("q_") :] for c in cols if c.startswith("q_") and not c.startswith("q_ref_")]
+    seen = f" (the CSV's columns name joints {', '.join(named[:6])})" if named else ""
     nv = header.get("nv", 0)
+    # a log without joint names (built in code) numbers its columns 0 .. nv-1
     joints = list(header["joint_names"]) or [str(j) for j in range(int(nv or 0))]
     if not joints:
-        raise _NotALog(f"it has no joints (its metadata file {str(side)!r} names none)")
+        raise _NotALog(
+            f"it has no joints: its metadata file {str(side)!r} names none ('joint_names' "
+            f"is empty and no 'nv'){seen}; it is not this log's metadata file, or it was edited"
+        )
+    if not header["joint_names"] and named and named != joints:
+        raise _NotALog(
+            f"its metadata file {str(side)!r} has an empty 'joint_names' (so {nv} joints "
+            f"numbered 0 .. {int(nv) - 1}){seen}; it is not this log's metadata file, or it "
+            "was edited"
+        )
     groups = [*header["fields"], *(SIGNAL_PREFIX + k for k in header["signals"])]
     expected = ["t", *(f"{g}_{j}" for g in groups for j in joints)]
-    cols = first.strip().split(",")
     if cols != expected:
         raise _NotALog(_column_mismatch(cols, expected, side.name))
     table = _csv_table(body, cols)

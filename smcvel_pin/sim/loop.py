@@ -38,7 +38,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as val
-from ..control.base import CommandShapeError, Controller, step_function
+from ..control.base import CommandShapeError, CommandValueError, Controller, step_function
 from ..exceptions import (
     CommandSizeError,
     ControllerFailedError,
@@ -295,6 +295,8 @@ class _Run(_Stops):
             name = type(ctrl).__name__
             if isinstance(exc, CommandShapeError):
                 raise _Crash(CommandSizeError, f"the controller {exc}") from exc
+            if isinstance(exc, CommandValueError):
+                raise _Crash(ControllerFailedError, f"the controller {exc}") from exc
             kind = CommandSizeError if isinstance(exc, DimensionError) else ControllerFailedError
             raise _Crash(kind, f"the controller {name} raised {type(exc).__name__}: {exc}") from exc
         try:

@@ -14,7 +14,7 @@ from typing import Any
 import numpy as np
 
 from .. import _validation as val
-from ..exceptions import DimensionError, InvalidInputError, SmcvelError
+from ..exceptions import DimensionError, ForeignFileError, InvalidInputError, SmcvelError
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
 
@@ -125,6 +125,14 @@ def log_trajectory(
         raise DimensionError(
             f"the log's q has {np.shape(q)[1]} columns, robot {robot.name!r} has nq = "
             f"{robot.nq} (the log is of {logged!r})"
+        )
+    names = tuple(getattr(log, "joint_names", ()) or ())
+    if names and names != tuple(robot.joint_names):
+        raise ForeignFileError(
+            f"the log is of robot {logged!r} (joints {', '.join(names)}), not of "
+            f"{robot.name!r} (joints {', '.join(robot.joint_names)}): its joints would be "
+            "drawn on other joints; replay it on its own robot (no --robot) or on one with "
+            "the same joints"
         )
     return (robot, *check_trajectory(robot, t, q, q_ref))
 
