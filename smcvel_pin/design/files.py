@@ -26,7 +26,7 @@ from typing import Any, NamedTuple
 from .. import _validation as val
 from .._io import write_json
 from ..control import SlidingModeGains, VelocityGains
-from ..exceptions import ForeignFileError, InvalidInputError
+from ..exceptions import DamagedFileError, ForeignFileError, InvalidInputError
 from ..model.robots import PAPER_ARM_NAMES, robot_spec
 from .gains import GainDesign
 
@@ -38,6 +38,10 @@ VERSION = 1
 
 class DesignFileError(InvalidInputError):
     """A file given as a design is not one (not JSON, another format, fields missing)."""
+
+
+class DamagedDesignError(DesignFileError, DamagedFileError):
+    """A design file that cannot be read whole (truncated, edited into invalid JSON)."""
 
 
 class ForeignDesignError(DesignFileError, ForeignFileError):
@@ -250,7 +254,15 @@ def load_designs(path: str | Path) -> list[DesignedGains]:
         data = json.loads(p.read_text(encoding="utf-8"))
     except FileNotFoundError as exc:
         raise DesignFileError(f"design file {str(p)!r} does not exist") from exc
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+    except json.JSONDecodeError as exc:
+        if exc.doc.lstrip().startswith("{") and '"format"' in exc.doc:
+            end = " (it ends early: truncated?)" if exc.pos >= len(exc.doc.rstrip()) else ""
+            raise DamagedDesignError(
+                f"design file {str(p)!r} is damaged: not valid JSON at line {exc.lineno}, "
+                f"column {exc.colno}{end}; write it again with smcvel-pin design"
+            ) from exc
+        raise DesignFileError(f"{str(p)!r} is not a design file: {exc}") from exc
+    except (OSError, UnicodeDecodeError) as exc:
         raise DesignFileError(f"{str(p)!r} is not a design file: {exc}") from exc
     if not isinstance(data, Mapping) or data.get("format") != FORMAT:
         got = data.get("format") if isinstance(data, Mapping) else type(data).__name__
@@ -299,6 +311,7 @@ __all__ = [
     "FORMAT",
     "VERSION",
     "DesignFileError",
+    "DamagedDesignError",
     "DesignedGains",
     "ForeignDesignError",
     "check_design",

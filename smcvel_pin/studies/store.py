@@ -57,8 +57,9 @@ class ForeignPartError(StudyError, ForeignFileError):
     other columns)."""
 
 
-class DamagedPartError(StudyError, DamagedFileError):
-    """A study's part cannot be read (a resume sets such parts aside)."""
+class DamagedStudyFileError(StudyError, DamagedFileError):
+    """A file of a study's folder cannot be read: its study.json, or a part when the rows
+    are read for a report (a resume sets damaged parts aside)."""
 
 
 def fingerprint(study_json: str) -> str:
@@ -122,8 +123,15 @@ class ResultStore:
             if meta.is_file():
                 try:
                     old = json.loads(meta.read_text(encoding="utf-8"))
-                except (OSError, json.JSONDecodeError) as exc:
-                    raise StudyError(f"{meta} cannot be read: {exc}") from exc
+                except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+                    raise DamagedStudyFileError(
+                        f"{meta} is damaged ({exc}): the folder's study cannot be told; "
+                        "restore the file, or give another --out"
+                    ) from exc
+                if not isinstance(old, dict):
+                    raise DamagedStudyFileError(
+                        f"{meta} does not hold a JSON object: it is damaged"
+                    )
                 # a folder written before the loop left the fingerprint has the old hash
                 if old.get("fingerprint") not in (self.fingerprint, _hash(study_json)):
                     changed = _differences(old.get("study", {}), json.loads(study_json))
@@ -290,7 +298,7 @@ def _read_part(part: Path) -> pa.Table:
         table = pq.read_table(part)
     except (pa.ArrowException, OSError) as exc:
         reason = " ".join(str(exc).split())
-        raise DamagedPartError(
+        raise DamagedStudyFileError(
             f"{part} is damaged ({reason}); run the study again (smcvel-pin study run) to set "
             "it aside and run its runs again"
         ) from exc
@@ -333,7 +341,7 @@ __all__ = [
     "META_FILE",
     "ROWS_DIR",
     "DAMAGED_DIR",
-    "DamagedPartError",
+    "DamagedStudyFileError",
     "ForeignPartError",
     "ResultStore",
     "check_writable",

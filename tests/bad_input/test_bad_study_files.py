@@ -330,3 +330,26 @@ def test_cli_study_with_a_foreign_part_is_one_line(tmp_path: Path) -> None:
         cwd=tmp_path,
     )
     assert_one_line_error(proc, "part-000042.parquet", "not a part of this study", "move it")
+
+
+def test_a_damaged_study_json_is_named(tmp_path: Path) -> None:
+    out = tmp_path / "a"
+    run_study(small(), out, backend="serial", limit=1)
+    meta = out / "study.json"
+    meta.write_text(meta.read_text()[:100])
+    with pytest.raises(DamagedFileError) as info:
+        run_study(small(), out, backend="serial")
+    assert "study.json is damaged" in str(info.value) and "another --out" in str(info.value)
+
+
+def test_a_truncated_design_file_is_named_damaged(tmp_path: Path) -> None:
+    from smcvel_pin.design import load_design
+
+    path = tmp_path / "design.json"
+    path.write_text('{\n  "format": "smcvel-pin design",\n  "version": 1,\n  "designs": [{"veloc')
+    with pytest.raises(DamagedFileError) as info:
+        load_design(path)
+    text = str(info.value)
+    assert "design.json' is damaged" in text and "truncated" in text and "line 4" in text
+    proc = run_cli("paper", "--gains", str(path), "--quiet", cwd=tmp_path)
+    assert_one_line_error(proc, "design.json' is damaged", "smcvel-pin design")
