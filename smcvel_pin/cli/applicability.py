@@ -121,6 +121,11 @@ def _compare_rules() -> list[Rule]:
             "it is for --study (the single plant's runs run in this process)",
         ),
         Rule(
+            ("delta", "law", "switching"),
+            lambda a: a.study is None and "smc" not in a.controllers,
+            "it is a setting of smc, which --controllers leaves out",
+        ),
+        Rule(
             ("layer_bandwidth",),
             lambda a: "bl-smc" not in a.controllers,
             "it tunes bl-smc, which --controllers leaves out",
@@ -149,9 +154,9 @@ def _sweep_rules() -> list[Rule]:
             "the sweep sets it to each of --values",
         ),
         Rule(
-            ("law",),
+            ("delta", "law", "switching"),
             lambda a: "smc" not in a.controllers,
-            "it is the law of smc, which --controllers leaves out",
+            "it is a setting of smc, which --controllers leaves out",
         ),
     ]
 

@@ -16,10 +16,7 @@ frame, and rotor inertias on the joints. The nominal model is never touched.
 
 from __future__ import annotations
 
-import contextlib
-import os
-import sys
-from collections.abc import Callable, Iterator, Sequence
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
@@ -28,8 +25,9 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as val
-from ..exceptions import InvalidInputError, ModelError, ModelNotFoundError, UnknownNameError
-from .checks import check_arm, check_urdf_inertials
+from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
+from .checks import check_arm
+from .urdf import parse_urdf as _parse_urdf
 
 
 @val.known_keywords
@@ -454,49 +452,6 @@ class RobotModel:
         )
         factors = rng.uniform(1.0 - p, 1.0 + p, size=self.model.njoints - 1)
         return self.perturbed(factors.tolist(), payload=payload, armature=armature)
-
-
-def _parse_urdf(path: str, locked: tuple[str, ...] = ()) -> pin.Model:
-    check_urdf_inertials(path, locked)
-    error: Exception | None = None
-    with _captured_stderr() as said:
-        try:
-            model = pin.buildModelFromUrdf(path)
-        except (RuntimeError, ValueError) as exc:
-            error = exc
-    if error is None:
-        if said():  # what the parser said on a success (warnings) is shown as it was
-            sys.stderr.write("\n".join(said()) + "\n")
-        return model
-    # urdfdom writes its reason on the process' stderr (file descriptor 2), not in exc
-    reason = "; ".join(x.strip() for x in said() if x.strip() and not x.strip().startswith("at "))
-    raise ModelError(
-        f"URDF file {path!r} could not be parsed: {error}" + (f" ({reason})" if reason else "")
-    ) from error
-
-
-@contextlib.contextmanager
-def _captured_stderr() -> Iterator[Callable[[], list[str]]]:
-    """What C++ code writes on file descriptor 2 during the block (given back as lines
-    after it, and not shown)."""
-    import tempfile
-
-    lines: list[str] = []
-    try:
-        sys.stderr.flush()
-        saved = os.dup(2)
-    except (OSError, ValueError):  # no usable descriptor 2: nothing to capture
-        yield lambda: lines
-        return
-    with tempfile.TemporaryFile(mode="w+b") as tmp:
-        os.dup2(tmp.fileno(), 2)
-        try:
-            yield lambda: lines
-        finally:
-            os.dup2(saved, 2)
-            os.close(saved)
-            tmp.seek(0)
-            lines.extend(tmp.read().decode("utf-8", "replace").splitlines())
 
 
 def _reduced(

@@ -158,6 +158,7 @@ BASES = {
         ["--study", "paper_robustness"],
         [],
         ["--controllers", "id"],
+        ["--controllers", "pi"],
         ["--gains", "d.json"],
         ["--switching", "sign"],
         ["--velocity", "difference"],
@@ -167,7 +168,7 @@ BASES = {
         for p in ("delta", "step", "payload", "controller_period", "inertia_scale", "voltage_limit")
     ]
     + [
-        ["delta", "--controllers", "id"],
+        ["step", "--controllers", "id"],
         ["payload", "--gains", "d.json"],
         ["payload", "--switching", "sign"],
         ["payload", "--velocity", "difference"],
