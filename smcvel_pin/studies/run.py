@@ -168,7 +168,15 @@ def run_study(
         csv: write ``runs.csv`` at the end.
 
     Raises:
-        StudyError: bad input, before any run (SchedulerUnavailableError for a scheduler).
+        StudyError: bad input, before any run (SchedulerUnavailableError for a scheduler;
+            ForeignPartError for a file in ``rows/`` of another study).
+        KeyboardInterrupt: Ctrl-C; :class:`~smcvel_pin.exceptions.Terminated` (one) for
+            SIGTERM, which the call handles as Ctrl-C while it runs (in the main thread):
+            the finished rows are saved and the workers stopped first.
+
+    Warns:
+        DamagedFileWarning: a part of ``rows/`` could not be read; it was moved to
+            ``rows/damaged/`` and its runs are run again.
     """
     refuse_worker_import()
     study = load_study(study)
