@@ -211,7 +211,7 @@ RULES: dict[str, list[Rule]] = {
         Rule(
             ("speed", "wait", "zmq_url"),
             lambda a: a.html is not None,
-            "it is for the live viewer, not --html (its page has its own play controls; "
+            "for the live viewer, not --html (its page has its own play controls; "
             "--once plays it once)",
         ),
     ],
@@ -290,7 +290,7 @@ def check_options(
         if hit and rule.when(args):
             shown = ", ".join(names.get(o, o) for o in hit)
             raise InapplicableOptionError(
-                f"{shown}: no effect in this combination: {rule.reason}; drop {shown}"
+                f"{shown}: {rule.reason}; no effect in this combination: drop {shown}"
             )
 
 
