@@ -139,6 +139,8 @@ def load_robot(name: str | Path, *, tool_frame: str | None = None) -> RobotModel
             path, tool_frame=tool_frame or "tool", package_dirs=[path.parent], name="dd3dof"
         )
     entry = EXAMPLE_ROBOTS.get(name)
+    if entry is None and Path(name).is_dir():  # a folder: from_urdf says what it holds
+        return RobotModel.from_urdf(name, tool_frame=tool_frame)
     if entry is None:
         raise UnknownNameError(
             f"unknown robot {name!r}; known: {', '.join(robot_names())} (or a .urdf file)"

@@ -162,3 +162,12 @@ def test_a_file_whose_root_is_not_robot(tmp_path: Path) -> None:
     path.write_text('<?xml version="1.0"?><sdf version="1.6"><model name="m"/></sdf>')
     with pytest.raises(ModelError, match=r"root element is <sdf>, a URDF's is <robot>"):
         RobotModel.from_urdf(path)
+
+
+def test_cli_a_folder_without_the_suffix_is_called_a_folder(tmp_path: Path) -> None:
+    """``--robot my_arm/`` (the folder that holds the URDF) is not an "unknown robot"."""
+    folder = tmp_path / "my_arm"
+    folder.mkdir()
+    (folder / "arm.urdf").write_text(PAPER_URDF.read_text())
+    proc = run_cli("info", str(folder), cwd=tmp_path)
+    assert_one_line_error(proc, "is a folder, not a URDF file", "arm.urdf")
