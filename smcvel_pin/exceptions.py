@@ -49,12 +49,42 @@ class OutputPathError(InvalidInputError, OSError):
     system refused a write (disk full...). Also an :class:`OSError`."""
 
 
+class ForeignFileError(InvalidInputError):
+    """A file given to a command belongs to something else: a design made for another robot
+    or uncertainty set, a study part of another study, a log of another robot. The message
+    names the file, what it belongs to and the way out (the right file, or a flag)."""
+
+
+class DamagedFileError(InvalidInputError):
+    """A file cannot be read whole (truncated, not of its format); the message names it and
+    what is wrong."""
+
+
 class LogTooLargeError(InvalidInputError):
     """A run's log would not fit in the memory available; the message gives the estimate."""
 
 
 class LogFormatError(SmcvelError, ValueError):
     """A saved simulation log could not be read back."""
+
+
+class Terminated(KeyboardInterrupt):
+    """SIGTERM (``kill``, a batch scheduler, a container stop) during a study, raised where
+    Ctrl-C raises :class:`KeyboardInterrupt` and handled the same way (finished rows saved,
+    workers stopped); the command line then exits with status 143 (128 + 15)."""
+
+
+class SmcvelWarning(UserWarning):
+    """Root of the warnings of smcvel-pin (the command line prints them as one line)."""
+
+
+class DamagedFileWarning(SmcvelWarning):
+    """A damaged file was set aside (a study part moved to ``rows/damaged/``)."""
+
+
+class ModelWarning(SmcvelWarning):
+    """A robot model loads, but with something the user should know (a moving link without
+    ``<inertial>``, taken as massless); the message names the link."""
 
 
 class StudyError(InvalidInputError):
@@ -70,6 +100,19 @@ class DesignFileError(InvalidInputError):
     """A file given as a design is not one (not JSON, another format, fields missing)."""
 
 
+class DamagedDesignError(DesignFileError, DamagedFileError):
+    """A design file that cannot be read whole (truncated, edited into invalid JSON)."""
+
+
+class ForeignDesignError(DesignFileError, ForeignFileError):
+    """A design file made for another robot or uncertainty set than the run given it."""
+
+
+class InapplicableOptionError(InvalidInputError):
+    """A command-line option was given in a combination where it has no effect; the message
+    names it and the reason."""
+
+
 class InfeasibleDesignError(InvalidInputError):
     """No boundary layer meets the margins at this controller period (the message says
     which margin fails, by how much, and what would satisfy it)."""
@@ -79,6 +122,12 @@ class CommandShapeError(DimensionError):
     """A :class:`~smcvel_pin.control.Controller`'s ``compute`` returned a command of the
     wrong shape (the loop reports it as what the controller returned, not as something it
     raised)."""
+
+
+class CommandValueError(InvalidInputError):
+    """A :class:`~smcvel_pin.control.Controller`'s ``compute`` returned something that is not
+    numbers (strings, booleans, objects); the loop reports it as what the controller
+    returned."""
 
 
 class ServerTimeoutError(SmcvelError, TimeoutError):
@@ -174,14 +223,22 @@ __all__ = [
     "CommandShapeError",
     "CommandSizeError",
     "ControllerFailedError",
+    "CommandValueError",
+    "DamagedDesignError",
+    "DamagedFileError",
+    "DamagedFileWarning",
     "DesignFileError",
     "DimensionError",
+    "ForeignDesignError",
+    "ForeignFileError",
+    "InapplicableOptionError",
     "InfeasibleDesignError",
     "InvalidInputError",
     "LogFormatError",
     "LogTooLargeError",
     "ModelError",
     "ModelNotFoundError",
+    "ModelWarning",
     "NativeUnavailableError",
     "OutputPathError",
     "ReferenceFailedError",
@@ -190,7 +247,9 @@ __all__ = [
     "SimulationDivergedError",
     "SimulationStoppedError",
     "SmcvelError",
+    "SmcvelWarning",
     "StudyError",
+    "Terminated",
     "UnknownKeywordError",
     "UnknownNameError",
 ]

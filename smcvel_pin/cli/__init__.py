@@ -12,12 +12,14 @@ from __future__ import annotations
 import argparse
 import os
 import sys
+import warnings
 from collections.abc import Sequence
 from typing import Any, NoReturn
 
 from .._version import __version__
-from ..exceptions import SmcvelError
+from ..exceptions import SmcvelError, SmcvelWarning, Terminated
 from . import experiments, studies, tools
+from .applicability import check_options, typed_options
 from .args import negative_values, with_default
 from .experiments import add_experiment_options, experiment
 
@@ -47,6 +49,26 @@ def _os_error_text(exc: OSError) -> str:
     return str(exc)
 
 
+def _show_warning(
+    message: Warning | str,
+    category: type[Warning],
+    filename: str,
+    lineno: int,
+    file: Any = None,
+    line: str | None = None,
+) -> None:
+    """The project's warnings as one line, ``smcvel-pin: warning: ...``; others as Python
+    shows them."""
+    if issubclass(category, SmcvelWarning):
+        text = "; ".join(x.strip() for x in str(message).splitlines() if x.strip())
+        print(f"smcvel-pin: warning: {text}", file=sys.stderr if file is None else file)
+    else:
+        _python_show_warning(message, category, filename, lineno, file, line)
+
+
+_python_show_warning = warnings.showwarning
+
+
 def build_parser() -> argparse.ArgumentParser:
     parser = _Parser(
         prog="smcvel-pin",
@@ -66,8 +88,11 @@ def build_parser() -> argparse.ArgumentParser:
 
 def main(argv: Sequence[str] | None = None) -> int:
     parser = build_parser()
-    args = parser.parse_args(negative_values(sys.argv[1:] if argv is None else argv))
+    argv = negative_values(sys.argv[1:] if argv is None else argv)
+    args = parser.parse_args(argv)
+    warnings.showwarning = _show_warning
     try:
+        check_options(args, typed_options(build_parser, argv), parser)
         return int(args.func(args))
     except SmcvelError as exc:
         print(_error_line(exc), file=sys.stderr)
@@ -79,7 +104,10 @@ def main(argv: Sequence[str] | None = None) -> int:
     except OSError as exc:  # an output or input the OS refused: the user's to fix
         print(_error_line(_os_error_text(exc)), file=sys.stderr)
         return 2
-    except KeyboardInterrupt:
+    except KeyboardInterrupt as exc:
+        if isinstance(exc, Terminated):
+            print("smcvel-pin: terminated", file=sys.stderr)
+            return 143
         print("smcvel-pin: interrupted", file=sys.stderr)
         return 130
 

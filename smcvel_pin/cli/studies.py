@@ -13,7 +13,7 @@ from typing import Any
 
 from .._io import check_output_dir
 from ..control import SWITCHING_FUNCTIONS
-from ..exceptions import SmcvelError, StudyError
+from ..exceptions import SmcvelError, StudyError, Terminated
 from ..sim.settings import INITIAL_CURRENTS
 from .args import (
     LOOP_POINTER,
@@ -58,18 +58,20 @@ def _executor_option(parser: Any, group: Any, default: str, text: str) -> None:
     refuse_backend(parser, LOOP_POINTER)
 
 
-def _with_design(study: Any, path: Path) -> Any:
+def _with_design(study: Any, path: Path, force: bool = False) -> Any:
     """The study with the gains of a design file (``smcvel-pin design``) in place of the
     options of its "smc" controllers (the design for the study's control period). Those
     controllers all become the same one: the first keeps the gains, the others are dropped
     (with a note on stderr) rather than run twice."""
     import dataclasses
 
-    from ..design import load_design
+    from ..design.files import check_design, load_design
     from ..studies import ControllerSpec
 
     s = study.settings
     design = load_design(path, s.controller_period if s.controller_period else s.step)
+    if not force:
+        check_design(design, path, robot=study.robot, study=study)
     smc = [c for c in study.controllers if c.type == "smc"]
     if not smc:
         raise SmcvelError(f"--gains {path}: the study has no smc controller to take them")
@@ -94,7 +96,7 @@ def cmd_study_run(args: argparse.Namespace) -> int:
 
     study = load_study(study_source(args.file))
     if args.gains is not None:
-        study = _with_design(study, args.gains)
+        study = _with_design(study, args.gains, args.force_gains)
     if args.loop is not None:
         study = dataclasses.replace(
             study, settings=dataclasses.replace(study.settings, loop=args.loop)
@@ -115,9 +117,11 @@ def cmd_study_run(args: argparse.Namespace) -> int:
             timeout=args.timeout,
             flush_interval=args.flush_interval,
         )
-    except KeyboardInterrupt:
-        print(f"interrupted: {_saved(out, before)}", file=sys.stderr)
-        return 130
+    except KeyboardInterrupt as exc:  # Ctrl-C, or SIGTERM (Terminated): the same handling
+        terminated = isinstance(exc, Terminated)
+        word = "terminated" if terminated else "interrupted"
+        print(f"{word}: {_saved(out, before)}", file=sys.stderr)
+        return 143 if terminated else 130
     print(result.text())
     return 0
 
@@ -200,6 +204,11 @@ def add_study_parser(sub: Any, formatter: Any) -> None:
     )
     r.add_argument(
         "--gains", type=Path, default=None, help="a design.json: its gains for the smc controllers"
+    )
+    r.add_argument(
+        "--force-gains",
+        action="store_true",
+        help="with --gains: use a design made for another robot or uncertainty set",
     )
     r.add_argument(
         "--workers",

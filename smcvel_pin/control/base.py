@@ -38,7 +38,13 @@ from typing import TYPE_CHECKING, Any
 import numpy as np
 
 from .. import _validation as val
-from ..exceptions import CommandShapeError, DimensionError, InvalidInputError, SmcvelError
+from ..exceptions import (
+    CommandShapeError,
+    CommandValueError,
+    DimensionError,
+    InvalidInputError,
+    SmcvelError,
+)
 
 if TYPE_CHECKING:
     from ..sim.references import ReferenceSample
@@ -211,7 +217,18 @@ def step_function(controller: Controller) -> StepFunction:
 
         r = np.array(ref)
         sample = ReferenceSample._make((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
-        out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
+        value = controller.compute(t, np.array(q), np.array(v), sample)
+        try:
+            out = np.asarray(value)
+            if out.dtype.kind not in "fiu":  # strings, booleans, objects: not a command
+                raise TypeError
+            out = out.astype(np.float64, copy=False)
+        except (TypeError, ValueError):
+            shown = repr(value) if len(repr(value)) < 80 else repr(value)[:77] + "..."
+            raise CommandValueError(
+                f"{name}.compute returned {shown}, expected {n} numbers (one per joint, "
+                "an array of floats)"
+            ) from None
         if out.shape != (n,):
             raise CommandShapeError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
         result: list[float] = out.tolist()

@@ -25,8 +25,9 @@ import numpy as np
 import pinocchio as pin
 
 from .. import _validation as val
-from ..exceptions import InvalidInputError, ModelError, ModelNotFoundError, UnknownNameError
-from .checks import check_arm, check_urdf_inertials
+from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
+from .checks import check_arm
+from .urdf import parse_urdf as _parse_urdf
 
 
 @val.known_keywords
@@ -131,13 +132,20 @@ class RobotModel:
             name: a short name for tables and plots; default: the URDF robot name.
         """
         path = Path(path)
+        if path.is_dir():
+            inside = sorted(p.name for p in path.glob("*.urdf"))[:4]
+            hint = f" (it holds {', '.join(inside)})" if inside else " (it holds no .urdf)"
+            raise ModelNotFoundError(
+                f"URDF file {str(path)!r} is a folder, not a URDF file: give the .urdf "
+                f"file's path{hint}"
+            )
         if not path.is_file():
             raise ModelNotFoundError(f"URDF file {str(path)!r} does not exist")
         if package_dirs is None:
             package_dirs = [path.resolve().parent, *path.resolve().parents]
         dirs = tuple(str(Path(p).resolve()) for p in package_dirs)  # a log replays anywhere
         source = _UrdfSource(str(path.resolve()), dirs, tuple(locked_joints))
-        model = _reduced(_parse_urdf(source.path), source)[0]
+        model = _reduced(_parse_urdf(source.path, source.locked_joints), source)[0]
         return cls(model, name=name or model.name, tool_frame=tool_frame, source=source)
 
     @classmethod
@@ -446,14 +454,6 @@ class RobotModel:
         return self.perturbed(factors.tolist(), payload=payload, armature=armature)
 
 
-def _parse_urdf(path: str) -> pin.Model:
-    check_urdf_inertials(path)
-    try:
-        return pin.buildModelFromUrdf(path)
-    except (RuntimeError, ValueError) as exc:
-        raise ModelError(f"URDF file {path!r} could not be parsed: {exc}") from exc
-
-
 def _reduced(
     model: pin.Model, source: _UrdfSource, visual: pin.GeometryModel | None = None
 ) -> tuple[pin.Model, pin.GeometryModel | None]:
@@ -472,7 +472,7 @@ def _reduced(
 
 
 def _load_visual(source: _UrdfSource) -> pin.GeometryModel | None:
-    full = _parse_urdf(source.path)
+    full = _parse_urdf(source.path, source.locked_joints)
     try:
         visual = pin.buildGeomFromUrdf(
             full, source.path, pin.GeometryType.VISUAL, package_dirs=list(source.package_dirs)

@@ -146,6 +146,8 @@ def load_robot(
             name="dd3dof",
         )
     entry = EXAMPLE_ROBOTS.get(name)
+    if entry is None and Path(name).is_dir():  # a folder: from_urdf says what it holds
+        return RobotModel.from_urdf(name, tool_frame=tool_frame)
     if entry is None:
         raise UnknownNameError(
             f"unknown robot {name!r}; known: {', '.join(robot_names())} (or a .urdf file)"

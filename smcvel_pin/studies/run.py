@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from .._validation import known_keywords, renamed_keyword
-from ..exceptions import StudyError
+from ..exceptions import StudyError, Terminated
 from .executors import check_executor, make_executor, refuse_worker_import
 from .runner import execute_point, prepare, tasks
 from .spec import Study, load_study
@@ -169,7 +169,15 @@ def run_study(
         csv: write ``runs.csv`` at the end.
 
     Raises:
-        StudyError: bad input, before any run (SchedulerUnavailableError for a scheduler).
+        StudyError: bad input, before any run (SchedulerUnavailableError for a scheduler;
+            ForeignPartError for a file in ``rows/`` of another study).
+        KeyboardInterrupt: Ctrl-C; :class:`~smcvel_pin.exceptions.Terminated` (one) for
+            SIGTERM, which the call handles as Ctrl-C while it runs (in the main thread):
+            the finished rows are saved and the workers stopped first.
+
+    Warns:
+        DamagedFileWarning: a part of ``rows/`` could not be read; it was moved to
+            ``rows/damaged/`` and its runs are run again.
     """
     refuse_worker_import()
     study = load_study(study)
@@ -190,20 +198,40 @@ def run_study(
             "retries": retries,
             "timeout": timeout,
         }
-        return _session(
-            prepared,
-            store,
-            executor,
-            options,
-            want_logs,
-            limit,
-            batch_size,
-            flush_interval,
-            progress,
-            csv,
-        )
+        with _sigterm_as_interrupt():
+            return _session(
+                prepared,
+                store,
+                executor,
+                options,
+                want_logs,
+                limit,
+                batch_size,
+                flush_interval,
+                progress,
+                csv,
+            )
     finally:
         store.close()
+
+
+def _raise_terminated(number: int, frame: Any) -> None:
+    raise Terminated(f"terminated by signal {number}")
+
+
+@contextlib.contextmanager
+def _sigterm_as_interrupt() -> Iterator[None]:
+    """Within the block SIGTERM raises :class:`~smcvel_pin.exceptions.Terminated` (a
+    KeyboardInterrupt) where Ctrl-C raises KeyboardInterrupt: the session saves its finished
+    rows and stops its workers alike."""
+    if threading.current_thread() is not threading.main_thread():
+        yield
+        return
+    previous = signal.signal(signal.SIGTERM, _raise_terminated)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 renamed_keyword(
@@ -216,17 +244,24 @@ renamed_keyword(
 
 @contextlib.contextmanager
 def _deferred_interrupt() -> Iterator[None]:
-    """Hold Ctrl-C (SIGINT) back while the block runs, then raise it: rows on disk and in
-    memory stay in step (none lost to a second Ctrl-C, none written twice)."""
+    """Hold Ctrl-C (SIGINT) and SIGTERM back while the block runs, then raise the first:
+    rows on disk and in memory stay in step (none lost to a second signal, none written
+    twice)."""
     if threading.current_thread() is not threading.main_thread():
         yield
         return
     held: list[int] = []
-    previous = signal.signal(signal.SIGINT, lambda number, frame: held.append(number))
+    previous = {
+        number: signal.signal(number, lambda number, frame: held.append(number))
+        for number in (signal.SIGINT, signal.SIGTERM)
+    }
     try:
         yield
     finally:
-        signal.signal(signal.SIGINT, previous)
+        for number, handler in previous.items():
+            signal.signal(number, handler)
+    if held and held[0] == signal.SIGTERM:
+        raise Terminated(f"terminated by signal {held[0]}")
     if held:
         raise KeyboardInterrupt
 
