@@ -48,10 +48,10 @@ def memory_probe(
     nominal = exp.nominal()
     plant, ctrl = exp.plant(nominal), exp.controller("smc", nominal)
     warm = exp.replace(**{"settings.duration": 100 * step}).settings
-    simulate(plant, ctrl, PaperReference(), warm, backend=backend)
+    simulate(plant, ctrl, PaperReference(), warm, loop=backend)
     gc.collect()
     before = peak_rss_bytes()
-    res = simulate(plant, ctrl, PaperReference(), exp.settings, backend=backend)
+    res = simulate(plant, ctrl, PaperReference(), exp.settings, loop=backend)
     after = peak_rss_bytes()
     log = res.log
     arrays = [log.t, *(getattr(log, f) for f in LOG_FIELDS), *log.signals.values()]

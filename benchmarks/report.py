@@ -325,7 +325,7 @@ def format_report(data: dict[str, Any]) -> str:
     if loops:
         lines += [
             "",
-            "closed-loop trips, wall time per step [us] (lockstep: per run-step) of whole trips "
+            "closed-loop trips, wall time per step [us] (batch: per run-step) of whole trips "
             "and of 4096-step chunks;",
             "tail = after the last chunk (final row, log):",
         ]

@@ -16,11 +16,11 @@ on without it and the report says why (the native ones when the extension is not
 
 The native loop (:mod:`smcvel_pin.sim.native`) has three scenarios: ``cxx_floor``, the C++
 floor (rnea on the nominal model + aba on the true plant + Euler in the extension, nothing
-else, a trip of the same steps), ``closed_loop_native`` (simulate(backend="native")) and
+else, a trip of the same steps), ``closed_loop_native`` (simulate(loop="native")) and
 ``paper_trip_native``; ``closed_loop`` and ``paper_trip`` are the Python loop's, and
 ``closed_loop_hybrid`` the hybrid loop's (the controller's Python step in the C++ loop),
-``closed_loop_lockstep`` the lockstep loop's (:data:`LOCKSTEP_RUNS` runs stepped together
-in Python, ``simulate_lockstep``: the time per run-step).
+``closed_loop_batch`` :data:`BATCH_RUNS` native runs in one ``simulate_batch`` call on
+:data:`BATCH_THREADS` threads (the time per run-step).
 """
 
 from __future__ import annotations
@@ -53,8 +53,9 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     load_robot,
     simulate,
-    simulate_lockstep,
+    simulate_batch,
 )
+from smcvel_pin.sim import Run
 
 from .config import PLANT_INERTIA_SCALE, PLANT_PAYLOAD, BenchConfig, BenchError
 from .memory import memory_in_subprocess
@@ -491,7 +492,7 @@ def closed_loop_trip(
 
 @scenario("closed_loop", "closed-loop step (simulate)", kind="trip", floor="rnea+aba")
 def closed_loop(rs: RobotSetup, cfg: BenchConfig) -> Trip:
-    return closed_loop_trip(rs, cfg, backend="python")
+    return closed_loop_trip(rs, cfg, loop="python")
 
 
 def _native() -> Any:
@@ -526,18 +527,21 @@ def cxx_floor(rs: RobotSetup, cfg: BenchConfig) -> Trip:
 @scenario("closed_loop_native", "closed-loop step (native)", kind="trip", floor="rnea+aba")
 def closed_loop_native(rs: RobotSetup, cfg: BenchConfig) -> Trip:
     _native()
-    return closed_loop_trip(rs, cfg, backend="native")
+    return closed_loop_trip(rs, cfg, loop="native")
 
 
-#: Runs stepped together in the lockstep scenario (a study's group of runs).
-LOCKSTEP_RUNS = 64
+#: Runs of the batch scenario (a study's task) and the threads that step them.
+BATCH_RUNS = 64
+BATCH_THREADS = 2
 
 
-@scenario("closed_loop_lockstep", "closed-loop step (lockstep)", kind="trip", floor="rnea+aba")
-def closed_loop_lockstep(rs: RobotSetup, cfg: BenchConfig) -> Trip:
-    """simulate_lockstep of LOCKSTEP_RUNS SMC runs on true plants that differ slightly (a
-    study's group), trips of an eighth of ``cfg.trip_duration``: the time per run-step."""
-    runs = LOCKSTEP_RUNS
+@scenario("closed_loop_batch", "closed-loop step (batch)", kind="trip", floor="rnea+aba")
+def closed_loop_batch(rs: RobotSetup, cfg: BenchConfig) -> Trip:
+    """simulate_batch of BATCH_RUNS SMC runs on true plants that differ slightly (a study's
+    task) on BATCH_THREADS threads, trips of an eighth of ``cfg.trip_duration``: the wall
+    time per run-step."""
+    _native()
+    runs = BATCH_RUNS
     plants = [
         Plant(rs.nominal.perturbed(PLANT_INERTIA_SCALE * (1 + 1e-3 * r), payload=PLANT_PAYLOAD))
         for r in range(runs)
@@ -548,7 +552,8 @@ def closed_loop_lockstep(rs: RobotSetup, cfg: BenchConfig) -> Trip:
 
     def trip(s: SimulationSettings) -> TripSample:
         t0 = time.perf_counter_ns()
-        out = simulate_lockstep(plants, ctrls, rs.reference, s, q0=rs.q0, chunk=CHUNK)
+        batch = [Run(p, c, rs.reference, s, q0=rs.q0) for p, c in zip(plants, ctrls, strict=True)]
+        out = simulate_batch(batch, threads=BATCH_THREADS, chunk=CHUNK)
         t1 = time.perf_counter_ns()
         steps = sum(getattr(x, "result", x).metrics.steps for x in out)
         stopped = any(isinstance(x, SimulationDivergedError) for x in out)
@@ -559,15 +564,16 @@ def closed_loop_lockstep(rs: RobotSetup, cfg: BenchConfig) -> Trip:
         trip(dataclasses.replace(settings, duration=short, log_rate=1 / short))
 
     info = {"trip_duration_s": duration, "trip_steps": settings.n_steps, "runs": runs}
+    info["threads"] = BATCH_THREADS
     return Trip(lambda: trip(settings), warm, info)
 
 
 @scenario("closed_loop_hybrid", "closed-loop step (hybrid)", kind="trip", floor="rnea+aba")
 def closed_loop_hybrid(rs: RobotSetup, cfg: BenchConfig) -> Trip:
     """The SMC's Python step called from the native loop: what a user's own controller
-    costs on the native plant (simulate(backend="hybrid"))."""
+    costs on the native plant (simulate(loop="hybrid"))."""
     _native()
-    return closed_loop_trip(rs, cfg, backend="hybrid")
+    return closed_loop_trip(rs, cfg, loop="hybrid")
 
 
 # ====================================================================== the paper trip
@@ -640,7 +646,7 @@ def paper_trip_once(rs: RobotSetup, cfg: BenchConfig, backend: str) -> Once:
             with GcWatch() as watch:
                 t0 = time.perf_counter()
                 try:
-                    res = simulate(plant, ctrl, rs.reference, settings, q0=rs.q0, backend=backend)
+                    res = simulate(plant, ctrl, rs.reference, settings, q0=rs.q0, loop=backend)
                     steps, l2 = res.metrics.steps, res.metrics.L2
                 except SimulationDivergedError as exc:
                     completed = False

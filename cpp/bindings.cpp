@@ -10,13 +10,19 @@
 #include <nanobind/stl/optional.h>
 #include <nanobind/stl/pair.h>
 #include <nanobind/stl/string.h>
+#include <nanobind/stl/vector.h>
 
 #include <Eigen/Core>
 #include <boost/version.hpp>
 
+#include <algorithm>
+#include <atomic>
 #include <cmath>
+#include <map>
 #include <stdexcept>
 #include <string>
+#include <thread>
+#include <vector>
 
 namespace nb = nanobind;
 using namespace nb::literals;
@@ -49,14 +55,6 @@ namespace smcvel
       if (got != expected)
         throw std::invalid_argument(std::string(what) + " has " + std::to_string(got)
                                     + " values, expected " + std::to_string(expected));
-    }
-
-    Vector column(const Array2 & a, std::size_t c)
-    {
-      Vector out(a.shape(0));
-      for (std::size_t j = 0; j < a.shape(0); ++j)
-        out[j] = a.data()[j * a.shape(1) + c];
-      return out;
     }
 
     NumpyVector to_numpy(const Vector & x)
@@ -123,104 +121,159 @@ namespace smcvel
       return Vector(x.data(), x.data() + n);
     }
 
-    // One simulate() run held in C++ between chunks.
+    // The arrays of one chunk (Python allocates them, C order), checked against the run.
+    struct Chunk
+    {
+      std::int64_t k0 = 0, k1 = 0;
+      Array2 ref_rows, noise;
+      Out<nb::ndim<3>> rec;
+      Out<nb::ndim<2>> rec_u;
+      Out<nb::ndim<1>> log_t;
+      Out<nb::ndim<3>> log;
+    };
+
+    // One simulate() run held in C++ between chunks, and its next chunk (run_chunks).
     struct Run
     {
       std::unique_ptr<ClosedLoop> loop;
       int n;
+      std::optional<Chunk> pending;
+      std::string error; // what a batch's chunk of this run raised
     };
 
-    Run make_run(const NativeModel & truth, const NativeModel * nominal, double h,
-                 std::int64_t control_every, std::int64_t log_every,
-                 // plant (Plant.configure's constants)
-                 bool motor, bool rk4, const Array2 & drive, std::optional<double> voltage_limit,
-                 const Array2 & exact, const Array2 & lawson, const Array2 & torque,
-                 const Array1 & q0, const Array1 & v0, const Array1 & i0,
-                 // controller (its reset()'s constants)
-                 const std::string & controller, const Array2 & joint, const Array1 & params,
-                 const Array1 & state,
-                 // sensors (None: exact measurements)
-                 bool sensed, std::optional<double> resolution, bool difference, double period,
-                 std::int64_t delay, nb::object command, nb::object qa,
-                 nb::object va)
+    void check_chunk(const Run & r, const Chunk & c)
+    {
+      const std::size_t n = r.n;
+      if (c.k0 < 0 || c.k1 < c.k0)
+        throw std::invalid_argument("chunk: need 0 <= k0 <= k1");
+      const std::size_t B = static_cast<std::size_t>(c.k1 - c.k0);
+      if (c.rec.shape(0) != 4 || c.rec.shape(1) != B || c.rec.shape(2) != n)
+        throw std::invalid_argument("chunk: rec must have shape (4, k1 - k0, n)");
+      if (c.ref_rows.shape(1) != 3 * n || c.rec_u.shape(1) != n
+          || c.rec_u.shape(0) != c.ref_rows.shape(0))
+        throw std::invalid_argument("chunk: ref_rows (c, 3n) and rec_u (c, n) must agree");
+      if (c.noise.shape(0) > 0 && (c.noise.shape(0) != c.ref_rows.shape(0) || c.noise.shape(1) != 2 * n))
+        throw std::invalid_argument("chunk: noise must have shape (c, 2n) or (0, 2n)");
+      if (c.log.shape(0) != c.log_t.shape(0) || c.log.shape(1) != std::size_t(r.loop->log_columns())
+          || c.log.shape(2) != n)
+        throw std::invalid_argument("chunk: log must have shape (rows, log_columns, n)");
+    }
+
+    std::int64_t step_chunk(Run & r, Chunk & c)
+    {
+      ChunkOut out{c.rec.data(), c.rec_u.data(), std::int64_t(c.rec_u.shape(0)), c.log_t.data(),
+                   c.log.data(), std::int64_t(c.log_t.shape(0))};
+      return r.loop->chunk(c.k0, c.k1, c.ref_rows.data(), std::int64_t(c.ref_rows.shape(0)),
+                           c.noise.shape(0) > 0 ? c.noise.data() : nullptr, out);
+    }
+
+    // The pending chunks of many runs on `threads` threads, the GIL released (each run owns
+    // all it touches); what a run's chunk raised is kept in its `error`.
+    void run_chunks(std::vector<Run *> & runs, int threads)
+    {
+      for (Run * r : runs)
+      {
+        if (!r->pending)
+          throw std::invalid_argument("run_chunks: a run has no pending chunk (set_chunk)");
+        if (!r->loop->releases_gil())
+          throw std::invalid_argument("run_chunks: a run with a Python controller (hybrid) runs alone");
+        r->error.clear();
+      }
+      std::atomic<std::size_t> next{0};
+      auto work = [&] {
+        for (std::size_t k; (k = next.fetch_add(1)) < runs.size();)
+        {
+          Run & r = *runs[k];
+          try
+          {
+            step_chunk(r, *r.pending);
+          }
+          catch (const std::exception & e)
+          {
+            r.error = e.what();
+          }
+        }
+      };
+      {
+        nb::gil_scoped_release unlocked;
+        const std::size_t extra = std::min<std::size_t>(std::max(threads, 1), runs.size());
+        std::vector<std::thread> pool;
+        for (std::size_t t = 1; t < extra; ++t)
+          pool.emplace_back(work);
+        work();
+        for (std::thread & t : pool)
+          t.join();
+      }
+      for (Run * r : runs)
+        r->pending.reset(); // drop the arrays (with the GIL held)
+    }
+
+    using Factory = std::unique_ptr<Controller> (*)(nb::handle, int, WorkspacePtr);
+
+    template<typename Spec>
+    std::unique_ptr<Controller> make_from(nb::handle spec, int n, WorkspacePtr model)
+    {
+      return make_controller(nb::cast<const Spec &>(spec), n, std::move(model));
+    }
+
+    // The controller factory, keyed by the name of the spec's class (the Python dataclass
+    // and the C++ struct share it): a new law is one line here.
+    const std::map<std::string, Factory> & controller_factories()
+    {
+      static const std::map<std::string, Factory> table{
+        {"InverseDynamicsSpec", &make_from<InverseDynamicsSpec>},
+        {"SlidingModeSpec", &make_from<SlidingModeSpec>},
+        {"PIGravitySpec", &make_from<PIGravitySpec>},
+        {"BoundaryLayerSpec", &make_from<BoundaryLayerSpec>},
+        {"SuperTwistingSpec", &make_from<SuperTwistingSpec>},
+        {"TimeDelaySpec", &make_from<TimeDelaySpec>},
+        {"ConstantSpec", &make_from<ConstantSpec>},
+      };
+      return table;
+    }
+
+    Run make_run(const NativeModel & truth, const NativeModel * nominal, const PlantSpec & plant_spec,
+                 const Array1 & q0, const Array1 & v0, const Array1 & i0, nb::object controller,
+                 std::int64_t control_every, std::int64_t log_every, const std::optional<SensorSpec> & sensing,
+                 nb::object command, nb::object qa, nb::object va)
     {
       const int n = truth.nv;
-      PlantSpec ps;
-      ps.n = n;
-      ps.motor = motor;
-      ps.rk4 = rk4;
-      ps.h = h;
-      check_rows("torque coefficients", torque.shape(0), n);
-      check_size("torque coefficients per joint", torque.shape(1), 3);
-      ps.k = column(torque, 0);
-      ps.b = column(torque, 1);
-      ps.fc = column(torque, 2);
-      if (motor)
-      {
-        check_rows("drive coefficients", drive.shape(0), n);
-        check_size("drive coefficients per joint", drive.shape(1), 2);
-        check_rows("exact current update", exact.shape(0), n);
-        check_size("exact current update per joint", exact.shape(1), 4);
-        check_rows("Lawson factors", lawson.shape(0), n);
-        check_size("Lawson factors per joint", lawson.shape(1), 4);
-        ps.drive_a = column(drive, 0);
-        ps.drive_b = column(drive, 1);
-        ps.limited = voltage_limit.has_value();
-        ps.limit = voltage_limit.value_or(0.0);
-        ps.kb = column(exact, 0);
-        ps.inv_r = column(exact, 1);
-        ps.decay = column(exact, 2);
-        ps.mean_factor = column(exact, 3);
-        ps.inv_l = column(lawson, 1);
-        ps.half_decay = column(lawson, 3);
-      }
-      auto plant = std::make_unique<Plant>(ps, make_workspace(truth.body));
+      auto plant = std::make_unique<Plant>(plant_spec, n, make_workspace(truth.body));
       Vector q = vec(q0, n, "q0"), v = vec(v0, n, "v0"), i = vec(i0, n, "i0");
       plant->reset(q.data(), v.data(), i.data());
-
-      ControllerSpec cs;
-      cs.kind = controller;
-      cs.n = n;
-      check_rows("controller constants", joint.shape(0), n);
-      cs.columns = static_cast<int>(joint.shape(1));
-      cs.joint.assign(joint.data(), joint.data() + joint.size());
-      cs.params.assign(params.data(), params.data() + params.size());
-      cs.state.assign(state.data(), state.data() + state.size());
       std::unique_ptr<Controller> ctrl;
-      if (controller == "python") // a Python controller stepped from here (PythonController)
+      if (controller.is_none()) // a Python controller stepped from here (PythonController)
       {
         if (command.is_none() || qa.is_none() || va.is_none())
-          throw std::invalid_argument("controller 'python' needs command, qa and va");
-        ctrl = std::make_unique<PythonController>(n, command, qa, va, sensed);
+          throw std::invalid_argument("a Python controller needs command, qa and va");
+        ctrl = std::make_unique<PythonController>(n, command, qa, va, sensing.has_value());
       }
       else
       {
+        const std::string full = nb::cast<std::string>(nb::type_name(controller.type()));
+        const std::string kind = full.substr(full.rfind('.') + 1); // the struct's own name
+        const auto & table = controller_factories();
+        const auto found = table.find(kind);
+        if (found == table.end())
+          throw std::invalid_argument("no native controller for a " + kind);
         WorkspacePtr nominal_ws;
         if (nominal != nullptr)
           nominal_ws = make_workspace(nominal->body);
-        ctrl = make_controller(cs, std::move(nominal_ws));
+        ctrl = found->second(controller, n, std::move(nominal_ws));
       }
-
       std::optional<Sensor> sensor;
-      if (sensed)
+      if (sensing)
       {
-        SensorSpec ss;
-        ss.n = n;
-        ss.quantized = resolution.has_value();
-        ss.resolution = resolution.value_or(0.0);
-        ss.difference = difference;
-        ss.period = period;
-        if (delay < 0)
+        if (sensing->delay < 0)
           throw std::invalid_argument("delay must be >= 0");
-        ss.delay = static_cast<int>(delay);
-        sensor.emplace(ss, q.data(), v.data());
+        sensor.emplace(*sensing, n, q.data(), v.data());
       }
       LoopSpec ls;
       ls.n = n;
-      ls.h = h;
+      ls.h = plant_spec.h;
       ls.control_every = control_every;
       ls.log_every = log_every;
-      return Run{std::make_unique<ClosedLoop>(ls, std::move(plant), std::move(ctrl), std::move(sensor)), n};
+      return Run{std::make_unique<ClosedLoop>(ls, std::move(plant), std::move(ctrl), std::move(sensor)), n, {}, {}};
     }
 
 #define SMCVEL_STR2(x) #x
@@ -318,27 +371,69 @@ NB_MODULE(_native, m)
       },
       "q"_a, "Generalized gravity [N m] (as pinocchio.computeGeneralizedGravity)");
 
+#define RW(T, f) .def_rw(#f, &T::f)
+  nb::class_<DriveJoint>(m, "DriveJoint").def(nb::init<>()) RW(DriveJoint, a) RW(DriveJoint, b);
+  nb::class_<MotorJoint>(m, "MotorJoint")
+    .def(nb::init<>()) RW(MotorJoint, kb) RW(MotorJoint, inv_r) RW(MotorJoint, decay)
+      RW(MotorJoint, mean_factor) RW(MotorJoint, inv_l) RW(MotorJoint, half_decay);
+  nb::class_<TorqueJoint>(m, "TorqueJoint")
+    .def(nb::init<>()) RW(TorqueJoint, k) RW(TorqueJoint, b) RW(TorqueJoint, fc);
+  nb::class_<PlantSpec>(m, "PlantSpec")
+    .def(nb::init<>()) RW(PlantSpec, h) RW(PlantSpec, rk4) RW(PlantSpec, motor)
+      RW(PlantSpec, voltage_limit) RW(PlantSpec, drive) RW(PlantSpec, motors) RW(PlantSpec, torque);
+  nb::class_<SensorSpec>(m, "SensorSpec")
+    .def(nb::init<>()) RW(SensorSpec, resolution) RW(SensorSpec, difference) RW(SensorSpec, period)
+      RW(SensorSpec, delay);
+  nb::class_<InverseDynamicsJoint>(m, "InverseDynamicsJoint")
+    .def(nb::init<>()) RW(InverseDynamicsJoint, kv) RW(InverseDynamicsJoint, ki)
+      RW(InverseDynamicsJoint, q0) RW(InverseDynamicsJoint, jv) RW(InverseDynamicsJoint, ja)
+        RW(InverseDynamicsJoint, jp);
+  nb::class_<InverseDynamicsSpec>(m, "InverseDynamicsSpec").def(nb::init<>()) RW(InverseDynamicsSpec, joints);
+  nb::class_<SlidingModeJoint>(m, "SlidingModeJoint")
+    .def(nb::init<>()) RW(SlidingModeJoint, kv_e) RW(SlidingModeJoint, ki_e) RW(SlidingModeJoint, kz)
+      RW(SlidingModeJoint, c) RW(SlidingModeJoint, alpha) RW(SlidingModeJoint, beta)
+        RW(SlidingModeJoint, gamma) RW(SlidingModeJoint, delta) RW(SlidingModeJoint, q0)
+          RW(SlidingModeJoint, jv) RW(SlidingModeJoint, ja) RW(SlidingModeJoint, jp)
+            RW(SlidingModeJoint, kv) RW(SlidingModeJoint, ki) RW(SlidingModeJoint, ks1)
+              RW(SlidingModeJoint, ae) RW(SlidingModeJoint, ax);
+  nb::class_<SlidingModeSpec>(m, "SlidingModeSpec")
+    .def(nb::init<>()) RW(SlidingModeSpec, joints) RW(SlidingModeSpec, half_period)
+      RW(SlidingModeSpec, beta_on_error) RW(SlidingModeSpec, switching);
+  nb::class_<PIGravityJoint>(m, "PIGravityJoint")
+    .def(nb::init<>()) RW(PIGravityJoint, kp) RW(PIGravityJoint, ki) RW(PIGravityJoint, q0)
+      RW(PIGravityJoint, jv) RW(PIGravityJoint, jp);
+  nb::class_<PIGravitySpec>(m, "PIGravitySpec").def(nb::init<>()) RW(PIGravitySpec, joints);
+  nb::class_<BoundaryLayerJoint>(m, "BoundaryLayerJoint")
+    .def(nb::init<>()) RW(BoundaryLayerJoint, lam) RW(BoundaryLayerJoint, kd) RW(BoundaryLayerJoint, k)
+      RW(BoundaryLayerJoint, inv_phi) RW(BoundaryLayerJoint, q0) RW(BoundaryLayerJoint, jv)
+        RW(BoundaryLayerJoint, ja) RW(BoundaryLayerJoint, jp);
+  nb::class_<BoundaryLayerSpec>(m, "BoundaryLayerSpec").def(nb::init<>()) RW(BoundaryLayerSpec, joints);
+  nb::class_<SuperTwistingJoint>(m, "SuperTwistingJoint")
+    .def(nb::init<>()) RW(SuperTwistingJoint, kv) RW(SuperTwistingJoint, ki) RW(SuperTwistingJoint, c)
+      RW(SuperTwistingJoint, k1) RW(SuperTwistingJoint, dk2) RW(SuperTwistingJoint, q0)
+        RW(SuperTwistingJoint, jv) RW(SuperTwistingJoint, ja) RW(SuperTwistingJoint, jp);
+  nb::class_<SuperTwistingSpec>(m, "SuperTwistingSpec").def(nb::init<>()) RW(SuperTwistingSpec, joints);
+  nb::class_<TimeDelayJoint>(m, "TimeDelayJoint")
+    .def(nb::init<>()) RW(TimeDelayJoint, mbar) RW(TimeDelayJoint, kv) RW(TimeDelayJoint, ki)
+      RW(TimeDelayJoint, q0) RW(TimeDelayJoint, jv) RW(TimeDelayJoint, ja) RW(TimeDelayJoint, jp);
+  nb::class_<TimeDelaySpec>(m, "TimeDelaySpec")
+    .def(nb::init<>()) RW(TimeDelaySpec, joints) RW(TimeDelaySpec, inv_period) RW(TimeDelaySpec, v0);
+  nb::class_<ConstantSpec>(m, "ConstantSpec").def(nb::init<>()) RW(ConstantSpec, command);
+#undef RW
+
   nb::class_<Run>(m, "Run", "One closed-loop run held in C++ between chunks (see native.py)")
     .def(
       "__init__",
-      [](Run * self, const NativeModel & truth, const NativeModel * nominal, double h,
-         std::int64_t control_every, std::int64_t log_every, bool motor, bool rk4,
-         const Array2 & drive, std::optional<double> voltage_limit, const Array2 & exact,
-         const Array2 & lawson, const Array2 & torque, const Array1 & q0, const Array1 & v0,
-         const Array1 & i0, const std::string & controller, const Array2 & joint,
-         const Array1 & params, const Array1 & state, bool sensed, std::optional<double> resolution,
-         bool difference, double period, std::int64_t delay, nb::object command,
-         nb::object qa, nb::object va) {
-        new (self) Run(make_run(truth, nominal, h, control_every, log_every, motor, rk4, drive,
-                                voltage_limit, exact, lawson, torque, q0, v0, i0, controller, joint,
-                                params, state, sensed, resolution, difference, period, delay,
-                                command, qa, va));
+      [](Run * self, const NativeModel & truth, const NativeModel * nominal, const PlantSpec & plant,
+         const Array1 & q0, const Array1 & v0, const Array1 & i0, nb::object controller,
+         std::int64_t control_every, std::int64_t log_every, const std::optional<SensorSpec> & sensor,
+         nb::object command, nb::object qa, nb::object va) {
+        new (self) Run(make_run(truth, nominal, plant, q0, v0, i0, controller, control_every,
+                                log_every, sensor, command, qa, va));
       },
-      "truth"_a, "nominal"_a.none(), nb::kw_only(), "h"_a, "control_every"_a, "log_every"_a,
-      "motor"_a, "rk4"_a, "drive"_a, "voltage_limit"_a.none(), "exact"_a, "lawson"_a, "torque"_a,
-      "q0"_a, "v0"_a, "i0"_a, "controller"_a, "joint"_a, "params"_a, "state"_a, "sensed"_a,
-      "resolution"_a.none(), "difference"_a, "period"_a, "delay"_a, "command"_a = nb::none(),
-      "qa"_a = nb::none(), "va"_a = nb::none())
+      "truth"_a, "nominal"_a.none(), nb::kw_only(), "plant"_a, "q0"_a, "v0"_a, "i0"_a,
+      "controller"_a.none(), "control_every"_a, "log_every"_a, "sensor"_a.none(),
+      "command"_a = nb::none(), "qa"_a = nb::none(), "va"_a = nb::none())
     .def_prop_ro("failed_step", [](const Run & r) { return r.loop->failed_step(); },
                  "The step whose control step raised (-1: none)")
     .def_prop_ro("n_signals", [](const Run & r) { return r.loop->n_signals(); })
@@ -347,35 +442,30 @@ NB_MODULE(_native, m)
       "chunk",
       [](Run & r, std::int64_t k0, std::int64_t k1, const Array2 & ref_rows, const Array2 & noise,
          Out<nb::ndim<3>> rec, Out<nb::ndim<2>> rec_u, Out<nb::ndim<1>> log_t, Out<nb::ndim<3>> log) {
-        const std::size_t n = r.n;
-        if (k0 < 0 || k1 < k0)
-          throw std::invalid_argument("chunk: need 0 <= k0 <= k1");
-        const std::size_t B = static_cast<std::size_t>(k1 - k0);
-        if (rec.shape(0) != 4 || rec.shape(1) != B || rec.shape(2) != n)
-          throw std::invalid_argument("chunk: rec must have shape (4, k1 - k0, n)");
-        if (ref_rows.shape(1) != 3 * n || rec_u.shape(1) != n || rec_u.shape(0) != ref_rows.shape(0))
-          throw std::invalid_argument("chunk: ref_rows (c, 3n) and rec_u (c, n) must agree");
-        const bool noisy = noise.shape(0) > 0;
-        if (noisy && (noise.shape(0) != ref_rows.shape(0) || noise.shape(1) != 2 * n))
-          throw std::invalid_argument("chunk: noise must have shape (c, 2n) or (0, 2n)");
-        if (log.shape(0) != log_t.shape(0) || log.shape(1) != std::size_t(r.loop->log_columns())
-            || log.shape(2) != n)
-          throw std::invalid_argument("chunk: log must have shape (rows, log_columns, n)");
-        ChunkOut out{rec.data(), rec_u.data(), std::int64_t(rec_u.shape(0)), log_t.data(), log.data(),
-                     std::int64_t(log_t.shape(0))};
-        auto run = [&] {
-          return r.loop->chunk(k0, k1, ref_rows.data(), std::int64_t(ref_rows.shape(0)),
-                               noisy ? noise.data() : nullptr, out);
-        };
+        Chunk c{k0, k1, ref_rows, noise, rec, rec_u, log_t, log};
+        check_chunk(r, c);
         if (!r.loop->releases_gil()) // a Python controller: its steps need the GIL
-          return run();
+          return step_chunk(r, c);
         nb::gil_scoped_release unlocked; // the run owns all it touches
-        return run();
+        return step_chunk(r, c);
       },
       // outputs: never a converted copy (the writes would be lost)
       "k0"_a, "k1"_a, "ref_rows"_a, "noise"_a, "rec"_a.noconvert(), "rec_u"_a.noconvert(),
       "log_t"_a.noconvert(), "log"_a.noconvert(),
       "Steps k0 .. k1-1; fills the records and log rows; returns the control steps taken.")
+    .def(
+      "set_chunk",
+      [](Run & r, std::int64_t k0, std::int64_t k1, const Array2 & ref_rows, const Array2 & noise,
+         Out<nb::ndim<3>> rec, Out<nb::ndim<2>> rec_u, Out<nb::ndim<1>> log_t, Out<nb::ndim<3>> log) {
+        Chunk c{k0, k1, ref_rows, noise, rec, rec_u, log_t, log};
+        check_chunk(r, c);
+        r.pending = std::move(c);
+      },
+      "k0"_a, "k1"_a, "ref_rows"_a, "noise"_a, "rec"_a.noconvert(), "rec_u"_a.noconvert(),
+      "log_t"_a.noconvert(), "log"_a.noconvert(),
+      "As chunk(), but only noted: run_chunks steps it.")
+    .def_prop_ro("error", [](const Run & r) { return r.error; },
+                 "What the last run_chunks raised in this run's chunk ('' if nothing)")
     .def(
       "final_row",
       [](Run & r, std::int64_t K, bool control, const Array1 & ref_row, const Array1 & noise,
@@ -429,6 +519,12 @@ NB_MODULE(_native, m)
     "nominal"_a, "truth"_a, "h"_a, "K"_a, "q0"_a, "v0"_a, "a"_a,
     "The C++ floor of a closed-loop step: K steps of tau = rnea(nominal, q, v, a); "
     "qdd = aba(truth, q, v, tau); v += h qdd; q += h v. Returns the final (q, v).");
+
+  m.def(
+    "run_chunks",
+    [](std::vector<Run *> runs, int threads) { run_chunks(runs, threads); },
+    "runs"_a, "threads"_a,
+    "The pending chunks (set_chunk) of many runs, on `threads` threads with the GIL released.");
 
   m.def("build_info", &build_info, "Versions, flags and macros this module was compiled with.");
 }

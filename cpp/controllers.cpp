@@ -13,77 +13,60 @@ namespace smcvel
 {
   namespace
   {
-    // Access to one row of the per-joint table: J(j, c)
-    struct Table
+    void check_joints(const char * kind, std::size_t joints, int n)
     {
-      const double * data;
-      int columns;
-      double operator()(int j, int c) const { return data[j * columns + c]; }
-    };
+      if (static_cast<int>(joints) != n)
+        throw std::invalid_argument(std::string(kind) + ": " + std::to_string(joints)
+                                    + " joints of constants, expected n = " + std::to_string(n));
+    }
 
-    class Base : public Controller
+    // A law of joints J evaluated with RNEA on the nominal model (or none: model-free)
+    template<typename J>
+    class Law : public Controller
     {
     public:
-      Base(const ControllerSpec & spec, int columns, int n_params, int n_signals)
-      : n_(spec.n)
-      , spec_(spec)
+      Law(const char * kind, const std::vector<J> & joints, int n, int n_signals, WorkspacePtr model,
+          bool needs_model)
+      : n_(n)
+      , joints_(joints)
       , n_signals_(n_signals)
+      , model_(std::move(model))
       {
-        if (spec.columns != columns || static_cast<int>(spec.joint.size()) != columns * n_)
-          throw std::invalid_argument("controller '" + spec.kind + "': expected " + std::to_string(columns)
-                                      + " constants per joint");
-        if (static_cast<int>(spec.params.size()) != n_params)
-          throw std::invalid_argument("controller '" + spec.kind + "': expected "
-                                      + std::to_string(n_params) + " parameters");
+        check_joints(kind, joints.size(), n);
+        if (needs_model && (!model_ || workspace_nv(*model_) != n_))
+          throw std::invalid_argument(std::string(kind) + " needs its nominal model with nv = "
+                                      + std::to_string(n_));
         acc_.assign(n_, 0.0);
       }
       int n_signals() const override { return n_signals_; }
 
     protected:
-      Table J() const { return Table{spec_.joint.data(), spec_.columns}; }
       double * row(double * sig, int r) const { return sig + r * n_; }
 
       int n_;
-      ControllerSpec spec_;
+      std::vector<J> joints_;
       int n_signals_;
+      WorkspacePtr model_;
       Vector acc_;
     };
 
-    class ModelBased : public Base
+    // InverseDynamicsVelocityController.step. Signals: xi, v, tau.
+    class InverseDynamics final : public Law<InverseDynamicsJoint>
     {
     public:
-      ModelBased(const ControllerSpec & spec, int columns, int n_params, int n_signals, WorkspacePtr model)
-      : Base(spec, columns, n_params, n_signals)
-      , model_(std::move(model))
-      {
-        if (!model_ || workspace_nv(*model_) != n_)
-          throw std::invalid_argument("controller '" + spec.kind + "' needs its nominal model with nv = "
-                                      + std::to_string(n_));
-      }
-
-    protected:
-      WorkspacePtr model_;
-    };
-
-    // InverseDynamicsVelocityController.step; joint table: Kv, Ki, q0.
-    // Signals: xi, v, tau.
-    class InverseDynamics final : public ModelBased
-    {
-    public:
-      InverseDynamics(const ControllerSpec & s, WorkspacePtr m)
-      : ModelBased(s, 3, 0, 3, std::move(m))
+      InverseDynamics(const InverseDynamicsSpec & s, int n, WorkspacePtr m)
+      : Law("InverseDynamicsSpec", s.joints, n, 3, std::move(m), true)
       {
         xi_.assign(n_, 0.0);
       }
       void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
-        const Table t = J();
         const int n = n_;
         for (int j = 0; j < n; ++j)
         {
-          const double kv = t(j, 0), ki = t(j, 1), q0 = t(j, 2);
-          const double xi = ref[2 * n + j] - q[j] + q0;                 // ξ = ψ_d − ψ
-          acc_[j] = ref[n + j] + kv * (ref[j] - v[j]) + ki * xi; // v of eq. 5
+          const InverseDynamicsJoint & c = joints_[j];
+          const double xi = ref[c.jp] - q[j] + c.q0;                         // ξ = ψ_d − ψ
+          acc_[j] = ref[c.ja] + c.kv * (ref[c.jv] - v[j]) + c.ki * xi; // v of eq. 5
           xi_[j] = xi;
         }
         rnea(*model_, q, v, acc_.data(), u); // eq. 4
@@ -100,41 +83,49 @@ namespace smcvel
       Vector xi_;
     };
 
-    // SlidingModeCompensatedController.step and _record; joint table: Kv + a_e,
-    // Ki + a_ξ − ks1, ks1·C, C, α, β, γ, δ, q0, then Ki, ks1, Kv, a_e, a_ξ (for the
-    // signals: u_sl = a_e q̃̇ + a_ξ ξ − ks1 s1 + Δu_sl); parameters: Tc/2,
-    // β on the error (1) or on the velocity (0), the switching code.
+    std::int64_t switching_code(const std::string & name)
+    {
+      if (name == "eq56")
+        return SWITCH_EQ56;
+      if (name == "sat")
+        return SWITCH_SAT;
+      if (name == "sign")
+        return SWITCH_SIGN;
+      if (name == "tanh")
+        return SWITCH_TANH;
+      throw std::invalid_argument("SlidingModeSpec: unknown switching function '" + name + "'");
+    }
+
+    // SlidingModeCompensatedController.step and _record.
     // Signals: xi, zeta, s, s1, v, du_sl, u_sl, a, tau.
-    class SlidingMode final : public ModelBased
+    class SlidingMode final : public Law<SlidingModeJoint>
     {
     public:
-      SlidingMode(const ControllerSpec & s, WorkspacePtr m)
-      : ModelBased(s, 14, 3, 9, std::move(m))
-      , half_period_(s.params[0])
-      , on_error_(s.params[1] != 0.0)
-      , switching_(static_cast<std::int64_t>(s.params[2]))
+      SlidingMode(const SlidingModeSpec & s, int n, WorkspacePtr m)
+      : Law("SlidingModeSpec", s.joints, n, 9, std::move(m), true)
+      , half_period_(s.half_period)
+      , on_error_(s.beta_on_error)
+      , switching_(switching_code(s.switching))
       {
         for (Vector * x : {&zeta_, &xi_prev_, &e_, &xi_, &s_, &du_})
           x->assign(n_, 0.0);
       }
       void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
-        const Table t = J();
         const int n = n_;
         const double hh = half_period_;
         for (int j = 0; j < n; ++j)
         {
-          const double kv = t(j, 0), kx = t(j, 1), kz = t(j, 2), c = t(j, 3), alpha = t(j, 4),
-                       beta = t(j, 5), gamma = t(j, 6), delta = t(j, 7), q0 = t(j, 8);
-          const double e = ref[j] - v[j];                  // q̃̇
-          const double xi = ref[2 * n + j] - q[j] + q0;    // ξ = ψ_d − ψ
+          const SlidingModeJoint & c = joints_[j];
+          const double e = ref[c.jv] - v[j];                   // q̃̇
+          const double xi = ref[c.jp] - q[j] + c.q0;           // ξ = ψ_d − ψ
           const double z = zeta_[j] + hh * (xi + xi_prev_[j]); // ζ = ∫ξ, trapezoid rule
           zeta_[j] = z;
           xi_prev_[j] = xi;
-          const double sj = e + c * xi; // eq. 35
-          const double du = (alpha + beta * std::abs(on_error_ ? e : v[j]) + gamma * std::abs(xi))
-                            * phi(switching_, sj, delta); // eq. 47
-          acc_[j] = ref[n + j] + kv * e + kx * xi - kz * z + du; // v + u_sl, eqs. 5, 46, 47
+          const double sj = e + c.c * xi; // eq. 35
+          const double du = (c.alpha + c.beta * std::abs(on_error_ ? e : v[j]) + c.gamma * std::abs(xi))
+                            * phi(switching_, sj, c.delta); // eq. 47
+          acc_[j] = ref[c.ja] + c.kv_e * e + c.ki_e * xi - c.kz * z + du; // v + u_sl, eqs. 5, 46, 47
           e_[j] = e;
           xi_[j] = xi;
           s_[j] = sj;
@@ -144,16 +135,15 @@ namespace smcvel
         if (sig != nullptr)
           for (int j = 0; j < n; ++j)
           {
-            const double c = t(j, 3), ki = t(j, 9), ks1 = t(j, 10), kv = t(j, 11);
-            const double ae = t(j, 12), ax = t(j, 13);
-            const double s1 = xi_[j] + c * zeta_[j]; // eq. 41
+            const SlidingModeJoint & c = joints_[j];
+            const double s1 = xi_[j] + c.c * zeta_[j]; // eq. 41
             row(sig, 0)[j] = xi_[j];
             row(sig, 1)[j] = zeta_[j];
             row(sig, 2)[j] = s_[j];
             row(sig, 3)[j] = s1;
-            row(sig, 4)[j] = ref[n + j] + kv * e_[j] + ki * xi_[j]; // eq. 5
+            row(sig, 4)[j] = ref[c.ja] + c.kv * e_[j] + c.ki * xi_[j]; // eq. 5
             row(sig, 5)[j] = du_[j];
-            row(sig, 6)[j] = du_[j] - ks1 * s1 + (ae * e_[j] + ax * xi_[j]); // eq. 46
+            row(sig, 6)[j] = du_[j] - c.ks1 * s1 + (c.ae * e_[j] + c.ax * xi_[j]); // eq. 46
             row(sig, 7)[j] = acc_[j];
             row(sig, 8)[j] = u[j];
           }
@@ -166,26 +156,25 @@ namespace smcvel
       Vector zeta_, xi_prev_, e_, xi_, s_, du_;
     };
 
-    // PIGravityController.step; joint table: Kp, Ki, q0. Signals: xi, g, tau.
-    class PIGravity final : public ModelBased
+    // PIGravityController.step. Signals: xi, g, tau.
+    class PIGravity final : public Law<PIGravityJoint>
     {
     public:
-      PIGravity(const ControllerSpec & s, WorkspacePtr m)
-      : ModelBased(s, 3, 0, 3, std::move(m))
+      PIGravity(const PIGravitySpec & s, int n, WorkspacePtr m)
+      : Law("PIGravitySpec", s.joints, n, 3, std::move(m), true)
       {
         g_.assign(n_, 0.0);
         xi_.assign(n_, 0.0);
       }
       void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
-        const Table t = J();
         const int n = n_;
         gravity(*model_, q, g_.data());
         for (int j = 0; j < n; ++j)
         {
-          const double kp = t(j, 0), ki = t(j, 1), q0 = t(j, 2);
-          const double xi = ref[2 * n + j] - q[j] + q0;
-          u[j] = g_[j] + kp * (ref[j] - v[j]) + ki * xi;
+          const PIGravityJoint & c = joints_[j];
+          const double xi = ref[c.jp] - q[j] + c.q0;
+          u[j] = g_[j] + c.kp * (ref[c.jv] - v[j]) + c.ki * xi;
           xi_[j] = xi;
         }
         if (sig != nullptr)
@@ -201,30 +190,28 @@ namespace smcvel
       Vector g_, xi_;
     };
 
-    // BoundaryLayerSlidingModeController.step; joint table: λ, κ, k, 1/Φ, q0.
-    // Signals: xi, s, sat, a, tau.
-    class BoundaryLayer final : public ModelBased
+    // BoundaryLayerSlidingModeController.step. Signals: xi, s, sat, a, tau.
+    class BoundaryLayer final : public Law<BoundaryLayerJoint>
     {
     public:
-      BoundaryLayer(const ControllerSpec & s, WorkspacePtr m)
-      : ModelBased(s, 5, 0, 5, std::move(m))
+      BoundaryLayer(const BoundaryLayerSpec & s, int n, WorkspacePtr m)
+      : Law("BoundaryLayerSpec", s.joints, n, 5, std::move(m), true)
       {
         for (Vector * x : {&xi_, &s_, &x_})
           x->assign(n_, 0.0);
       }
       void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
-        const Table t = J();
         const int n = n_;
         for (int j = 0; j < n; ++j)
         {
-          const double lam = t(j, 0), kd = t(j, 1), k = t(j, 2), inv_phi = t(j, 3), q0 = t(j, 4);
-          const double e = ref[j] - v[j];
-          const double xi = ref[2 * n + j] - q[j] + q0;
-          const double sj = e + lam * xi;
-          double x = sj * inv_phi;
+          const BoundaryLayerJoint & c = joints_[j];
+          const double e = ref[c.jv] - v[j];
+          const double xi = ref[c.jp] - q[j] + c.q0;
+          const double sj = e + c.lam * xi;
+          double x = sj * c.inv_phi;
           x = x > 1.0 ? 1.0 : (x < -1.0 ? -1.0 : x); // sat(s/Φ)
-          acc_[j] = ref[n + j] + lam * e + kd * sj + k * x;
+          acc_[j] = ref[c.ja] + c.lam * e + c.kd * sj + c.k * x;
           xi_[j] = xi;
           s_[j] = sj;
           x_[j] = x;
@@ -245,32 +232,31 @@ namespace smcvel
       Vector xi_, s_, x_;
     };
 
-    // SuperTwistingController.step; joint table: Kv, Ki, C, k1, Tc·k2, q0.
-    // State: w (0 at reset). Signals: xi, s, v, w, u_st, a, tau.
-    class SuperTwisting final : public ModelBased
+    // SuperTwistingController.step; state w (0 at reset).
+    // Signals: xi, s, v, w, u_st, a, tau.
+    class SuperTwisting final : public Law<SuperTwistingJoint>
     {
     public:
-      SuperTwisting(const ControllerSpec & s, WorkspacePtr m)
-      : ModelBased(s, 6, 0, 7, std::move(m))
+      SuperTwisting(const SuperTwistingSpec & s, int n, WorkspacePtr m)
+      : Law("SuperTwistingSpec", s.joints, n, 7, std::move(m), true)
       {
         for (Vector * x : {&w_, &xi_, &s_, &v_, &wu_, &ust_})
           x->assign(n_, 0.0);
       }
       void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
-        const Table t = J();
         const int n = n_;
         for (int j = 0; j < n; ++j)
         {
-          const double kv = t(j, 0), ki = t(j, 1), c = t(j, 2), k1 = t(j, 3), dk2 = t(j, 4), q0 = t(j, 5);
-          const double e = ref[j] - v[j];
-          const double xi = ref[2 * n + j] - q[j] + q0;
-          const double sj = e + c * xi; // eq. 35
+          const SuperTwistingJoint & c = joints_[j];
+          const double e = ref[c.jv] - v[j];
+          const double xi = ref[c.jp] - q[j] + c.q0;
+          const double sj = e + c.c * xi; // eq. 35
           const double sg = phi_sign(sj);
           const double w = w_[j];
-          const double ust = k1 * std::sqrt(std::abs(sj)) * sg + w;
-          w_[j] = w + dk2 * sg; // ẇ = k2 sign(s), forward Euler over Tc
-          const double vj = ref[n + j] + kv * e + ki * xi; // eq. 5
+          const double ust = c.k1 * std::sqrt(std::abs(sj)) * sg + w;
+          w_[j] = w + c.dk2 * sg; // ẇ = k2 sign(s), forward Euler over Tc
+          const double vj = ref[c.ja] + c.kv * e + c.ki * xi; // eq. 5
           acc_[j] = vj + ust;
           xi_[j] = xi;
           s_[j] = sj;
@@ -296,34 +282,33 @@ namespace smcvel
       Vector w_, xi_, s_, v_, wu_, ust_;
     };
 
-    // TimeDelayEstimationController.step; joint table: M̄, Kv, Ki, q0; parameters: 1/Tc;
-    // state: q̇_{k−1} (q̇(0) at reset), τ_{k−1} = 0. Signals: xi, a_hat, n_hat, v, tau.
-    class TimeDelay final : public Base
+    // TimeDelayEstimationController.step; state q̇_{k−1} (q̇(0) at reset), τ_{k−1} = 0.
+    // Signals: xi, a_hat, n_hat, v, tau.
+    class TimeDelay final : public Law<TimeDelayJoint>
     {
     public:
-      explicit TimeDelay(const ControllerSpec & s)
-      : Base(s, 4, 1, 5)
-      , inv_period_(s.params[0])
+      TimeDelay(const TimeDelaySpec & s, int n, WorkspacePtr m)
+      : Law("TimeDelaySpec", s.joints, n, 5, std::move(m), false)
+      , inv_period_(s.inv_period)
       {
-        if (static_cast<int>(s.state.size()) != n_)
-          throw std::invalid_argument("controller 'tde': expected q̇(0) as its state");
-        v_prev_ = s.state;
+        if (static_cast<int>(s.v0.size()) != n_)
+          throw std::invalid_argument("TimeDelaySpec: v0 must have n values");
+        v_prev_ = s.v0;
         for (Vector * x : {&tau_prev_, &xi_, &a_, &nh_, &v_})
           x->assign(n_, 0.0);
       }
       void step(double, const double * q, const double * v, const double * ref, double * u, double * sig) override
       {
-        const Table t = J();
         const int n = n_;
         for (int j = 0; j < n; ++j)
         {
-          const double mbar = t(j, 0), kv = t(j, 1), ki = t(j, 2), q0 = t(j, 3);
-          const double e = ref[j] - v[j];
-          const double xi = ref[2 * n + j] - q[j] + q0;
+          const TimeDelayJoint & c = joints_[j];
+          const double e = ref[c.jv] - v[j];
+          const double xi = ref[c.jp] - q[j] + c.q0;
           const double a_hat = (v[j] - v_prev_[j]) * inv_period_; // q̈_{k−1}, backward difference
-          const double n_hat = tau_prev_[j] - mbar * a_hat;       // N̂ = τ_{k−1} − M̄ q̈_{k−1}
-          const double vj = ref[n + j] + kv * e + ki * xi;        // eq. 5
-          const double uj = n_hat + mbar * vj;
+          const double n_hat = tau_prev_[j] - c.mbar * a_hat;     // N̂ = τ_{k−1} − M̄ q̈_{k−1}
+          const double vj = ref[c.ja] + c.kv * e + c.ki * xi;     // eq. 5
+          const double uj = n_hat + c.mbar * vj;
           tau_prev_[j] = uj;
           v_prev_[j] = v[j];
           u[j] = uj;
@@ -348,39 +333,52 @@ namespace smcvel
       Vector v_prev_, tau_prev_, xi_, a_, nh_, v_;
     };
 
-    // ConstantCommand.step; joint table: the command. No signals.
-    class Constant final : public Base
+    // ConstantCommand.step. No signals.
+    class Constant final : public Controller
     {
     public:
-      explicit Constant(const ControllerSpec & s)
-      : Base(s, 1, 0, 0)
+      Constant(const ConstantSpec & s, int n)
+      : command_(s.command)
       {
+        check_joints("ConstantSpec", command_.size(), n);
       }
       void step(double, const double *, const double *, const double *, double * u, double *) override
       {
-        for (int j = 0; j < n_; ++j)
-          u[j] = spec_.joint[j];
+        std::copy(command_.begin(), command_.end(), u);
       }
+      int n_signals() const override { return 0; }
+
+    private:
+      Vector command_;
     };
   } // namespace
 
-  std::unique_ptr<Controller> make_controller(const ControllerSpec & spec, WorkspacePtr model)
+  std::unique_ptr<Controller> make_controller(const InverseDynamicsSpec & s, int n, WorkspacePtr m)
   {
-    const std::string & k = spec.kind;
-    if (k == "id")
-      return std::make_unique<InverseDynamics>(spec, std::move(model));
-    if (k == "smc")
-      return std::make_unique<SlidingMode>(spec, std::move(model));
-    if (k == "pi")
-      return std::make_unique<PIGravity>(spec, std::move(model));
-    if (k == "bl-smc")
-      return std::make_unique<BoundaryLayer>(spec, std::move(model));
-    if (k == "st-smc")
-      return std::make_unique<SuperTwisting>(spec, std::move(model));
-    if (k == "tde")
-      return std::make_unique<TimeDelay>(spec);
-    if (k == "constant")
-      return std::make_unique<Constant>(spec);
-    throw std::invalid_argument("unknown native controller '" + k + "'");
+    return std::make_unique<InverseDynamics>(s, n, std::move(m));
+  }
+  std::unique_ptr<Controller> make_controller(const SlidingModeSpec & s, int n, WorkspacePtr m)
+  {
+    return std::make_unique<SlidingMode>(s, n, std::move(m));
+  }
+  std::unique_ptr<Controller> make_controller(const PIGravitySpec & s, int n, WorkspacePtr m)
+  {
+    return std::make_unique<PIGravity>(s, n, std::move(m));
+  }
+  std::unique_ptr<Controller> make_controller(const BoundaryLayerSpec & s, int n, WorkspacePtr m)
+  {
+    return std::make_unique<BoundaryLayer>(s, n, std::move(m));
+  }
+  std::unique_ptr<Controller> make_controller(const SuperTwistingSpec & s, int n, WorkspacePtr m)
+  {
+    return std::make_unique<SuperTwisting>(s, n, std::move(m));
+  }
+  std::unique_ptr<Controller> make_controller(const TimeDelaySpec & s, int n, WorkspacePtr m)
+  {
+    return std::make_unique<TimeDelay>(s, n, std::move(m));
+  }
+  std::unique_ptr<Controller> make_controller(const ConstantSpec & s, int n, WorkspacePtr)
+  {
+    return std::make_unique<Constant>(s, n);
   }
 } // namespace smcvel

@@ -2,6 +2,7 @@
 #include "plant.hpp"
 
 #include <stdexcept>
+#include <string>
 #include <utility>
 
 namespace smcvel
@@ -15,13 +16,18 @@ namespace smcvel
     }
   } // namespace
 
-  Plant::Plant(PlantSpec spec, WorkspacePtr truth)
+  Plant::Plant(PlantSpec spec, int n, WorkspacePtr truth)
   : spec_(std::move(spec))
+  , n_(n)
   , truth_(std::move(truth))
   {
-    const int n = spec_.n;
     if (workspace_nv(*truth_) != n)
       throw std::invalid_argument("the plant's model has another nv than its spec");
+    const std::size_t joints = spec_.motor ? n : 0;
+    if (spec_.torque.size() != std::size_t(n) || spec_.drive.size() != joints
+        || spec_.motors.size() != joints)
+      throw std::invalid_argument("PlantSpec: torque (n), drive and motors (n, or 0 for the ideal "
+                                  "drive) do not fit n = " + std::to_string(n));
     for (Vector * x : {&q, &v, &i, &voltage, &mean_current, &torque, &acc_, &V1_, &q2_, &q3_, &q4_,
                        &v2_, &v3_, &v4_, &c2_, &c3_, &c4_, &E_, &E2_})
       x->assign(n, 0.0);
@@ -33,14 +39,14 @@ namespace smcvel
     }
     for (int j = 0; j < n; ++j)
     {
-      E_[j] = spec_.motor ? spec_.decay[j] : 1.0;
-      E2_[j] = spec_.motor ? spec_.half_decay[j] : 1.0;
+      E_[j] = spec_.motor ? spec_.motors[j].decay : 1.0;
+      E2_[j] = spec_.motor ? spec_.motors[j].half_decay : 1.0;
     }
   }
 
   void Plant::reset(const double * q0, const double * v0, const double * i0)
   {
-    for (int j = 0; j < spec_.n; ++j)
+    for (int j = 0; j < n_; ++j)
     {
       q[j] = q0[j];
       v[j] = v0[j];
@@ -51,12 +57,12 @@ namespace smcvel
 
   void Plant::voltages(const double * u, const double * vel, double * V) const
   {
-    for (int j = 0; j < spec_.n; ++j)
+    for (int j = 0; j < n_; ++j)
     {
-      double x = spec_.drive_a[j] * u[j] + spec_.drive_b[j] * vel[j];
-      if (spec_.limited) // min(max(x, −lim), lim): NaN passes through, as in Python
+      double x = spec_.drive[j].a * u[j] + spec_.drive[j].b * vel[j];
+      if (spec_.voltage_limit) // min(max(x, −lim), lim): NaN passes through, as in Python
       {
-        const double lim = spec_.limit;
+        const double lim = *spec_.voltage_limit;
         x = (-lim > x) ? -lim : x;
         x = (lim < x) ? lim : x;
       }
@@ -66,19 +72,20 @@ namespace smcvel
 
   void Plant::torques(const double * x, const double * vel, double * tau) const
   {
-    for (int j = 0; j < spec_.n; ++j)
-      tau[j] = spec_.k[j] * x[j] - spec_.b[j] * vel[j] - spec_.fc[j] * sign_of(vel[j]);
+    for (int j = 0; j < n_; ++j)
+      tau[j] = spec_.torque[j].k * x[j] - spec_.torque[j].b * vel[j] - spec_.torque[j].fc * sign_of(vel[j]);
   }
 
   void Plant::euler_motor(const double * u)
   {
     voltages(u, v.data(), voltage.data());
-    for (int j = 0; j < spec_.n; ++j)
+    for (int j = 0; j < n_; ++j)
     {
-      const double i_inf = (voltage[j] - spec_.kb[j] * v[j]) * spec_.inv_r[j];
+      const MotorJoint & m = spec_.motors[j];
+      const double i_inf = (voltage[j] - m.kb * v[j]) * m.inv_r;
       const double d = i[j] - i_inf;
-      i[j] = i_inf + d * spec_.decay[j];
-      mean_current[j] = i_inf + d * spec_.mean_factor[j];
+      i[j] = i_inf + d * m.decay;
+      mean_current[j] = i_inf + d * m.mean_factor;
     }
     torques(mean_current.data(), v.data(), torque.data());
     euler_advance();
@@ -88,7 +95,7 @@ namespace smcvel
   {
     const double h = spec_.h;
     aba(*truth_, q.data(), v.data(), torque.data(), acc_.data());
-    for (int j = 0; j < spec_.n; ++j)
+    for (int j = 0; j < n_; ++j)
     {
       const double w = v[j] + h * acc_[j];
       const double x = q[j] + h * w;
@@ -100,7 +107,7 @@ namespace smcvel
   void Plant::stage(const double * u, const double * vel, const double * cur, double * V,
                     double * g, double * tau) const
   {
-    const int n = spec_.n;
+    const int n = n_;
     if (!spec_.motor)
     {
       for (int j = 0; j < n; ++j)
@@ -110,13 +117,13 @@ namespace smcvel
     }
     voltages(u, vel, V);
     for (int j = 0; j < n; ++j)
-      g[j] = (V[j] - spec_.kb[j] * vel[j]) * spec_.inv_l[j];
+      g[j] = (V[j] - spec_.motors[j].kb * vel[j]) * spec_.motors[j].inv_l;
     torques(cur, vel, tau);
   }
 
   void Plant::rk4(const double * u)
   {
-    const int n = spec_.n;
+    const int n = n_;
     const double h = spec_.h;
     const double hh = 0.5 * h;
     const double h6 = h / 6.0;
@@ -185,7 +192,7 @@ namespace smcvel
   {
     if (!spec_.motor)
     {
-      for (int j = 0; j < spec_.n; ++j)
+      for (int j = 0; j < n_; ++j)
         V[j] = 0.0;
       torques(u, v.data(), tau);
       return;

@@ -1,32 +1,47 @@
 // The true plant: drive → DC motors → rigid body, with its state (q, q̇, i).
 // Mirrors smcvel_pin/sim/plant.py (class Plant) with the constants Plant.configure()
-// precomputed in Python (smcvel_pin.sim.native_specs.plant_spec), so that both use the same numbers.
+// precomputed in Python (smcvel_pin.sim.plant.PlantSpec), so that both use the same numbers.
 #pragma once
 
 #include "smcvel_native.hpp"
 
+#include <optional>
+
 namespace smcvel
 {
+  // Plant.configure's constants (smcvel_pin.sim.plant.PlantSpec, mirrored field by field).
+  struct DriveJoint // V = a·u + b·q̇ [V]
+  {
+    double a = 0.0, b = 0.0;
+  };
+  struct MotorJoint // the exact current update and the Lawson RK4 factors
+  {
+    double kb = 0.0;          // Kb [V·s/rad]
+    double inv_r = 0.0;       // 1/R [1/Ω]
+    double decay = 0.0;       // e^(−hR/L)
+    double mean_factor = 0.0; // (1 − e^(−hR/L))/(hR/L)
+    double inv_l = 0.0;       // 1/L [1/H]
+    double half_decay = 0.0;  // e^(−hR/2L)
+  };
+  struct TorqueJoint // τ = k·x − b·q̇ − f_c sign(q̇) [N·m]
+  {
+    double k = 0.0, b = 0.0, fc = 0.0;
+  };
   struct PlantSpec
   {
-    int n = 0;
-    bool motor = true; // false: the ideal drive (the command is the joint torque)
-    bool rk4 = false;  // false: semi-implicit Euler
     double h = 0.0;    // integration step [s]
-    // Plant._drive_coeffs: V = a·u + b·q̇, clipped to ±limit when limited
-    Vector drive_a, drive_b;
-    bool limited = false;
-    double limit = 0.0;
-    // Plant._exact: Kb, 1/R, e^(−hR/L), (1 − e^(−hR/L))/(hR/L); Plant._lawson: 1/L, e^(−hR/2L)
-    Vector kb, inv_r, decay, mean_factor, inv_l, half_decay;
-    // Plant._torque_coeffs: τ = k·x − b·q̇ − f_c sign(q̇)
-    Vector k, b, fc;
+    bool rk4 = false;  // false: semi-implicit Euler
+    bool motor = true; // false: the ideal drive (the command is the joint torque)
+    std::optional<double> voltage_limit; // |V| clipped to it when set [V]
+    std::vector<DriveJoint> drive;       // empty for the ideal drive
+    std::vector<MotorJoint> motors;      // empty for the ideal drive
+    std::vector<TorqueJoint> torque;
   };
 
   class Plant
   {
   public:
-    Plant(PlantSpec spec, WorkspacePtr truth);
+    Plant(PlantSpec spec, int n, WorkspacePtr truth);
 
     // Plant.reset: the state (q, q̇, i), and V, ī, τ of the last step zeroed.
     void reset(const double * q0, const double * v0, const double * i0);
@@ -35,7 +50,7 @@ namespace smcvel
     // Plant.outputs: (V, τ) the drive and motors apply at the current state for u, no step.
     void outputs(const double * u, double * V, double * tau) const;
 
-    int n() const { return spec_.n; }
+    int n() const { return n_; }
 
     Vector q, v, i;                        // state [rad], [rad/s], [A]
     Vector voltage, mean_current, torque; // over the last step [V], [A], [N·m]
@@ -50,6 +65,7 @@ namespace smcvel
     void rk4(const double * u);                                            // Plant._rk4
 
     PlantSpec spec_;
+    int n_;
     WorkspacePtr truth_;
     // RK4 scratch: stages 1..4 of q̇, q̈, current, forcing and torque
     Vector acc_, V1_, q2_, q3_, q4_, v2_, v3_, v4_, c2_, c3_, c4_, a_[4], g_[4], t_[4], E_, E2_;

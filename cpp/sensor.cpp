@@ -6,10 +6,10 @@
 
 namespace smcvel
 {
-  Sensor::Sensor(SensorSpec spec, const double * q0, const double * v0)
+  Sensor::Sensor(SensorSpec spec, int n, const double * q0, const double * v0)
   : spec_(std::move(spec))
+  , n_(n)
   {
-    const int n = spec_.n;
     q_prev_.resize(n);
     qm_.assign(n, 0.0);
     vm_.assign(n, 0.0);
@@ -22,16 +22,16 @@ namespace smcvel
       first[j] = q_prev_[j];
       first[n + j] = spec_.difference ? 0.0 : v0[j];
     }
-    queue_.assign(spec_.delay, first);
+    queue_.assign(static_cast<std::size_t>(spec_.delay), first);
   }
 
   double Sensor::quantize(double x) const
   {
     // r·round(x/r): Python's round() is round-half-to-even, as std::nearbyint in the
     // default rounding mode; a non-finite value passes through (the loop reports it)
-    if (!spec_.quantized || !std::isfinite(x))
+    if (!spec_.resolution || !std::isfinite(x))
       return x;
-    const double r = spec_.resolution;
+    const double r = *spec_.resolution;
     double k = std::nearbyint(x / r);
     if (k == 0.0)
       k = 0.0; // Python's round() gives the integer 0, without the sign of −0.0
@@ -40,7 +40,7 @@ namespace smcvel
 
   void Sensor::measure(const double * q, const double * v, const double * noise)
   {
-    const int n = spec_.n;
+    const int n = n_;
     const double * qs = q;
     if (noise != nullptr)
     {

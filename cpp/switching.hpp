@@ -8,7 +8,7 @@
 
 namespace smcvel
 {
-  // Codes shared with smcvel_pin/sim/native_specs.py (SWITCHING_CODES).
+  // The switching functions (SlidingModeSpec.switching names one).
   enum Switching : std::int64_t
   {
     SWITCH_EQ56 = 0,

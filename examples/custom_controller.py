@@ -25,11 +25,11 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
-from smcvel_pin.sim import BACKENDS, native
+from smcvel_pin.sim import LOOP_NAMES, native
 
 #: The loops this example can run: not "native" (GravityPI has no C++ form: every native
 #: trip of it ends in NativeUnavailableError), and "hybrid" only where the C++ loop is built.
-LOOPS = tuple(b for b in BACKENDS if b != "native" and (b != "hybrid" or native.available()))
+LOOPS = tuple(b for b in LOOP_NAMES if b != "native" and (b != "hybrid" or native.available()))
 
 
 class GravityPI(Controller):
@@ -79,11 +79,11 @@ def main() -> None:
         ("gravity + PI", GravityPI(arm, kp=400.0, ki=4000.0)),
         ("paper SMC", SlidingModeCompensatedController.paper(arm)),
     ]:
-        result = simulate(Plant(true), ctrl, PaperReference(), settings, backend=args.backend)
+        result = simulate(Plant(true), ctrl, PaperReference(), settings, loop=args.backend)
         m = result.metrics
         print(
             f"{name:<14} L2_T = {m.L2:.4g} rad/s   max|e| = {m.max_abs_error:.3g} rad/s   "
-            f"({result.wall_time:.1f} s wall, {result.backend} loop)"
+            f"({result.wall_time:.1f} s wall, {result.loop} loop)"
         )
 
 

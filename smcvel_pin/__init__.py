@@ -53,6 +53,7 @@ from .exceptions import (
     LogTooLargeError,
     ModelError,
     ModelNotFoundError,
+    NativeUnavailableError,
     OutputPathError,
     ReferenceFailedError,
     SchedulerUnavailableError,
@@ -92,7 +93,7 @@ from .sim import (
     SinusoidReference,
     l2_norm,
     simulate,
-    simulate_lockstep,
+    simulate_batch,
 )
 from .studies import Study, StudySettings, report_study, run_study
 
@@ -124,6 +125,7 @@ __all__ = [
     "ModelError",
     "ModelNotFoundError",
     "MotorParameters",
+    "NativeUnavailableError",
     "OutputPathError",
     "PAPER_SLIDING_MODE_GAINS",
     "PAPER_VELOCITY_GAINS",
@@ -171,6 +173,6 @@ __all__ = [
     "run_paper_experiment",
     "run_study",
     "simulate",
-    "simulate_lockstep",
+    "simulate_batch",
     "sweep",
 ]

@@ -67,9 +67,10 @@ class SchedulerUnavailableError(StudyError):
 
 
 class NativeUnavailableError(SmcvelError):
-    """``backend="native"`` was asked for a run the native loop cannot take: the extension
-    is not built (no C++ compiler at install time) or a part of the run (a user's controller,
-    a plant subclass...) has no native form; the message names the part and the reason."""
+    """``loop="native"`` (or ``"hybrid"``) was asked for a run the native loop cannot take:
+    the extension is not built (no C++ compiler at install time) or a part of the run (a
+    user's controller, a plant subclass...) has no native form; the message names the part
+    and the reason."""
 
 
 class SimulationStoppedError(SmcvelError, RuntimeError):

@@ -15,7 +15,7 @@ from ..control import LAWS, PAPER_VELOCITY_GAINS, SWITCHING_FUNCTIONS, SlidingMo
 from ..exceptions import SmcvelError
 from ..model.motor import DRIVE_KINDS, Drive
 from ..model.robots import robot_names
-from ..sim import BACKENDS, INTEGRATORS, Sensing, SimulationSettings
+from ..sim import INTEGRATORS, LOOP_NAMES, Sensing, SimulationSettings
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import INITIAL_CURRENTS
 from .args import _progress, nonnegative, nonnegative_int, positive, positive_int
@@ -91,7 +91,7 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
     g.add_argument("--seed", type=nonnegative_int, default=0, help="seed of the sensor noise")
     g.add_argument(
         "--backend",
-        choices=BACKENDS,
+        choices=LOOP_NAMES,
         default="auto",
         help="simulation loop: native (C++), python, hybrid (the Python controllers in the "
         "C++ loop) or auto (native when built)",

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 from abc import ABC, abstractmethod
 from collections.abc import Callable, Sequence
+from dataclasses import dataclass
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -194,8 +195,20 @@ class ConstantCommand(FloatController):
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         return self.command
 
+    @property
+    def constants(self) -> ConstantSpec:
+        """What the command is (the native loop's :class:`ConstantSpec`)."""
+        return ConstantSpec(tuple(self.command))
+
     def describe(self) -> dict[str, Any]:
         return {"type": "ConstantCommand", "command": list(self.command)}
+
+
+@dataclass(frozen=True)
+class ConstantSpec:
+    """What :class:`ConstantCommand` steps with (mirrored by ``cpp/controllers.hpp``)."""
+
+    command: tuple[float, ...]  # [N·m] or [V], as the drive takes it
 
 
 #: The per-step function the loop calls: (t, q, v, qa, va, ref) -> command.
@@ -228,6 +241,7 @@ def step_function(controller: Controller) -> StepFunction:
 __all__ = [
     "Array",
     "ConstantCommand",
+    "ConstantSpec",
     "Controller",
     "FloatController",
     "Floats",

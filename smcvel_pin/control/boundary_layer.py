@@ -53,7 +53,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from .. import _validation as val
 from ..exceptions import InvalidInputError
@@ -140,6 +140,28 @@ class BoundaryLayerGains:
         return {k: plain(v) for k, v in asdict(self).items()}
 
 
+class BoundaryLayerJoint(NamedTuple):
+    """A joint's constants of the boundary-layer law, as
+    :meth:`BoundaryLayerSlidingModeController.reset` computes them (mirrored by
+    ``cpp/controllers.hpp``)."""
+
+    lam: float  # λ [1/s]
+    kd: float  # κ [1/s]
+    k: float  # k [rad/s²]
+    inv_phi: float  # 1/Φ [s/rad]
+    q0: float  # q(0) [rad]
+    jv: int  # where q̇_d, q̈_d, ψ_d of the joint are in the reference row
+    ja: int
+    jp: int
+
+
+@dataclass(frozen=True)
+class BoundaryLayerSpec:
+    """What :class:`BoundaryLayerSlidingModeController` steps with, after ``reset``."""
+
+    joints: tuple[BoundaryLayerJoint, ...]
+
+
 @val.known_keywords
 class BoundaryLayerSlidingModeController(ModelBasedController):
     """τ = RNEA_nominal(q, q̇, q̈_d + λ q̃̇ + κ s + k sat(s/Φ)) (see the module docstring).
@@ -165,25 +187,26 @@ class BoundaryLayerSlidingModeController(ModelBasedController):
     def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
         super().reset(t0, q0, v0, period)
         n = self.nv
-        # per joint: λ, κ, k, 1/Φ, q0 and where q̇_d, q̈_d, ψ_d are in the reference row
-        self._joint = [
-            (
-                self._lam[j],
-                self._kd[j],
-                self._k[j],
-                1.0 / self._phi[j],
-                float(self.q0[j]),
-                j,
-                n + j,
-                2 * n + j,
+        self.constants = BoundaryLayerSpec(
+            tuple(
+                BoundaryLayerJoint(
+                    self._lam[j],
+                    self._kd[j],
+                    self._k[j],
+                    1.0 / self._phi[j],
+                    float(self.q0[j]),
+                    j,
+                    n + j,
+                    2 * n + j,
+                )
+                for j in range(n)
             )
-            for j in range(n)
-        ]
+        )
         self._signals = {}
 
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         acc, parts = [], []
-        for j, (lam, kd, k, inv_phi, q0, jv, ja, jp) in enumerate(self._joint):
+        for j, (lam, kd, k, inv_phi, q0, jv, ja, jp) in enumerate(self.constants.joints):
             e = ref[jv] - v[j]  # q̃̇
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             s = e + lam * xi
@@ -201,4 +224,9 @@ class BoundaryLayerSlidingModeController(ModelBasedController):
         return {"type": "BoundaryLayerSlidingModeController", **self.gains.as_dict()}
 
 
-__all__ = ["BoundaryLayerGains", "BoundaryLayerSlidingModeController"]
+__all__ = [
+    "BoundaryLayerGains",
+    "BoundaryLayerJoint",
+    "BoundaryLayerSlidingModeController",
+    "BoundaryLayerSpec",
+]

@@ -16,7 +16,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -61,6 +61,25 @@ class VelocityGains:
 
 #: The paper's gains (Sec. VIII-A): Kv = 60, Ki = 900 for every joint (ω = 30 rad/s).
 PAPER_VELOCITY_GAINS = VelocityGains(kv=60.0, ki=900.0)
+
+
+class InverseDynamicsJoint(NamedTuple):
+    """A joint's constants of eqs. (4)-(6), as :meth:`InverseDynamicsVelocityController.reset`
+    computes them (mirrored by ``cpp/controllers.hpp``)."""
+
+    kv: float  # Kv [1/s]
+    ki: float  # Ki [1/s²]
+    q0: float  # q(0) [rad], for ψ = q − q(0)
+    jv: int  # where q̇_d, q̈_d, ψ_d of the joint are in the reference row
+    ja: int
+    jp: int
+
+
+@dataclass(frozen=True)
+class InverseDynamicsSpec:
+    """What :class:`InverseDynamicsVelocityController` steps with, after ``reset``."""
+
+    joints: tuple[InverseDynamicsJoint, ...]
 
 
 @known_keywords
@@ -133,15 +152,19 @@ class InverseDynamicsVelocityController(ModelBasedController):
     def reset(self, t0: float, q0: Any, v0: Any, period: float) -> None:
         super().reset(t0, q0, v0, period)
         n = self.nv
-        # per joint: Kv, Ki, q0 and where q̇_d, q̈_d, ψ_d are in the reference row
-        self._joint = [
-            (self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j) for j in range(n)
-        ]
+        self.constants = InverseDynamicsSpec(
+            tuple(
+                InverseDynamicsJoint(
+                    self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j
+                )
+                for j in range(n)
+            )
+        )
         self._signals = {}
 
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         acc, xis = [], []
-        for j, (kv, ki, q0, jv, ja, jp) in enumerate(self._joint):
+        for j, (kv, ki, q0, jv, ja, jp) in enumerate(self.constants.joints):
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             acc.append(ref[ja] + kv * (ref[jv] - v[j]) + ki * xi)  # v of eq. 5
             xis.append(xi)
@@ -156,6 +179,8 @@ class InverseDynamicsVelocityController(ModelBasedController):
 
 __all__ = [
     "PAPER_VELOCITY_GAINS",
+    "InverseDynamicsJoint",
+    "InverseDynamicsSpec",
     "InverseDynamicsVelocityController",
     "ModelBasedController",
     "VelocityGains",

@@ -32,7 +32,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -105,6 +105,24 @@ def reference_inertia(robot: RobotModel, q: Any = None) -> list[float]:
     return diag
 
 
+class PIGravityJoint(NamedTuple):
+    """A joint's constants of the PI + gravity law, as :meth:`PIGravityController.reset`
+    computes them (mirrored by ``cpp/controllers.hpp``)."""
+
+    kp: float  # Kp [N·m·s/rad]
+    ki: float  # Ki [N·m/rad]
+    q0: float  # q(0) [rad]
+    jv: int  # where q̇_d and ψ_d of the joint are in the reference row
+    jp: int
+
+
+@dataclass(frozen=True)
+class PIGravitySpec:
+    """What :class:`PIGravityController` steps with, after ``reset``."""
+
+    joints: tuple[PIGravityJoint, ...]
+
+
 @val.known_keywords
 class PIGravityController(ModelBasedController):
     """τ = ĝ(q) + Kp q̃̇ + Ki ξ on the nominal model (see the module docstring).
@@ -136,15 +154,18 @@ class PIGravityController(ModelBasedController):
         super().reset(t0, q0, v0, period)
         n = self.nv
         # per joint: Kp, Ki, q0 and where q̇_d and ψ_d are in the reference row
-        self._joint = [
-            (self._kp[j], self._ki[j], float(self.q0[j]), j, 2 * n + j) for j in range(n)
-        ]
+        self.constants = PIGravitySpec(
+            tuple(
+                PIGravityJoint(self._kp[j], self._ki[j], float(self.q0[j]), j, 2 * n + j)
+                for j in range(n)
+            )
+        )
         self._signals = {}
 
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         g = pin.computeGeneralizedGravity(self.robot.model, self._data, qa).tolist()
         tau, xis = [], []
-        for j, (kp, ki, q0, jv, jp) in enumerate(self._joint):
+        for j, (kp, ki, q0, jv, jp) in enumerate(self.constants.joints):
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             tau.append(g[j] + kp * (ref[jv] - v[j]) + ki * xi)
             xis.append(xi)
@@ -156,4 +177,10 @@ class PIGravityController(ModelBasedController):
         return {"type": "PIGravityController", **self.gains.as_dict()}
 
 
-__all__ = ["PIGravityController", "PIGravityGains", "reference_inertia"]
+__all__ = [
+    "PIGravityController",
+    "PIGravityGains",
+    "PIGravityJoint",
+    "PIGravitySpec",
+    "reference_inertia",
+]

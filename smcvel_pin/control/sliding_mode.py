@@ -39,7 +39,7 @@ from __future__ import annotations
 
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass, fields, replace
-from typing import Any
+from typing import Any, NamedTuple
 
 from .. import _validation as val
 from ..exceptions import InvalidInputError, UnknownKeywordError
@@ -99,6 +99,40 @@ class SlidingModeGains:
 #: The paper's settings (Sec. VIII-A, 3 kg payload): C = 60, α = 750, β = 1650, γ = 7.5,
 #: δ = 0.001 for every joint.
 PAPER_SLIDING_MODE_GAINS = SlidingModeGains(c=60.0, alpha=750.0, beta=1650.0, gamma=7.5, delta=1e-3)
+
+
+class SlidingModeJoint(NamedTuple):
+    """A joint's constants of eqs. (30), (35), (46), (47), as
+    :meth:`SlidingModeCompensatedController.reset` computes them (mirrored by
+    ``cpp/controllers.hpp``). v + u_sl = q̈_d + kv_e q̃̇ + ki_e ξ − kz ζ + Δu_sl (ζ = ∫ξ)."""
+
+    kv_e: float  # Kv + a_e [1/s]
+    ki_e: float  # Ki + a_ξ − ks1 [1/s²] (the printed law's Ki ξ − Ki ξ cancels exactly)
+    kz: float  # ks1·C [1/s³]
+    c: float  # C [1/s], eq. 35
+    alpha: float  # α [rad/s²], eq. 47
+    beta: float  # β [1/s]
+    gamma: float  # γ [1/s²]
+    delta: float  # δ [rad/s], of φ
+    q0: float  # q(0) [rad]
+    jv: int  # where q̇_d, q̈_d, ψ_d of the joint are in the reference row
+    ja: int
+    jp: int
+    kv: float  # Kv [1/s], for the signals (eq. 5)
+    ki: float  # Ki [1/s²]
+    ks1: float  # the law's gain on s1 [1/s²]: Ki as printed, else 0
+    ae: float  # a_e [1/s]: C for the theorem's law, else 0
+    ax: float  # a_ξ [1/s²]: Kv C − Ki for the theorem's law, else 0
+
+
+@dataclass(frozen=True)
+class SlidingModeSpec:
+    """What :class:`SlidingModeCompensatedController` steps with, after ``reset``."""
+
+    joints: tuple[SlidingModeJoint, ...]
+    half_period: float  # Tc/2 [s], the trapezoid rule of ζ = ∫ξ
+    beta_on_error: bool  # β|q̃̇| (True) or β|q̇| (False), eq. 47
+    switching: str  # φ: "eq56", "sat", "sign" or "tanh"
 
 
 def _replace(smc: SlidingModeGains, changes: dict[str, Any]) -> SlidingModeGains:
@@ -167,15 +201,13 @@ class SlidingModeCompensatedController(ModelBasedController):
         n = self.nv
         # v + u_sl = q̈_d + Kv q̃̇ + Ki ξ + a_e q̃̇ + a_ξ ξ − ks1 (ξ + C ζ) + Δu_sl
         #          = q̈_d + (Kv + a_e) q̃̇ + (Ki + a_ξ − ks1) ξ − ks1 C ζ + Δu_sl  (ζ = ∫ξ)
-        # folded so that the printed law's Ki ξ − Ki ξ cancels exactly. Per joint: Kv + a_e,
-        # Ki + a_ξ − ks1, ks1·C, C, α, β, γ, δ, q0, where q̇_d, q̈_d, ψ_d are in the
-        # reference row
-        self._joint = [
-            (
-                self._kv[j] + self._ae[j],
-                self._ki[j] + self._ax[j] - self._ks1[j],
-                self._ks1[j] * self._c[j],
-                self._c[j],
+        kv, ki, c, ks1, ae, ax = self._kv, self._ki, self._c, self._ks1, self._ae, self._ax
+        joints = tuple(
+            SlidingModeJoint(
+                kv[j] + ae[j],
+                ki[j] + ax[j] - ks1[j],
+                ks1[j] * c[j],
+                c[j],
                 self._alpha[j],
                 self._beta[j],
                 self._gamma[j],
@@ -184,19 +216,29 @@ class SlidingModeCompensatedController(ModelBasedController):
                 j,
                 n + j,
                 2 * n + j,
+                kv[j],
+                ki[j],
+                ks1[j],
+                ae[j],
+                ax[j],
             )
             for j in range(n)
-        ]
+        )
+        self.constants = SlidingModeSpec(
+            joints, 0.5 * self.period, self.smc.beta_on == "error", self.smc.switching
+        )
         self._zeta[:] = [0.0] * n
         self._xi_prev[:] = [0.0] * n
-        self._half_period = 0.5 * self.period
         self._signals = {}
 
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
-        zeta, xi_prev, hh, phi = self._zeta, self._xi_prev, self._half_period, self._phi
-        on_error = self.smc.beta_on == "error"
+        spec = self.constants
+        zeta, xi_prev, hh, phi = self._zeta, self._xi_prev, spec.half_period, self._phi
+        on_error = spec.beta_on_error
         acc, parts = [], []
-        for j, (kv, kx, kz, c, alpha, beta, gamma, delta, q0, jv, ja, jp) in enumerate(self._joint):
+        for j, (kv, kx, kz, c, alpha, beta, gamma, delta, q0, jv, ja, jp, *_) in enumerate(
+            spec.joints
+        ):
             e = ref[jv] - v[j]  # q̃̇
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             z = zeta[j] + hh * (xi + xi_prev[j])  # ζ = ∫ξ by the trapezoid rule
@@ -216,15 +258,13 @@ class SlidingModeCompensatedController(ModelBasedController):
     ) -> None:
         """The signals of the step (eqs. 5, 41, 46) from its intermediate values."""
         e, xi, zeta, s, du = (list(x) for x in zip(*parts, strict=True))
-        s1 = [x + c * z for x, c, z in zip(xi, self._c, zeta, strict=True)]
+        joints = self.constants.joints
+        s1 = [x + p.c * z for x, p, z in zip(xi, joints, zeta, strict=True)]
         u_sl = [
-            d - k * y + (a * x + b * z)
-            for d, k, y, a, x, b, z in zip(
-                du, self._ks1, s1, self._ae, e, self._ax, xi, strict=True
-            )
+            d - p.ks1 * y + (p.ae * x + p.ax * z)
+            for d, p, y, x, z in zip(du, joints, s1, e, xi, strict=True)
         ]
-        n = self.nv
-        v = [ref[n + j] + self._kv[j] * e[j] + self._ki[j] * xi[j] for j in range(n)]
+        v = [ref[p.ja] + p.kv * x + p.ki * z for p, x, z in zip(joints, e, xi, strict=True)]
         self._signals = {
             "xi": xi,
             "zeta": zeta,
@@ -251,4 +291,6 @@ __all__ = [
     "PAPER_SLIDING_MODE_GAINS",
     "SlidingModeCompensatedController",
     "SlidingModeGains",
+    "SlidingModeJoint",
+    "SlidingModeSpec",
 ]

@@ -37,7 +37,7 @@ from __future__ import annotations
 import math
 from collections.abc import Sequence
 from dataclasses import asdict, dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 from .. import _validation as val
 from ..exceptions import InvalidInputError
@@ -79,6 +79,28 @@ class SuperTwistingGains:
         return {k: plain(v) for k, v in asdict(self).items()}
 
 
+class SuperTwistingJoint(NamedTuple):
+    """A joint's constants of the super-twisting law, as :meth:`SuperTwistingController.reset`
+    computes them (mirrored by ``cpp/controllers.hpp``)."""
+
+    kv: float  # Kv [1/s]
+    ki: float  # Ki [1/s²]
+    c: float  # C [1/s]
+    k1: float  # k1 [rad^½/s^(3/2)]
+    dk2: float  # Tc·k2 [rad/s²], the step of w over a control period
+    q0: float  # q(0) [rad]
+    jv: int  # where q̇_d, q̈_d, ψ_d of the joint are in the reference row
+    ja: int
+    jp: int
+
+
+@dataclass(frozen=True)
+class SuperTwistingSpec:
+    """What :class:`SuperTwistingController` steps with, after ``reset``."""
+
+    joints: tuple[SuperTwistingJoint, ...]
+
+
 @val.known_keywords
 class SuperTwistingController(ModelBasedController):
     """Eq. (30) with u_sl replaced by the super-twisting u_st (see the module docstring).
@@ -114,28 +136,29 @@ class SuperTwistingController(ModelBasedController):
         super().reset(t0, q0, v0, period)
         assert self.period is not None
         n = self.nv
-        # per joint: Kv, Ki, C, k1, Tc·k2, q0 and where q̇_d, q̈_d, ψ_d are in the reference row
-        self._joint = [
-            (
-                self._kv[j],
-                self._ki[j],
-                self._c[j],
-                self._k1[j],
-                self.period * self._k2[j],
-                float(self.q0[j]),
-                j,
-                n + j,
-                2 * n + j,
+        self.constants = SuperTwistingSpec(
+            tuple(
+                SuperTwistingJoint(
+                    self._kv[j],
+                    self._ki[j],
+                    self._c[j],
+                    self._k1[j],
+                    self.period * self._k2[j],
+                    float(self.q0[j]),
+                    j,
+                    n + j,
+                    2 * n + j,
+                )
+                for j in range(n)
             )
-            for j in range(n)
-        ]
+        )
         self._w[:] = [0.0] * n
         self._signals = {}
 
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
         w_state = self._w
         acc, parts = [], []
-        for j, (kv, ki, c, k1, dk2, q0, jv, ja, jp) in enumerate(self._joint):
+        for j, (kv, ki, c, k1, dk2, q0, jv, ja, jp) in enumerate(self.constants.joints):
             e = ref[jv] - v[j]  # q̃̇
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             s = e + c * xi  # eq. 35
@@ -156,4 +179,9 @@ class SuperTwistingController(ModelBasedController):
         return {"type": "SuperTwistingController", **self.gains.as_dict(), **self.st.as_dict()}
 
 
-__all__ = ["SuperTwistingController", "SuperTwistingGains"]
+__all__ = [
+    "SuperTwistingController",
+    "SuperTwistingGains",
+    "SuperTwistingJoint",
+    "SuperTwistingSpec",
+]

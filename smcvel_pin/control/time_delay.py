@@ -44,7 +44,7 @@ from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, NamedTuple
 
 import numpy as np
 
@@ -118,6 +118,28 @@ def tde_spectral_radius(robot: RobotModel, mbar: Gain, configurations: Any = Non
     )
 
 
+class TimeDelayJoint(NamedTuple):
+    """A joint's constants of the TDE law, as :meth:`TimeDelayEstimationController.reset`
+    computes them (mirrored by ``cpp/controllers.hpp``)."""
+
+    mbar: float  # M̄ [kg·m²]
+    kv: float  # Kv [1/s]
+    ki: float  # Ki [1/s²]
+    q0: float  # q(0) [rad]
+    jv: int  # where q̇_d, q̈_d, ψ_d of the joint are in the reference row
+    ja: int
+    jp: int
+
+
+@dataclass(frozen=True)
+class TimeDelaySpec:
+    """What :class:`TimeDelayEstimationController` steps with, after ``reset``."""
+
+    joints: tuple[TimeDelayJoint, ...]
+    inv_period: float  # 1/Tc [1/s]
+    v0: tuple[float, ...]  # q̇(0) [rad/s], q̇_{−1} of the first backward difference
+
+
 @val.known_keywords
 class TimeDelayEstimationController(FloatController):
     """τ_k = τ_{k−1} − M̄ q̈_{k−1} + M̄ (q̈_d + Kv q̃̇ + Ki ξ) (see the module docstring).
@@ -151,20 +173,21 @@ class TimeDelayEstimationController(FloatController):
         super().reset(t0, q0, v0, period)
         assert self.period is not None
         n = self.nv
-        # per joint: m̄, Kv, Ki, q0 and where q̇_d, q̈_d, ψ_d are in the reference row
-        self._joint = [
-            (self._mbar[j], self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j)
+        joints = tuple(
+            TimeDelayJoint(
+                self._mbar[j], self._kv[j], self._ki[j], float(self.q0[j]), j, n + j, 2 * n + j
+            )
             for j in range(n)
-        ]
-        self._inv_period = 1.0 / self.period
+        )
+        self.constants = TimeDelaySpec(joints, 1.0 / self.period, tuple(self.v0.tolist()))
         self._tau_prev[:] = [0.0] * n
         self._v_prev[:] = self.v0.tolist()
         self._signals = {}
 
     def step(self, t: float, q: Floats, v: Floats, qa: Array, va: Array, ref: Floats) -> Floats:
-        tau_prev, v_prev, inv_tc = self._tau_prev, self._v_prev, self._inv_period
+        tau_prev, v_prev, inv_tc = self._tau_prev, self._v_prev, self.constants.inv_period
         tau, parts = [], []
-        for j, (mbar, kv, ki, q0, jv, ja, jp) in enumerate(self._joint):
+        for j, (mbar, kv, ki, q0, jv, ja, jp) in enumerate(self.constants.joints):
             e = ref[jv] - v[j]  # q̃̇
             xi = ref[jp] - q[j] + q0  # ξ = ψ_d − ψ, with ψ = q − q(0)
             a_hat = (v[j] - v_prev[j]) * inv_tc  # q̈_{k−1}, backward difference
@@ -191,4 +214,10 @@ class TimeDelayEstimationController(FloatController):
         }
 
 
-__all__ = ["TimeDelayEstimationController", "TimeDelayGains", "tde_spectral_radius"]
+__all__ = [
+    "TimeDelayEstimationController",
+    "TimeDelayGains",
+    "TimeDelayJoint",
+    "TimeDelaySpec",
+    "tde_spectral_radius",
+]

@@ -40,7 +40,7 @@ from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot, robot_spec, tool_frame_name
 from ..sim import (
-    BACKENDS,
+    LOOP_NAMES,
     PaperReference,
     Plant,
     Reference,
@@ -98,7 +98,7 @@ class PaperExperiment:
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", robot_spec(self.robot))  # a .urdf: its full path
         tool_frame_name(self.tool_frame)
-        val.choice(self.backend, "backend", BACKENDS)
+        val.choice(self.backend, "backend", LOOP_NAMES)
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
         for name, unit in (("viscous", "N m s/rad"), ("coulomb", "N m")):
@@ -216,7 +216,7 @@ class Run:
             }
         )
         out["controller"] = self.result.log.metadata.get("controller", {})
-        out["backend"] = self.result.backend
+        out["loop"] = self.result.loop
         return out
 
 
@@ -243,7 +243,7 @@ def run_controller(
             q0=q0,
             sensing=config.sensing,
             progress=progress,
-            backend=config.backend,
+            loop=config.backend,
         )
         return Run(name, result)
     except SimulationDivergedError as exc:

@@ -1,9 +1,9 @@
 """Simulation: the references, the true plant, the fixed-step closed loop, its settings,
 log and metrics."""
 
-from .lockstep import simulate_lockstep
+from .batch import Outcome, Run, simulate_batch
 from .log import LOG_FIELDS, SimulationLog, SimulationResult
-from .loop import BACKENDS, simulate
+from .loop import LOOP_NAMES, LOOPS, simulate
 from .metrics import Metrics, l2_norm
 from .plant import INTEGRATORS, Plant
 from .references import (
@@ -19,16 +19,19 @@ from .sensing import Sensing
 from .settings import SimulationSettings
 
 __all__ = [
-    "BACKENDS",
+    "LOOPS",
+    "LOOP_NAMES",
     "CachedReference",
     "CallableReference",
     "INTEGRATORS",
     "LOG_FIELDS",
     "Metrics",
+    "Outcome",
     "PaperReference",
     "Plant",
     "Reference",
     "ReferenceSample",
+    "Run",
     "SampledReference",
     "Sensing",
     "SimulationLog",
@@ -37,5 +40,5 @@ __all__ = [
     "SinusoidReference",
     "l2_norm",
     "simulate",
-    "simulate_lockstep",
+    "simulate_batch",
 ]

@@ -316,7 +316,8 @@ class SimulationResult:
         settings: the settings used.
         wall_time: seconds of computer time the loop took.
         completed: False when the run stopped early (divergence).
-        backend: the loop that ran, "native" (C++, :mod:`smcvel_pin.sim.native`) or "python".
+        loop: the loop that ran, "native" (C++, :mod:`smcvel_pin.sim.native`), "hybrid"
+            or "python" (the log's metadata key "loop"; logs saved before it said "backend").
     """
 
     log: SimulationLog
@@ -324,7 +325,7 @@ class SimulationResult:
     settings: SimulationSettings
     wall_time: float
     completed: bool = True
-    backend: str = "python"
+    loop: str = "python"
 
     @property
     def real_time_factor(self) -> float:
@@ -334,13 +335,13 @@ class SimulationResult:
     def __repr__(self) -> str:
         m = self.metrics
         controller = self.log.metadata.get("controller", {}).get("type", "?")
-        backend = getattr(self, "backend", None)
+        loop = getattr(self, "loop", None)
         return (
             f"SimulationResult(robot={self.log.robot_name!r}, controller={controller!r}, "
             f"duration={m.duration:.4g} s, steps={m.steps}, L2={m.L2:.4g} rad/s, "
             f"max_abs_error={m.max_abs_error:.4g} rad/s, completed={self.completed}, "
             f"wall_time={self.wall_time:.3g} s"
-            + ("" if backend is None else f", backend={backend!r}")
+            + ("" if loop is None else f", loop={loop!r}")
             + f", log={len(self.log)} rows)"
         )
 

@@ -1,14 +1,15 @@
 """The native closed loop: :func:`~smcvel_pin.sim.loop.simulate` in C++ on Pinocchio.
 
-``simulate(..., backend="auto" | "native" | "python")`` picks the loop. The native one
+``simulate(..., loop="auto" | "native" | "hybrid" | "python")`` picks the loop. The native one
 (the compiled extension ``smcvel_pin._native``, sources in ``cpp/``) runs the hot loop of
 each chunk of steps in C++: sensors, controller (its law and one RNEA on the nominal
 model), drive, motor (the exact current update), ABA on the true plant and the
 integrator (semi-implicit Euler or RK4), with the controller period, the log rows at the
 log rate and the per-step records. The rest stays in Python and is *the same code* as the
-Python path: the validation before the run, the reference tabulated at every step of a
-chunk (eq. 58 needs every step), the sensors' noise samples, the checks on the records
-(``_first_bad``: non-finite values, the speed limit), the metrics and the log. So a native
+Python path (the run's :class:`~smcvel_pin.sim.record.RunRecord`): the validation before
+the run, the reference tabulated at every step of a chunk (eq. 58 needs every step), the
+sensors' noise samples, the checks on the records (non-finite values, the runaway
+limits), the metrics and the log. So a native
 run ends with the same typed error, time, joint and partial log as a Python run, its log
 has the same columns and memory, and Ctrl-C stops it between two chunks.
 
@@ -19,18 +20,20 @@ tabulates it), and the built-in controllers by exact type: inverse dynamics (als
 oracle, on the true model), SMC (both laws, every φ, β on the error or the velocity),
 PI + gravity, boundary-layer SMC, super-twisting, time-delay estimation and the constant
 command. A subclass or a user's own controller runs on the Python path, which stays the
-readable reference, or with ``backend="hybrid"`` (:mod:`smcvel_pin.sim.hybrid`) inside
-the C++ loop: its Python ``step`` is called from C++ every control period
-(``cpp/python_controller.hpp``) through the Python loop's own
-:meth:`~smcvel_pin.sim.loop._Run.command`. Each C++ law mirrors its Python ``step()``
-operation for operation, with the constants the Python controller precomputed in
-``reset()`` (handed over by :mod:`smcvel_pin.sim.native_specs`); with no FMA contraction
+readable reference, or with ``loop="hybrid"`` (:class:`HybridLoop`) inside the C++ loop:
+its Python ``step`` is called from C++ every control period (``cpp/python_controller.hpp``)
+through the Python loop's own :func:`~smcvel_pin.sim.python_loop.call_controller`. Each
+C++ law mirrors its Python ``step()`` operation for operation, with the constants the
+Python controller computed in ``reset()``: its ``constants``, a frozen dataclass that a C++
+struct of the same name mirrors field by field (:mod:`smcvel_pin.sim.native_specs`), as the
+plant's :class:`~smcvel_pin.sim.plant.PlantSpec` and the sensors'
+:class:`~smcvel_pin.sim.sensing.SensorSpec` are; with no FMA contraction
 and Pinocchio's rnea/aba bit-identical to Python's, a native run gives the Python path's
 numbers bit for bit (``tests/native``).
 
 The extension is built by ``pip install`` (scikit-build-core, nanobind, header-only
 Pinocchio). Without a C++ compiler the install still succeeds: :func:`available` is then
-False, :func:`unavailable_reason` says why, and ``backend="auto"`` runs the Python loop.
+False, :func:`unavailable_reason` says why, and ``loop="auto"`` runs the Python loop.
 ``SMCVEL_NATIVE=0`` in the environment turns the native loop off at run time.
 """
 
@@ -43,28 +46,17 @@ from typing import Any
 
 import numpy as np
 
-from ..control import (
-    Controller,
-)
+from ..control import Controller
+from ..control.base import step_function
 from ..exceptions import NativeUnavailableError
 from .checks import _Crash
-from .loop import BACKENDS, _Run
-from .native_specs import (
-    JOINT_TYPE_CODES,
-    NATIVE_CONTROLLERS,
-    SWITCHING_CODES,
-    controller_spec,
-    model_arrays,
-    plant_spec,
-)
+from .native_specs import JOINT_TYPE_CODES, NATIVE_CONTROLLERS, model_arrays, to_native
 from .plant import Plant
-from .records import _LogPart
+from .python_loop import call_controller
+from .record import ROW_FIELDS, ChunkRecords, LogPart, RunRecord, signal_arrays
 from .references import Reference
-from .sensing import Sensing, noise_samples
+from .sensing import Sensing, SensorSpec, noise_samples
 from .settings import SimulationSettings
-
-#: The log columns a native chunk fills before the signals (cpp/closed_loop.hpp).
-_LOG_NAMES = ("q", "v", "current", "command", "voltage", "torque")
 
 
 def _load() -> tuple[Any, str | None]:
@@ -155,7 +147,7 @@ def supports(
                 f"the controller is a {type(controller).__name__}: it has no native form (the "
                 "built-in ones are " + ", ".join(c.__name__ for c in NATIVE_CONTROLLERS) + "; a "
                 "subclass or a user's controller runs on the Python path, or with "
-                "backend='hybrid' on the native plant)"
+                "loop='hybrid' on the native plant)"
             )
         replaced = [m for m in ("step", "compute", "signals") if m in vars(controller)]
         if replaced:
@@ -184,176 +176,238 @@ def supports(
     return None
 
 
-# ---------------------------------------------------------------------------- the run
-class NativeRun(_Run):
-    """A :func:`simulate` run whose chunks of steps run in C++ (see the module docstring).
+# ---------------------------------------------------------------------------- the loops
+class NativeLoop:
+    """A run whose chunks of steps run in C++ (``loop="native"``, see the module docstring).
 
-    Everything but the hot loop is the Python path's (:class:`~smcvel_pin.sim.loop._Run`):
-    the reference table and noise samples of a chunk, the checks, the metrics and the log.
-    The state (plant, controller, sensors, Pinocchio's data) lives in C++ between chunks.
+    Everything but the hot loop is the run record's (:class:`~smcvel_pin.sim.record.RunRecord`):
+    the reference table of a chunk, the checks, the metrics and the log; the noise samples
+    are drawn here as the Python loop draws them. The state (plant, controller, sensors,
+    Pinocchio's data) lives in C++ between chunks. A chunk is :meth:`begin` (the Python
+    work before the C++ steps), the C++ steps (one run: :meth:`chunk_steps`; many:
+    :func:`~smcvel_pin.sim.batch.simulate_batch` steps the begun chunks of many runs on
+    threads), then :meth:`end`.
     """
 
-    backend = "native"
+    name = "native"
 
-    def __init__(
-        self,
-        plant: Plant,
-        controller: Controller,
-        reference: Reference,
-        settings: SimulationSettings,
-        q_init: np.ndarray,
-        chunk: int,
-        sensing: Sensing,
-    ) -> None:
-        self.pending: tuple[np.ndarray, np.ndarray] | None = None  # a chunk's log rows
-        super().__init__(plant, controller, reference, settings, q_init, chunk, sensing)
+    def __init__(self, record: RunRecord, chunk: int) -> None:
         if _native is None:
             raise NativeUnavailableError(f"the native loop is off: {_REASON}")
+        self.record, self.chunk = record, chunk
+        plant, settings, sensing = record.plant, record.settings, record.sensing
+        self.n = n = record.n
+        self.rng = np.random.default_rng(settings.seed)
         truth = native_model(plant.robot.model)
-        nominal, spec = self.controller_args(truth)
-        sensor = self.sensor
+        sensor = None
+        if not sensing.ideal:
+            spec = SensorSpec.of(sensing, settings.control_every * settings.step)
+            sensor = to_native(spec, _native)
         self.native = _native.Run(
             truth,
-            nominal,
-            **plant_spec(plant),
+            self.nominal(truth),
+            plant=to_native(plant.constants, _native),
+            q0=np.array(plant.q, dtype=float),
+            v0=np.array(plant.v, dtype=float),
+            i0=np.array(plant.i, dtype=float),
             control_every=settings.control_every,
             log_every=settings.log_every,
-            **spec,
-            sensed=sensor is not None,
-            resolution=sensing.encoder_resolution,
-            difference=sensing.velocity == "difference",
-            period=0.0 if sensor is None else sensor.period,
-            delay=sensing.delay,
+            sensor=sensor,
+            **self.controller_args(),
         )
         self.columns = int(self.native.log_columns)
-        self._rec = np.empty(4 * self.chunk * self.n)
-        self._us = np.empty(self.chunk * self.n)
-        self._no_noise = np.zeros((0, 2 * self.n))
+        self._rec = np.empty(4 * chunk * n)
+        self._us = np.empty(chunk * n)
+        self._no_noise = np.zeros((0, 2 * n))
+        self.begun: tuple[Any, ...] | None = None
 
-    def controller_args(self, truth: Any) -> tuple[Any, dict[str, Any]]:
-        """The nominal native model (None: the controller has none) and the controller's
-        arguments of ``_native.Run``; sets ``signal_names``."""
-        controller = self.controller
-        self.signal_names = NATIVE_CONTROLLERS[type(controller)][1]
-        spec = controller_spec(controller)
-        robot = spec.pop("robot")
-        if robot is None:
-            return None, spec
-        if robot.model is self.plant.robot.model:  # the oracle: the same model, its own data
-            return truth, spec
-        return native_model(robot.model), spec
+    def nominal(self, truth: Any) -> Any:
+        """The controller's nominal native model (None: it has none)."""
+        controller = self.record.controller
+        robot = getattr(controller, "robot", None)
+        if robot is None or NATIVE_CONTROLLERS[type(controller)][1] is False:
+            return None
+        if robot.model is self.record.plant.robot.model:  # the oracle: the same model
+            return truth
+        return native_model(robot.model)
 
-    def chunk_steps(self, k0: int, k1: int) -> None:
-        """Steps k0 .. k1-1 in C++, then the Python path's checks and metrics (``fold``).
+    def controller_args(self) -> dict[str, Any]:
+        """The controller's arguments of ``_native.Run``: its spec (its ``constants``)."""
+        return {"controller": to_native(self.record.controller.constants, _native)}
 
-        The chunk's head is :meth:`_Run.chunk_steps`' (the reference at every step, one
-        row per control instant, the noise samples, the reference at the log instants),
-        with arrays where the Python loop wants lists.
-        """
-        n, N, D = self.n, self.settings.control_every, self.settings.log_every
+    def begin(self, k0: int, k1: int, table: np.ndarray | None = None) -> tuple[Any, ...]:
+        """The Python work of a chunk before its C++ steps: the reference table (``table``:
+        already made, a batch's), one row per control instant, the noise samples, the
+        arrays the C++ steps fill; the arguments of ``_native.Run.chunk``."""
+        rec = self.record
+        n, N, D = self.n, rec.settings.control_every, rec.settings.log_every
         B = k1 - k0
-        tab = self.reference_table(k0, k1)
-        self.psi_last = tab[-1, 2]
+        tab = rec.reference_table(k0, k1, self.chunk_steps, table=table)
         first_ctrl = -(-k0 // N) * N
         ctrl_idx = np.arange(first_ctrl - k0, B, N)
         # one row per control instant (N = 1: every row but the last, a view)
         ref_rows = tab[:B] if N == 1 else tab[ctrl_idx]
         ref_rows = np.ascontiguousarray(ref_rows.reshape(-1, 3 * n))
         noise = self._no_noise
-        if self.sensing.noisy:
-            noise = noise_samples(self.sensing, self.rng, len(ctrl_idx), n)
+        if rec.sensing.noisy:
+            noise = noise_samples(rec.sensing, self.rng, len(ctrl_idx), n)
         first_log = -(-k0 // D) * D
-        self.row_ref.append(tab[np.arange(first_log - k0, B, D)])
+        rec.row_ref.append(tab[np.arange(first_log - k0, B, D)])
         rows = len(range(first_log, k1, D))
         # q, q̇ after each step, V, ī over it; the command of each control step. The
         # buffers are reused chunk after chunk: what is kept of them is copied
-        rec = self._rec[: 4 * B * n].reshape(4, B, n)
+        rec_ = self._rec[: 4 * B * n].reshape(4, B, n)
         us = self._us[: len(ctrl_idx) * n].reshape(-1, n)
         # t = inf marks the rows a chunk stopped by a controller's error did not reach
         log_t, log = np.full(rows, np.inf), np.empty((rows, self.columns, n))
+        self.begun = (k0, tab, ctrl_idx, rec_, us, log_t, log)
+        return (k0, k1, ref_rows, noise, rec_, us, log_t, log)
+
+    def end(self) -> None:
+        """The chunk's records to the run record (checks, metrics, log rows)."""
+        assert self.begun is not None
+        k0, tab, ctrl_idx, rec_, us, log_t, log = self.begun
+        self.begun = None
+        self.rows_to_record(log_t, log)
+        qs, vs, Vs, cs = rec_
+        self.record.fold(ChunkRecords(k0, tab, qs, vs, Vs, cs, us, ctrl_idx))
+
+    def chunk_steps(self, k0: int, k1: int) -> None:
+        """Steps k0 .. k1-1 in C++, then the run record's checks and metrics."""
+        args = self.begin(k0, k1)
         try:
-            self.native.chunk(k0, k1, ref_rows, noise, rec, us, log_t, log)
+            self.native.chunk(*args)
         except _Crash as crash:  # a Python controller's error (hybrid), at failed_step
-            self.pending = (log_t, log) if rows else None
+            assert self.begun is not None
+            k0, tab, ctrl_idx, rec_, us, log_t, log = self.begun
+            self.begun = None
+            self.rows_to_record(log_t, log)
             k = int(self.native.failed_step)
             m = k - k0  # the steps before it were recorded
-            self.keep(m, tab, rec[1, :m], rec[2, :m], rec[3, :m], us, ctrl_idx)
-            self.stop(crash.kind, k, crash.message, crash.__cause__)
-        if rows:
-            self.pending = (log_t, log)
-        qs, vs, Vs, cs = rec
-        self.fold(k0, tab, vs, Vs, cs, qs, us, ctrl_idx)
+            partial = ChunkRecords(
+                k0, tab, rec_[0, :m], rec_[1, :m], rec_[2, :m], rec_[3, :m], us, ctrl_idx
+            )
+            self.record.stop_at(partial, k, crash)
+        self.end()
 
     def final_row(self) -> None:
-        """The log row at t = T, when T is a log instant (as :meth:`_Run.final_row`)."""
-        s = self.settings
+        """The log row at t = T, when T is a log instant (as the Python loop's)."""
+        rec = self.record
+        s = rec.settings
         K, N, D = s.n_steps, s.control_every, s.log_every
         if K % D:
             return
-        tab = self.reference_table(K, K)
+        tab = rec.reference_table(K, K, self.chunk_steps)
         control = K % N == 0
         noise = np.zeros(0)
-        if control and self.sensing.noisy:
-            noise = noise_samples(self.sensing, self.rng, 1, self.n)[0]
+        if control and rec.sensing.noisy:
+            noise = noise_samples(rec.sensing, self.rng, 1, self.n)[0]
         log_t, log = np.empty(1), np.empty((1, self.columns, self.n))
         try:
             self.native.final_row(
                 K, control, np.ascontiguousarray(tab[0].reshape(-1)), noise, log_t, log
             )
         except _Crash as crash:  # a Python controller's error (hybrid)
-            self.stop(crash.kind, K, crash.message, crash.__cause__)
-        self.pending = (log_t, log)
-        self.row_ref.append(tab)
+            rec.stop(crash.kind, K, crash.message, crash.__cause__)
+        self.rows_to_record(log_t, log)
+        rec.row_ref.append(tab)
 
-    def compact(self) -> None:
-        """The chunk's log rows as a log part (as the Python path's rows become one)."""
-        if self.pending is not None:
-            t, log = self.pending
-            self.pending = None
-            fields = {name: log[:, k] for k, name in enumerate(_LOG_NAMES)}
-            self.parts.append(_LogPart(t, fields, self.log_signals(t, log)))
+    def rows_to_record(self, t: np.ndarray, log: np.ndarray) -> None:
+        """A chunk's log rows (the C++ log columns) to the run record."""
+        if len(t):
+            fields = {name: log[:, k] for k, name in enumerate(ROW_FIELDS)}
+            self.record.pending = LogPart(t, fields, self.log_signals(t, log))
 
     def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
         """The signals of a chunk's log rows (at times t), from the log's own columns."""
-        signals = {name: log[:, len(_LOG_NAMES) + k] for k, name in enumerate(self.signal_names)}
-        # as _log_signals: a signal that is NaN in every row of the chunk is left out
-        return {k: a for k, a in signals.items() if not np.all(np.isnan(a))}
-
-    def drop_rows(self, cutoff: float) -> None:
-        """Keep only the chunk's log rows before ``cutoff`` [s] (a failure's instant)."""
-        if self.pending is not None:
-            t, log = self.pending
-            keep = t < cutoff
-            self.pending = (t[keep], log[keep]) if keep.any() else None
+        names = NATIVE_CONTROLLERS[type(self.record.controller)][0]
+        return {name: log[:, len(ROW_FIELDS) + k] for k, name in enumerate(names)}
 
     def close(self) -> None:
         """Leave the plant (and the controller's last signals) as the Python loop would."""
         state = self.native.state()
-        plant = self.plant
+        rec = self.record
+        plant = rec.plant
         plant._set_state(state["q"].tolist(), state["v"].tolist())
         for name in ("i", "voltage", "mean_current", "torque"):  # lists updated in place
             getattr(plant, name)[:] = state[name].tolist()
         self.u = state["command"].tolist()
-        if self.signal_names and not np.all(np.isnan(state["signals"])):
+        names = self.signal_names()
+        if names and not np.all(np.isnan(state["signals"])):
             sig = state["signals"]
-            self.controller._signals = {  # type: ignore[attr-defined]
-                name: sig[k].tolist() for k, name in enumerate(self.signal_names)
+            rec.controller._signals = {  # type: ignore[attr-defined]
+                name: sig[k].tolist() for k, name in enumerate(names)
             }
+
+    def signal_names(self) -> tuple[str, ...]:
+        return NATIVE_CONTROLLERS[type(self.record.controller)][0]
+
+
+class HybridLoop(NativeLoop):
+    """A run whose chunks run in C++ but for the controller: its Python ``step`` (any
+    :class:`~smcvel_pin.control.Controller`, a user's own too) is called from the C++ loop
+    every control period (``loop="hybrid"``, ``cpp/python_controller.hpp``).
+
+    The call goes through :func:`~smcvel_pin.sim.python_loop.call_controller`, the Python
+    loop's own: the same arguments (q, q̇ as lists, as arrays, the reference row), the same
+    signals, the same typed errors at the same step. The signals stay Python objects (any
+    names, any count): each logged row takes those of the last control step that recorded
+    them, as in the Python loop. As with the native loop, the
+    :class:`~smcvel_pin.sim.plant.Plant` object is brought up to date when the run ends: a
+    controller that reads the plant itself (not its measurements) during the run belongs
+    on the Python loop.
+    """
+
+    name = "hybrid"
+
+    def nominal(self, truth: Any) -> Any:
+        return None
+
+    def controller_args(self) -> dict[str, Any]:
+        #: (t, signals) of each control step that recorded them
+        self.history: list[tuple[float, dict[str, Any]]] = []
+        n, controller = self.n, self.record.controller
+        step = step_function(controller)
+
+        def command(
+            t: float, q: Any, v: Any, qa: Any, va: Any, ref: list[float], record: bool
+        ) -> list[float]:
+            u, signals = call_controller(controller, step, n, t, q, v, qa, va, ref, record)
+            if signals is not None:
+                self.history.append((t, signals))
+            return u
+
+        # qa, va: what the controller gets as arrays (their memory written from C++)
+        return {"controller": None, "command": command, "qa": np.zeros(n), "va": np.zeros(n)}
+
+    def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
+        history = self.history
+        # the last control step that recorded at or before each row (as the Python loop)
+        last = np.searchsorted([ti for ti, _ in history], t, side="right") - 1
+        dicts = [history[i][1] if i >= 0 else {} for i in last.tolist()]
+        del history[:-1]  # a later row may still take the last one
+        return signal_arrays(dicts, self.n)
+
+    def signal_names(self) -> tuple[str, ...]:
+        return ()
+
+    def close(self) -> None:
+        super().close()
+        # the C++ run holds the command closure, a cycle the garbage collector cannot see
+        self.native = None
 
 
 __all__ = [
-    "BACKENDS",
     "JOINT_TYPE_CODES",
     "NATIVE_CONTROLLERS",
-    "NativeRun",
-    "SWITCHING_CODES",
+    "HybridLoop",
+    "NativeLoop",
     "available",
     "build_info",
-    "controller_spec",
     "describe",
     "model_arrays",
     "native_model",
-    "plant_spec",
     "supports",
+    "to_native",
     "unavailable_reason",
 ]

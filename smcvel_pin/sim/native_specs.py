@@ -1,11 +1,14 @@
-"""What the native loop is given: the numbers of a Pinocchio model, of a configured
-:class:`~smcvel_pin.sim.plant.Plant` and of a reset built-in controller, as the arrays
-the extension ``smcvel_pin._native`` takes (see :mod:`smcvel_pin.sim.native`), and the
-codes shared with ``cpp/``. Plain data conversion: no native code is needed here.
+"""What the native loop is given: the numbers of a Pinocchio model as named arrays, and
+the named specs of a run (:class:`~smcvel_pin.sim.plant.PlantSpec`,
+:class:`~smcvel_pin.sim.sensing.SensorSpec`, each built-in controller's ``constants``),
+frozen dataclasses and named tuples that C++ structs of the same names mirror field by
+field (``cpp/plant.hpp``, ``cpp/sensor.hpp``, ``cpp/controllers.hpp``, bound in
+``cpp/bindings.cpp``; :func:`to_native` copies one into the other by field name).
 """
 
 from __future__ import annotations
 
+import dataclasses
 from typing import Any
 
 import numpy as np
@@ -21,7 +24,6 @@ from ..control import (
     TimeDelayEstimationController,
 )
 from ..exceptions import NativeUnavailableError
-from .plant import Plant
 
 #: Joint type codes shared with cpp/smcvel_native.hpp (enum JointType), by Pinocchio shortname.
 JOINT_TYPE_CODES = {
@@ -37,23 +39,44 @@ JOINT_TYPE_CODES = {
 _UNIT_AXIS = {0: (1.0, 0.0, 0.0), 1: (0.0, 1.0, 0.0), 2: (0.0, 0.0, 1.0)}
 _UNALIGNED = (3, 7)
 
-#: Switching-function codes shared with cpp/switching.hpp (enum Switching).
-SWITCHING_CODES = {"eq56": 0, "sat": 1, "sign": 2, "tanh": 3}
-
-#: The built-in controllers that run natively: C++ name and signal names, in the order of
-#: each Python controller's ``signals()`` (cpp/controllers.hpp).
-NATIVE_CONTROLLERS: dict[type[Controller], tuple[str, tuple[str, ...]]] = {
-    InverseDynamicsVelocityController: ("id", ("xi", "v", "tau")),
+#: The built-in controllers that run natively: their signal names, in the order of each
+#: Python controller's ``signals()`` (cpp/controllers.cpp), and whether the law evaluates
+#: its nominal model. Each has ``constants`` after ``reset()``, the spec C++ steps with.
+NATIVE_CONTROLLERS: dict[type[Controller], tuple[tuple[str, ...], bool]] = {
+    InverseDynamicsVelocityController: (("xi", "v", "tau"), True),
     SlidingModeCompensatedController: (
-        "smc",
         ("xi", "zeta", "s", "s1", "v", "du_sl", "u_sl", "a", "tau"),
+        True,
     ),
-    PIGravityController: ("pi", ("xi", "g", "tau")),
-    BoundaryLayerSlidingModeController: ("bl-smc", ("xi", "s", "sat", "a", "tau")),
-    SuperTwistingController: ("st-smc", ("xi", "s", "v", "w", "u_st", "a", "tau")),
-    TimeDelayEstimationController: ("tde", ("xi", "a_hat", "n_hat", "v", "tau")),
-    ConstantCommand: ("constant", ()),
+    PIGravityController: (("xi", "g", "tau"), True),
+    BoundaryLayerSlidingModeController: (("xi", "s", "sat", "a", "tau"), True),
+    SuperTwistingController: (("xi", "s", "v", "w", "u_st", "a", "tau"), True),
+    TimeDelayEstimationController: (("xi", "a_hat", "n_hat", "v", "tau"), False),
+    ConstantCommand: ((), False),
 }
+
+
+def spec_fields(spec: Any) -> tuple[str, ...] | None:
+    """The field names of a spec (a frozen dataclass or a named tuple), None for a value."""
+    if dataclasses.is_dataclass(spec) and not isinstance(spec, type):
+        return tuple(f.name for f in dataclasses.fields(spec))
+    if isinstance(spec, tuple) and hasattr(spec, "_fields"):
+        return tuple(spec._fields)
+    return None
+
+
+def to_native(spec: Any, module: Any) -> Any:
+    """The C++ struct of the same name as the spec in ``module`` (``smcvel_pin._native``),
+    its fields set one by one from the spec's (nested specs and tuples of them too)."""
+    names = spec_fields(spec)
+    if names is None:
+        if isinstance(spec, tuple | list):
+            return [to_native(x, module) for x in spec]
+        return spec
+    out = getattr(module, type(spec).__name__)()
+    for name in names:
+        setattr(out, name, to_native(getattr(spec, name), module))
+    return out
 
 
 def model_arrays(model: Any) -> dict[str, np.ndarray]:
@@ -111,81 +134,4 @@ def model_arrays(model: Any) -> dict[str, np.ndarray]:
     }
 
 
-def plant_spec(plant: Plant) -> dict[str, Any]:
-    """The plant's constants as :meth:`Plant.configure` precomputed them, and its state."""
-    n = plant.n
-    torque = np.array(plant._torque_coeffs, dtype=float).reshape(n, 3)
-    if plant.motor is None:
-        drive, exact, lawson, limit = np.zeros((0, 2)), np.zeros((0, 4)), np.zeros((0, 4)), None
-    else:
-        drive = np.array(plant._drive_coeffs, dtype=float).reshape(n, 2)
-        exact = np.array(plant._exact, dtype=float).reshape(n, 4)
-        lawson = np.array(plant._lawson, dtype=float).reshape(n, 4)
-        limit = plant._limit
-    return {
-        "h": plant.h,
-        "motor": plant.motor is not None,
-        "rk4": plant.integrator == "rk4",
-        "drive": drive,
-        "voltage_limit": limit,
-        "exact": exact,
-        "lawson": lawson,
-        "torque": torque,
-        "q0": np.array(plant.q, dtype=float),
-        "v0": np.array(plant.v, dtype=float),
-        "i0": np.array(plant.i, dtype=float),
-    }
-
-
-def controller_spec(controller: Controller) -> dict[str, Any]:
-    """The controller's C++ name, the per-joint constants its ``reset()`` precomputed (one
-    row per joint, without the reference indices), its scalars and initial state, and the
-    model it evaluates (None for the model-free ones). ``reset()`` must have been called."""
-    kind, _ = NATIVE_CONTROLLERS[type(controller)]
-    n = controller.nv
-    params: list[float] = []
-    state: list[float] = []
-    c: Any = controller
-    if kind == "id":  # (Kv, Ki, q0, jv, ja, jp)
-        joint = [row[:3] for row in c._joint]
-    elif kind == "smc":  # (Kv + a_e, Ki + a_ξ − ks1, ks1 C, C, α, β, γ, δ, q0, jv, ja, jp)
-        joint = [
-            (*row[:9], c._ki[j], c._ks1[j], c._kv[j], c._ae[j], c._ax[j])
-            for j, row in enumerate(c._joint)
-        ]
-        params = [
-            c._half_period,
-            1.0 if c.smc.beta_on == "error" else 0.0,
-            float(SWITCHING_CODES[c.smc.switching]),
-        ]
-    elif kind == "pi":  # (Kp, Ki, q0, jv, jp)
-        joint = [row[:3] for row in c._joint]
-    elif kind == "bl-smc":  # (λ, κ, k, 1/Φ, q0, jv, ja, jp)
-        joint = [row[:5] for row in c._joint]
-    elif kind == "st-smc":  # (Kv, Ki, C, k1, Tc k2, q0, jv, ja, jp)
-        joint = [row[:6] for row in c._joint]
-    elif kind == "tde":  # (M̄, Kv, Ki, q0, jv, ja, jp)
-        joint = [row[:4] for row in c._joint]
-        params = [c._inv_period]
-        state = list(c._v_prev)
-    else:  # constant
-        joint = [(x,) for x in c.command]
-    table = np.array(joint, dtype=float).reshape(n, -1)
-    robot = getattr(controller, "robot", None) if kind not in ("tde", "constant") else None
-    return {
-        "controller": kind,
-        "joint": np.ascontiguousarray(table),
-        "params": np.array(params, dtype=float),
-        "state": np.array(state, dtype=float),
-        "robot": robot,
-    }
-
-
-__all__ = [
-    "JOINT_TYPE_CODES",
-    "NATIVE_CONTROLLERS",
-    "SWITCHING_CODES",
-    "controller_spec",
-    "model_arrays",
-    "plant_spec",
-]
+__all__ = ["JOINT_TYPE_CODES", "NATIVE_CONTROLLERS", "model_arrays", "spec_fields", "to_native"]

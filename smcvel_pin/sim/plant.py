@@ -30,7 +30,8 @@ native loop (:mod:`smcvel_pin.sim.native`) is tested against it.
 from __future__ import annotations
 
 import math
-from typing import Any
+from dataclasses import dataclass
+from typing import Any, NamedTuple
 
 import numpy as np
 import pinocchio as pin
@@ -45,6 +46,46 @@ INTEGRATORS = ("euler", "rk4")
 
 
 @val.known_keywords
+class DriveJoint(NamedTuple):
+    """The drive of a joint: V = a·u + b·q̇ [V]."""
+
+    a: float  # [V per unit of command]
+    b: float  # [V·s/rad]
+
+
+class MotorJoint(NamedTuple):
+    """A joint's motor over one step h: the exact current update and the Lawson RK4 factors."""
+
+    kb: float  # Kb [V·s/rad]
+    inv_r: float  # 1/R [1/Ω]
+    decay: float  # e^(−hR/L)
+    mean_factor: float  # (1 − e^(−hR/L))/(hR/L), the mean current over the step
+    inv_l: float  # 1/L [1/H]
+    half_decay: float  # e^(−hR/2L)
+
+
+class TorqueJoint(NamedTuple):
+    """A joint's torque law: τ = k·x − b·q̇ − f_c sign(q̇) [N·m] (x = ī, or u ideal)."""
+
+    k: float  # Km [N·m/A] (1 for the ideal drive)
+    b: float  # B + d [N·m·s/rad]
+    fc: float  # Coulomb friction f_c [N·m]
+
+
+@dataclass(frozen=True)
+class PlantSpec:
+    """What :meth:`Plant.configure` computed, the constants the plant steps with (the
+    Python laws below and ``cpp/plant.hpp`` read the same fields)."""
+
+    h: float  # integration step [s]
+    rk4: bool  # RK4 (else semi-implicit Euler)
+    motor: bool  # motors behind a drive (else the ideal drive: the command is τ)
+    voltage_limit: float | None  # |V| clipped to it [V]
+    drive: tuple[DriveJoint, ...]  # per joint (empty for the ideal drive)
+    motors: tuple[MotorJoint, ...]  # per joint (empty for the ideal drive)
+    torque: tuple[TorqueJoint, ...]  # per joint
+
+
 class Plant:
     """The true plant with its state; advance it with :meth:`step`.
 
@@ -161,7 +202,7 @@ class Plant:
         bias = pin.rnea(self._model, self._data, self.qa, self.va, np.zeros(self.n)).tolist()
         # τ = Km i + τ(0, q̇), the friction law's own torque at zero current: solve τ = bias
         loss = self._torques([0.0] * self.n, self.v)
-        return [(t - t0) / k for (k, _, _), t, t0 in zip(self._torque_coeffs, bias, loss)]
+        return [(t - t0) / k for (k, _, _), t, t0 in zip(self._torque, bias, loss)]
 
     @val.known_keywords
     def configure(self, step: float, integrator: str = "euler") -> None:
@@ -170,23 +211,31 @@ class Plant:
         self.integrator = val.choice(integrator, "integrator", INTEGRATORS)
         n, h, m = self.n, self.h, self.motor
         friction = list(zip(self.viscous, self.coulomb, strict=True))
+        drive: tuple[DriveJoint, ...] = ()
+        motors: tuple[MotorJoint, ...] = ()
+        limit = None
         if m is None:
             # τ = 1·u − d q̇ − f_c sign(q̇)
-            self._torque_coeffs = [(1.0, d, fc) for d, fc in friction]
+            torque = tuple(TorqueJoint(1.0, d, fc) for d, fc in friction)
         else:
             a_u, b_v = self.drive.voltage_coefficients(m)
-            self._drive_coeffs = list(zip(a_u.tolist(), b_v.tolist(), strict=True))
+            drive = tuple(DriveJoint(*ab) for ab in zip(a_u.tolist(), b_v.tolist(), strict=True))
             limit = self.drive.voltage_limit
-            self._limit = None if limit is None else float(limit)
+            limit = None if limit is None else float(limit)
             full, half, mean = decay_factors(h, m)
             kb, r, ell = m.back_emf.tolist(), m.resistance.tolist(), m.inductance.tolist()
-            # the exact current update over a step: Kb, 1/R, e^(−hR/L), mean-current factor
-            self._exact = [(kb[j], 1.0 / r[j], full[j], mean[j]) for j in range(n)]
-            # Lawson RK4: Kb, 1/L, e^(−hR/L), e^(−hR/2L)
-            self._lawson = [(kb[j], 1.0 / ell[j], full[j], half[j]) for j in range(n)]
+            motors = tuple(
+                MotorJoint(kb[j], 1.0 / r[j], full[j], mean[j], 1.0 / ell[j], half[j])
+                for j in range(n)
+            )
             # τ = Km ī − (B + d) q̇ − f_c sign(q̇)
             km, b = m.torque_constant.tolist(), m.friction.tolist()
-            self._torque_coeffs = [(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction)]
+            torque = tuple(TorqueJoint(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction))
+        self.constants = PlantSpec(
+            h, self.integrator == "rk4", m is not None, limit, drive, motors, torque
+        )
+        # the laws below read these (the same tuples, one attribute lookup less a step)
+        self._drive, self._motors, self._torque, self._limit = drive, motors, torque, limit
         if self.integrator == "euler":
             self._advance = self._euler_motor if m is not None else self._euler_ideal  # type: ignore[method-assign]
         else:
@@ -243,7 +292,7 @@ class Plant:
     # ------------------------------------------------------------------ the laws
     def _voltages(self, u: list[float], v: list[float]) -> list[float]:
         """The drive: V = a·u + b·q̇ per joint, clipped to ±limit [V]."""
-        V = [a * uj + b * vj for (a, b), uj, vj in zip(self._drive_coeffs, u, v)]
+        V = [a * uj + b * vj for (a, b), uj, vj in zip(self._drive, u, v)]
         if self._limit is not None:
             lim = self._limit
             V = [min(max(x, -lim), lim) for x in V]
@@ -254,7 +303,7 @@ class Plant:
         less the joint friction d q̇ + f_c sign(q̇)."""
         return [
             k * xj - b * vj - fc * ((vj > 0.0) - (vj < 0.0))
-            for (k, b, fc), xj, vj in zip(self._torque_coeffs, x, v)
+            for (k, b, fc), xj, vj in zip(self._torque, x, v)
         ]
 
     def _accel(self, q: list[float], v: list[float], tau: list[float]) -> list[float]:
@@ -272,7 +321,7 @@ class Plant:
     def _euler_motor(self, u: list[float]) -> None:
         v, cur, mean = self.v, self.i, self.mean_current
         V = self._voltages(u, v)
-        for j, (kb, inv_r, decay, mean_factor) in enumerate(self._exact):
+        for j, (kb, inv_r, decay, mean_factor, _, _) in enumerate(self._motors):
             i_inf = (V[j] - kb * v[j]) * inv_r  # the current V would settle to at this q̇
             d = cur[j] - i_inf
             cur[j] = i_inf + d * decay
@@ -306,7 +355,7 @@ class Plant:
             zeros = [0.0] * self.n
             return zeros, zeros, self._torques(u, v)
         V = self._voltages(u, v)
-        g = [(Vj - kb * vj) * inv_l for (kb, inv_l, _, _), Vj, vj in zip(self._lawson, V, v)]
+        g = [(Vj - kb * vj) * inv_l for (kb, _, _, _, inv_l, _), Vj, vj in zip(self._motors, V, v)]
         return V, g, self._torques(cur, v)
 
     def _rk4(self, u: list[float]) -> None:
@@ -316,8 +365,8 @@ class Plant:
         assert h is not None
         hh = 0.5 * h
         q, v, c = self.q, self.v, self.i
-        E = [p[2] for p in self._lawson] if self.motor is not None else [1.0] * self.n
-        E2 = [p[3] for p in self._lawson] if self.motor is not None else [1.0] * self.n
+        E = [p.decay for p in self._motors] if self.motor is not None else [1.0] * self.n
+        E2 = [p.half_decay for p in self._motors] if self.motor is not None else [1.0] * self.n
         V1, g1, t1 = self._stage(u, v, c)
         a1 = self._accel(q, v, t1)
         q2 = [x + hh * y for x, y in zip(q, v)]
@@ -363,4 +412,4 @@ def _views(*arrays: np.ndarray) -> Any:
     return tuple(memoryview(a) for a in arrays)  # type: ignore[arg-type]
 
 
-__all__ = ["INTEGRATORS", "Plant"]
+__all__ = ["INTEGRATORS", "DriveJoint", "MotorJoint", "Plant", "PlantSpec", "TorqueJoint"]

@@ -80,6 +80,22 @@ class Sensing:
         return asdict(self)
 
 
+@dataclass(frozen=True)
+class SensorSpec:
+    """What the sensors of a run are, at its control period (mirrored by ``cpp/sensor.hpp``)."""
+
+    resolution: float | None  # encoder resolution r [rad]; None: not quantized
+    difference: bool  # q̇ differenced from the positions (else measured)
+    period: float  # the control period Tc [s], for the differenced velocity
+    delay: int  # whole control periods between measuring and acting
+
+    @classmethod
+    def of(cls, sensing: Sensing, period: float) -> SensorSpec:
+        return cls(
+            sensing.encoder_resolution, sensing.velocity == "difference", period, sensing.delay
+        )
+
+
 class Sensor:
     """One run's sensors: turns the plant's state into the controller's measurements.
 
@@ -135,4 +151,4 @@ def noise_samples(sensing: Sensing, rng: np.random.Generator, steps: int, n: int
     return z.reshape(steps, 2 * n)
 
 
-__all__ = ["VELOCITY_SOURCES", "Sensing", "Sensor", "noise_samples"]
+__all__ = ["VELOCITY_SOURCES", "Sensing", "Sensor", "SensorSpec", "noise_samples"]

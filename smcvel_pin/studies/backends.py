@@ -1,9 +1,10 @@
 """Where a study's runs execute: in this process, in local processes, or on Dask.
 
 Every backend takes tasks (tuples of run indices, :func:`~smcvel_pin.studies.runner.tasks`:
-one run, or a group stepped in lockstep) and yields ``(row, log)`` per run as tasks finish,
-in any order (rows carry their run index; nothing depends on the order). At most a few
-tasks per worker are in flight, so memory does not grow with the number of runs.
+batches of runs, each stepped by one ``simulate_batch`` call) and yields ``(row, log)`` per
+run as tasks finish, in any order (rows carry their run index; nothing depends on the
+order). At most a few tasks per worker are in flight, so memory does not grow with the
+number of runs.
 
 - :class:`SerialBackend`: one run after the other, here.
 - :class:`ProcessBackend`: a ``ProcessPoolExecutor`` ("spawn"); a worker that dies breaks
@@ -367,7 +368,7 @@ def check_backend(
     started or written)."""
     if name not in BACKENDS:
         loop = (
-            " (the loop, python, native, hybrid or lockstep, is the study's [settings] backend)"
+            " (the loop, python, native or hybrid, is the study's [settings] backend)"
             if name in LOOPS
             else ""
         )

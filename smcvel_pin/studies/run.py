@@ -51,8 +51,6 @@ class StudyRun:
         overhead: wall_time × workers / run_time − 1 (the backend's cost; NaN if no run).
         python_loop: the controllers that ran on the Python loop because they have no
             native form (``[settings] backend = "hybrid"`` runs them in the native loop).
-        lockstep: the controllers whose runs were stepped together in Python, a group of
-            runs a task (:func:`~smcvel_pin.sim.lockstep.simulate_lockstep`).
     """
 
     out: Path
@@ -70,7 +68,6 @@ class StudyRun:
     run_time: float
     overhead: float
     python_loop: tuple[str, ...] = ()
-    lockstep: tuple[str, ...] = ()
 
     def as_dict(self) -> dict[str, Any]:
         d = asdict(self)
@@ -96,11 +93,6 @@ class StudyRun:
             lines.append(
                 f"{names} ran on the Python loop (no native form): [settings] backend = "
                 '"hybrid" calls it from the native loop, about twice as fast, the same rows'
-            )
-        if self.ran and self.lockstep:
-            lines.append(
-                f"{', '.join(self.lockstep)} ran in lockstep on the Python loop (runs stepped "
-                "together on arrays, the same rows as one by one)"
             )
         if self.finished < self.n_runs:
             lines.append("run the same command again to run the rest")
@@ -296,7 +288,6 @@ def _session(
                 run_time,
                 overhead,
                 prepared.python_loop,
-                prepared.lockstep,
             )
             fields = {k: v for k, v in result.as_dict().items() if k != "out"}
             meta["sessions"].append(

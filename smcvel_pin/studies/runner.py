@@ -27,7 +27,7 @@ import numpy as np
 
 from .. import _validation as val
 from ..control import Controller
-from ..exceptions import InvalidInputError, SimulationDivergedError, SmcvelError, StudyError
+from ..exceptions import SimulationDivergedError, SmcvelError, StudyError
 from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot
@@ -42,8 +42,9 @@ from ..sim import (
     native,
     simulate,
 )
-from ..sim.lockstep import lockstep_reason, simulate_lockstep
+from ..sim.batch import Run, simulate_batch
 from ..sim.log import SimulationLog
+from ..sim.loop import LOOP_NAMES
 from ..sim.metrics import Metrics
 from ..sim.sensing import Sensing
 from . import controllers as registry
@@ -51,10 +52,11 @@ from .parameters import MOTOR_FIELDS
 from .plan import RunPlan, RunPoint
 from .spec import Study
 
-#: A study's loops, ``[settings] backend``: simulate's, and "lockstep".
-LOOPS = (*native.BACKENDS, "lockstep")
-#: Runs of one task of the lockstep loop, at most, and at least where there are as many
-#: (a run-step costs 1.7x a one-by-one run's at 2 runs, 0.8x at 5, 0.5x at 9, 0.27x at 64).
+#: A study's loops, ``[settings] backend``: simulate's; "lockstep", the name of a loop that
+#: is gone, is still read (as "auto") so that old study files load.
+LOOPS = (*LOOP_NAMES, "lockstep")
+#: Runs of one task (a batch of :func:`~smcvel_pin.sim.simulate_batch`), at most, and at
+#: least where there are as many.
 GROUP = 64
 MIN_GROUP = 8
 
@@ -99,8 +101,6 @@ class Prepared:
     factories: dict[str, str]
     #: controllers with no native form, run on the Python loop by the default backend
     python_loop: tuple[str, ...] = ()
-    #: controllers whose runs are stepped together in Python (``simulate_lockstep``)
-    lockstep: tuple[str, ...] = ()
 
     @property
     def nv(self) -> int:
@@ -155,7 +155,6 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
         )
     prepared = Prepared(study, nominal, reference, q0, RunPlan(study, n), factories)
     python_loop: list[str] = []
-    lockstep: list[str] = []
     if check:  # the first plant, its sensors and every controller build
         for k in range(len(study.controllers)):
             plant, _, controller = _objects(prepared, prepared.plan.point(k))
@@ -171,23 +170,10 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
                 raise StudyError(
                     f"[settings] backend = {backend!r}: controller {study.labels[k]!r}: {reason}"
                 )
-            natively = native.available() and native.supports(plant, controller) is None
-            settings = _settings(study, prepared.plan.point(k), False)
-            why_alone = lockstep_reason(plant, controller, settings)
-            together = why_alone is None
-            if backend == "lockstep" and not together:
-                raise StudyError(
-                    f'[settings] backend = "lockstep": controller {study.labels[k]!r}: '
-                    f'{why_alone}; "python" runs it one run at a time'
-                )
-            if backend == "lockstep":
-                lockstep.append(study.labels[k])
-            elif backend is None and not natively:
-                if together:
-                    lockstep.append(study.labels[k])
-                elif native.available():  # the hybrid loop would take it (the summary says)
-                    python_loop.append(study.labels[k])
-    return replace(prepared, python_loop=tuple(python_loop), lockstep=tuple(lockstep))
+            if _loop(study) == "auto" and native.available():
+                if native.supports(plant, controller) is not None:
+                    python_loop.append(study.labels[k])  # the summary says: hybrid takes it
+    return replace(prepared, python_loop=tuple(python_loop))
 
 
 def _reference(study: Study, nominal: RobotModel) -> tuple[Reference, np.ndarray]:
@@ -255,6 +241,13 @@ def _objects(prepared: Prepared, point: RunPoint) -> tuple[Plant, Sensing, Contr
     return plant, sensing, controller
 
 
+def _loop(study: Study) -> str:
+    """The loop of the study's runs: ``[settings] backend``, "auto" when unset (or the
+    old "lockstep", a loop that is gone)."""
+    loop = study.settings.backend
+    return "auto" if loop in (None, "lockstep") else loop
+
+
 def _settings(study: Study, point: RunPoint, log: bool) -> SimulationSettings:
     st = study.settings
     return st.simulation(point.seed, _log_rate(st.step) if log else None)
@@ -272,12 +265,15 @@ def simulate_point(
     study = prepared.study
     plant, sensing, controller = _objects(prepared, point)
     settings = _settings(study, point, log)
-    st = study.settings
-    loop = "python" if st.backend == "lockstep" else st.backend  # one run: by itself
-    kw: dict[str, Any] = {} if loop is None else {"backend": loop}
     try:
         result = simulate(
-            plant, controller, prepared.reference, settings, q0=prepared.q0, sensing=sensing, **kw
+            plant,
+            controller,
+            prepared.reference,
+            settings,
+            q0=prepared.q0,
+            sensing=sensing,
+            loop=_loop(study),
         )
         return result, None
     except SimulationDivergedError as exc:
@@ -312,75 +308,65 @@ def _metrics(m: Metrics | None, nv: int) -> dict[str, Any]:
 def tasks(
     prepared: Prepared, indices: list[int], logs: set[int], workers: int
 ) -> list[tuple[int, ...]]:
-    """The runs to do, as tasks: runs of a controller in :attr:`Prepared.lockstep` in groups
-    of consecutive runs of that controller (:data:`MIN_GROUP` to :data:`GROUP` runs, two or
-    more a worker where there are enough, sizes as even as can be); any other run, or one
-    whose log is kept, by itself."""
-    labels = prepared.study.labels
-    together: dict[str, list[int]] = {label: [] for label in prepared.lockstep}
+    """The runs to do, as tasks: batches of consecutive runs (:data:`MIN_GROUP` to
+    :data:`GROUP` runs, two or more a worker where there are enough, sizes as even as can
+    be), each stepped by one :func:`~smcvel_pin.sim.simulate_batch` call. ``logs`` (runs
+    whose log is kept) does not change the grouping: a batch keeps any run's log."""
+    del prepared, logs
+    runs = sorted(indices)
+    if not runs:
+        return []
+    size = min(GROUP, max(MIN_GROUP, -(-len(runs) // (2 * max(1, workers)))))
+    count = -(-len(runs) // size)  # batches, of sizes that differ by one at most
+    base, extra = divmod(len(runs), count)
     out: list[tuple[int, ...]] = []
-    for i in indices:
-        label = labels[i % len(labels)]
-        if label in together and i not in logs:
-            together[label].append(i)
-        else:
-            out.append((i,))
-    for runs in together.values():
-        if not runs:
-            continue
-        size = min(GROUP, max(MIN_GROUP, -(-len(runs) // (2 * max(1, workers)))))
-        count = -(-len(runs) // size)  # groups, of sizes that differ by one at most
-        base, extra = divmod(len(runs), count)
-        k = 0
-        for g in range(count):
-            step = base + (g < extra)
-            out.append(tuple(runs[k : k + step]))
-            k += step
-    return sorted(out)
+    k = 0
+    for g in range(count):
+        step = base + (g < extra)
+        out.append(tuple(runs[k : k + step]))
+        k += step
+    return out
 
 
 def execute_points(
     prepared: Prepared, indices: tuple[int, ...], logs: set[int] | None = None
 ) -> list[tuple[dict[str, Any], SimulationLog | None]]:
-    """Run a task of :func:`tasks`: its rows (and logs), a group of runs in lockstep."""
+    """Run a task of :func:`tasks`, one :func:`~smcvel_pin.sim.simulate_batch` call: its
+    rows (and the logs of the runs in ``logs``), each row what the run gives alone."""
     logs = logs or set()
-    if len(indices) == 1:
-        return [execute_point(prepared, indices[0], log=indices[0] in logs)]
     t0 = time.perf_counter()
     study = prepared.study
     out: list[tuple[dict[str, Any], SimulationLog | None]] = []
-    points, objects = [], []
+    points, runs = [], []
     for i in indices:
         point = prepared.plan.point(i)
         try:
-            objects.append(_objects(prepared, point))
-            points.append(point)
+            plant, sensing, controller = _objects(prepared, point)
         except Exception:  # a run that cannot be built: its own (error) row, as alone
             out.append(execute_point(prepared, i))
-    if not points:
+            continue
+        points.append(point)
+        settings = _settings(study, point, i in logs)
+        runs.append(Run(plant, controller, prepared.reference, settings, sensing, prepared.q0))
+    if not runs:
         return out
     try:  # a run that fails is an outcome; only bad input raises (a bug too: not caught)
-        outcomes = simulate_lockstep(
-            [o[0] for o in objects],
-            [o[2] for o in objects],
-            prepared.reference,
-            _settings(study, points[0], False),
-            q0=prepared.q0,
-            sensing=[o[1] for o in objects],
-            seeds=[p.seed for p in points],
-        )
-    except InvalidInputError:  # each run's row says it, as when run alone
-        return out + [execute_point(prepared, p.run) for p in points]
+        outcomes = simulate_batch(runs, loop=_loop(study))
+    except SmcvelError:  # bad input: each run's row says it, as when run alone
+        return out + [execute_point(prepared, p.run, log=p.run in logs) for p in points]
     share = (time.perf_counter() - t0) / len(indices)
     for point, outcome in zip(points, outcomes, strict=True):
-        if isinstance(outcome, SimulationResult):
-            row = _point_row(prepared, point, outcome, None, None)
-        elif isinstance(outcome, SimulationDivergedError):
+        result = outcome if isinstance(outcome, SimulationResult) else None
+        if isinstance(outcome, SimulationDivergedError):
             row = _point_row(prepared, point, outcome.result, outcome, None)
-        else:
+            result = outcome.result
+        elif result is None:
             row = _point_row(prepared, point, None, None, outcome)
+        else:
+            row = _point_row(prepared, point, result, None, None)
         row["wall_time"] = share
-        out.append((row, None))
+        log = result.log if result is not None and point.run in logs else None
+        out.append((row, log))
     return out
 
 

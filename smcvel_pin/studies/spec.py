@@ -103,10 +103,9 @@ class StudySettings:
         step: integration step h [s]; duration: trip time T [s] (a multiple of h);
         controller_period: Tc [s] (a multiple of h), None: h;
         integrator: "euler" or "rk4"; max_speed: divergence limit [rad/s];
-        backend: the loop: "native", "hybrid" or "python" (passed to ``simulate``), or
-            "lockstep" (the built-in id and smc controllers' runs stepped together in Python,
-            :func:`~smcvel_pin.sim.lockstep.simulate_lockstep`; others as "python"); None:
-            natively where it can, else in lockstep where it can, else in Python;
+        backend: the loop: "native", "hybrid" or "python" (passed to ``simulate``); None
+            (or "lockstep", a loop that is gone, still read): natively where it can, else
+            in Python;
         initial_current: "zero" or "holding" (None: "zero"), as in SimulationSettings.
     """
 

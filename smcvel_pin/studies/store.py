@@ -43,7 +43,7 @@ LOGS_DIR = "logs"
 def fingerprint(study_json: str) -> str:
     """A short hash identifying a study's definition: what its rows depend on, so not the
     simulation loop (``[settings] backend``: every loop gives the same rows, bit for bit),
-    which a session may change (natively here, in lockstep where nothing is compiled)."""
+    which a session may change (natively here, in Python where nothing is compiled)."""
     data = json.loads(study_json)
     data.get("settings", {}).pop("backend", None)
     return _hash(json.dumps(data, separators=(",", ":")))

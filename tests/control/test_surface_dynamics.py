@@ -41,9 +41,7 @@ def _run(controller: Any, backend: str = "auto") -> Any:
     arm = RobotModel.paper_arm()
     plant = Plant(arm, drive=Drive("ideal"))
     s = SimulationSettings(step=H, duration=0.02, log_rate=1.0 / H, integrator="rk4")
-    return simulate(
-        plant, controller, PaperReference(), s, v0=[1.0, -1.0, 0.5], backend=backend
-    ).log
+    return simulate(plant, controller, PaperReference(), s, v0=[1.0, -1.0, 0.5], loop=backend).log
 
 
 def _surface(log: Any) -> dict[str, np.ndarray]:

@@ -19,7 +19,7 @@ def run(setup: Setup, backend: str, settings: Any, **kw: Any) -> SimulationResul
     """One run on ``backend`` with fresh objects; a stopped run gives its error."""
     plant, controller, reference = setup()
     try:
-        return simulate(plant, controller, reference, settings, backend=backend, **kw)
+        return simulate(plant, controller, reference, settings, loop=backend, **kw)
     except SimulationStoppedError as exc:
         return exc
 
@@ -33,8 +33,8 @@ def assert_same_result(a: SimulationResult, b: SimulationResult) -> None:
     assert list(a.log.signals) == list(b.log.signals)
     for name, value in a.log.signals.items():
         np.testing.assert_array_equal(value, b.log.signals[name], err_msg=name)
-    meta_a = {k: v for k, v in a.log.metadata.items() if k != "backend"}
-    meta_b = {k: v for k, v in b.log.metadata.items() if k != "backend"}
+    meta_a = {k: v for k, v in a.log.metadata.items() if k != "loop"}
+    meta_b = {k: v for k, v in b.log.metadata.items() if k != "loop"}
     assert meta_a == meta_b
     assert a.log.joint_names == b.log.joint_names
 
@@ -53,11 +53,11 @@ def assert_same(
         pr, nr = getattr(py, "result", None), getattr(nat, "result", None)
         assert (pr is None) == (nr is None)
         if pr is not None:
-            assert pr.backend == "python" and nr.backend == backend
+            assert pr.loop == "python" and nr.loop == backend
             assert_same_result(pr, nr)
         return
-    assert py.backend == "python" and nat.backend == backend
-    assert py.log.metadata["backend"] == "python" and nat.log.metadata["backend"] == backend
+    assert py.loop == "python" and nat.loop == backend
+    assert py.log.metadata["loop"] == "python" and nat.log.metadata["loop"] == backend
     assert_same_result(py, nat)
 
 

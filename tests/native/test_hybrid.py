@@ -1,4 +1,4 @@
-"""backend="hybrid": a controller's Python step called from the C++ loop of plant, motors
+"""loop="hybrid": a controller's Python step called from the C++ loop of plant, motors
 and sensors. Its runs equal the Python loop's bit for bit (a user's controller, numpy or
 float; any signals), and it fails as the Python loop does: the same typed error at the
 same step with the same partial log."""
@@ -181,7 +181,7 @@ def test_ctrl_c_in_the_controller_propagates(arm: RobotModel) -> None:
 
     s = SimulationSettings(step=1e-4, duration=0.01)
     with pytest.raises(KeyboardInterrupt):
-        simulate(Plant(arm), Interrupting(arm), PaperReference(), s, backend="hybrid")
+        simulate(Plant(arm), Interrupting(arm), PaperReference(), s, loop="hybrid")
 
 
 def test_what_it_refuses(arm: RobotModel) -> None:
@@ -189,8 +189,8 @@ def test_what_it_refuses(arm: RobotModel) -> None:
         pass
 
     s = SimulationSettings(step=1e-4, duration=0.01)
-    with pytest.raises(NativeUnavailableError, match="backend='hybrid'.*MyPlant"):
-        simulate(MyPlant(arm), PD(arm), PaperReference(), s, backend="hybrid")
+    with pytest.raises(NativeUnavailableError, match="loop='hybrid'.*MyPlant"):
+        simulate(MyPlant(arm), PD(arm), PaperReference(), s, loop="hybrid")
 
 
 def test_the_objects_are_left_as_the_python_loop_leaves_them(arm: RobotModel) -> None:
@@ -199,7 +199,7 @@ def test_the_objects_are_left_as_the_python_loop_leaves_them(arm: RobotModel) ->
     for backend in ("python", "hybrid"):
         plant, ctrl, ref = setup(arm, "pd")()
         r = run(lambda p=plant, c=ctrl, f=ref: (p, c, f), backend, s)
-        assert r.backend == backend
+        assert r.loop == backend
         states[backend] = (list(plant.q), list(plant.v), list(plant.i), ctrl.calls)
     assert states["python"] == states["hybrid"]
 
@@ -236,7 +236,7 @@ def test_the_command_in_any_form(arm: RobotModel, form: str) -> None:
         assert len(np.unique(py.log.command[:, 0])) > 100  # not the last value everywhere
     if form == "float32":
         plant, _, ref = make()
-        plain = simulate(plant, PD(arm), ref, s, backend="python")
+        plain = simulate(plant, PD(arm), ref, s, loop="python")
         v32 = np.array(plain.log.command, dtype=np.float32).astype(float)
         np.testing.assert_array_equal(py.log.command[:1], v32[:1])  # the same command ...
         assert py.metrics.L2 != plain.metrics.L2  # ... rounded to float32, then in double

@@ -1,4 +1,4 @@
-"""Choosing the loop: backend="auto" | "native" | "python", what runs natively, the result's
+"""Choosing the loop: loop="auto" | "native" | "python", what runs natively, the result's
 record of it, and the fallback when the extension is off (this one runs everywhere)."""
 
 from __future__ import annotations
@@ -49,9 +49,9 @@ def test_the_fallback_without_the_extension(tmp_path: Any) -> None:
         "arm = RobotModel.paper_arm()\n"
         "s = SimulationSettings(step=1e-4, duration=0.005)\n"
         "r = simulate(Plant(arm), SMC.paper(arm), PaperReference(), s)\n"
-        "assert r.backend == 'python', r.backend\n"
+        "assert r.loop == 'python', r.loop\n"
         "try:\n"
-        "    simulate(Plant(arm), SMC.paper(arm), PaperReference(), s, backend='native')\n"
+        "    simulate(Plant(arm), SMC.paper(arm), PaperReference(), s, loop='native')\n"
         "except NativeUnavailableError as e:\n"
         "    print('refused:', e)\n"
     )
@@ -59,7 +59,7 @@ def test_the_fallback_without_the_extension(tmp_path: Any) -> None:
     out = subprocess.run(
         [sys.executable, "-c", code], env=env, capture_output=True, text=True, check=True
     ).stdout
-    assert "SMCVEL_NATIVE=0" in out and "refused: backend='native'" in out
+    assert "SMCVEL_NATIVE=0" in out and "refused: loop='native'" in out
     info = subprocess.run(
         [sys.executable, "-m", "smcvel_pin.cli", "info"],
         env=env,
@@ -84,11 +84,16 @@ def test_availability_is_consistent() -> None:
     )
 
 
-def test_a_bad_backend_name_is_refused(arm: RobotModel) -> None:
-    with pytest.raises(InvalidInputError, match="backend"):
-        simulate(
-            Plant(arm), InverseDynamicsVelocityController(arm), PaperReference(), S, backend="c++"
-        )
+def test_a_bad_loop_name_and_the_old_keyword_are_refused(arm: RobotModel) -> None:
+    from smcvel_pin.exceptions import UnknownKeywordError
+
+    args = (Plant(arm), InverseDynamicsVelocityController(arm), PaperReference(), S)
+    with pytest.raises(InvalidInputError, match="loop"):
+        simulate(*args, loop="c++")
+    with pytest.raises(UnknownKeywordError, match=r"^backend='native' is not a keyword .* loop="):
+        simulate(*args, backend="native")
+    with pytest.raises(UnknownKeywordError, match="unknown keyword.*lop.*valid: .*loop"):
+        simulate(*args, lop="native")
 
 
 @pytest.mark.parametrize(
@@ -103,9 +108,9 @@ def test_what_has_no_native_form_runs_on_python(arm: RobotModel, make: Any) -> N
     named = type(ctrl).__name__ if native.available() else "the native loop is off"
     assert reason is not None and named in reason
     result = simulate(Plant(arm), ctrl, PaperReference(), S)  # auto
-    assert result.backend == "python" and result.log.metadata["backend"] == "python"
+    assert result.loop == "python" and result.log.metadata["loop"] == "python"
     with pytest.raises(NativeUnavailableError, match=named):
-        simulate(Plant(arm), make(arm), PaperReference(), S, backend="native")
+        simulate(Plant(arm), make(arm), PaperReference(), S, loop="native")
 
 
 @needs_native
@@ -119,9 +124,9 @@ def test_a_replaced_step_runs_on_python(arm: RobotModel) -> None:
 def test_auto_takes_native_when_every_part_is_built_in(arm: RobotModel) -> None:
     plant = Plant(arm.perturbed(1.5, payload=3.0), drive=Drive("torque", voltage_limit=50.0))
     result = simulate(plant, SlidingModeCompensatedController.paper(arm), PaperReference(), S)
-    assert result.backend == "native" and result.log.metadata["backend"] == "native"
+    assert result.loop == "native" and result.log.metadata["loop"] == "native"
     assert native.supports(plant, SlidingModeCompensatedController.paper(arm)) is None
-    assert "backend='native'" in repr(result) or "native" in repr(result)
+    assert "loop='native'" in repr(result) or "native" in repr(result)
 
 
 @needs_native
@@ -130,7 +135,7 @@ def test_the_plant_is_left_as_the_python_loop_leaves_it(arm: RobotModel) -> None
     for backend in ("python", "native"):
         plant = Plant(arm.perturbed(1.5, payload=3.0))
         ctrl = SlidingModeCompensatedController.paper(arm)
-        simulate(plant, ctrl, PaperReference(), S, backend=backend)
+        simulate(plant, ctrl, PaperReference(), S, loop=backend)
         ends[backend] = (
             plant.q,
             plant.v,
@@ -168,7 +173,7 @@ def test_the_cli_passes_backend_through(tmp_path: Any, backend: str) -> None:
     ran = "native" if backend == "auto" and native.available() else backend
     ran = "python" if ran == "auto" else ran
     assert summary["settings"]["backend"] == backend
-    assert summary["id"]["backend"] == summary["smc"]["backend"] == ran
+    assert summary["id"]["loop"] == summary["smc"]["loop"] == ran
 
 
 def test_a_study_passes_backend_through(tmp_path: Any) -> None:

@@ -116,11 +116,11 @@ def test_ctrl_c_from_the_progress_callback_between_chunks(arm: RobotModel) -> No
                 raise KeyboardInterrupt
 
         with pytest.raises(KeyboardInterrupt):
-            simulate(plant, ctrl, ref, s, progress=progress, chunk=300, backend=backend)
+            simulate(plant, ctrl, ref, s, progress=progress, chunk=300, loop=backend)
         states[backend] = (list(plant.q), list(plant.v), list(plant.i), list(plant.torque))
         assert calls == [0.3, 0.6]
-        again = simulate(plant, ctrl, ref, s, backend=backend)
-        assert again.completed and again.backend == backend
+        again = simulate(plant, ctrl, ref, s, loop=backend)
+        assert again.completed and again.loop == backend
     assert states["python"] == states["native"]
 
 
@@ -134,7 +134,7 @@ def test_ctrl_c_as_a_signal_stops_a_long_native_run() -> None:
     timer.start()
     try:
         with pytest.raises(KeyboardInterrupt):
-            simulate(plant, ctrl, ref, s, backend="native")
+            simulate(plant, ctrl, ref, s, loop="native")
     finally:
         timer.cancel()
     assert time.perf_counter() - t0 < 5.0  # the 20 s trip takes about 3 s natively

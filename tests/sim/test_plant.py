@@ -113,7 +113,7 @@ def test_a_trip_that_starts_held_stays_still_under_its_holding_command(arm: Robo
             PaperReference(),
             SimulationSettings(duration=0.01, initial_current=start),
             q0=q0,
-            backend="python",
+            loop="python",
         )
         for start in ("holding", "zero")
     )

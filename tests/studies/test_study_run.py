@@ -63,7 +63,7 @@ def test_interrupted_study_resumes(tmp_path: Path) -> None:
     with pytest.raises(KeyboardInterrupt):
         run_study(tiny_study(), out, backend="serial", batch_size=2, progress=interrupt)
     kept = read_rows(out)["run"].tolist()  # every finished row was kept (in any order:
-    assert len(kept) == len(set(kept)) == 5  # lockstep groups finish together)
+    assert len(kept) == len(set(kept)) == 5  # batches finish together)
     again = run_study(tiny_study(), out, backend="serial")
     assert (again.skipped, again.ran, again.finished) == (5, 11, 16)
     nothing = run_study(tiny_study(), out, backend="serial")
@@ -143,56 +143,44 @@ def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(frames["hybrid"], frames["python"], check_exact=True)
 
 
-def test_the_lockstep_loop_gives_the_python_loops_rows(tmp_path: Path) -> None:
-    """[settings] backend = "lockstep": the runs of each controller stepped together, in
-    groups a task, on any backend; the same rows, bit for bit, as one by one in Python,
-    half of them diverging at different steps (a speed limit of 1 rad/s)."""
+def test_batches_give_the_python_loops_rows(tmp_path: Path) -> None:
+    """A task is a batch of runs (one ``simulate_batch`` call) on any executor; the same
+    rows, bit for bit, as one by one in Python, half of them diverging at different steps
+    (a speed limit of 1 rad/s). ``[settings] backend = "lockstep"``, a loop that is gone,
+    still loads (as the default loop)."""
     import dataclasses
 
     from smcvel_pin.studies.runner import prepare, tasks
 
     study = tiny_study(duration=0.03)
-    frames, results = {}, {}
+    frames = {}
     for loop, backend, kw in (
         ("python", "serial", {}),
         ("lockstep", "serial", {}),
-        ("lockstep", "dask", {"workers": 2}),
+        (None, "dask", {"workers": 2}),
     ):
         settings = dataclasses.replace(study.settings, backend=loop, max_speed=1.0)
         out = tmp_path / f"{loop}-{backend}"
-        results[loop, backend] = run_study(
-            dataclasses.replace(study, settings=settings), out, backend=backend, **kw
-        )
+        run_study(dataclasses.replace(study, settings=settings), out, backend=backend, **kw)
         frames[loop, backend] = stable(out)
     python = frames["python", "serial"]
     assert (python["status"] == "diverged").sum() == 8 and python["diverged_at"].nunique() > 4
     pd.testing.assert_frame_equal(frames["lockstep", "serial"], python, check_exact=True)
-    pd.testing.assert_frame_equal(frames["lockstep", "dask"], python, check_exact=True)
-    done = results["lockstep", "dask"]
-    assert done.lockstep == ("smc", "id") and "smc, id ran in lockstep" in done.text()
-    for backend in ("serial", "dask"):  # it did run in lockstep: a group's rows share its time
-        walls = read_rows(tmp_path / f"lockstep-{backend}")["wall_time"]
-        assert walls.nunique() == 2, backend  # one group of 8 runs per controller
-    assert read_rows(tmp_path / "python-serial")["wall_time"].nunique() == 16
-    assert results["python", "serial"].lockstep == ()
-    lockstep = dataclasses.replace(study.settings, backend="lockstep")
-    prepared = prepare(dataclasses.replace(study, settings=lockstep))
+    pd.testing.assert_frame_equal(frames[None, "dask"], python, check_exact=True)
+    prepared = prepare(study)
     work = tasks(prepared, list(range(16)), {3}, workers=2)
-    assert (3,) in work and sorted(i for t in work for i in t) == list(range(16))
-    assert all(len({i % 2 for i in t}) == 1 for t in work)  # one controller a group
-    assert sorted(len(t) for t in work) == [1, 7, 8]  # at least 8 a group: one a controller
-    many = tasks(prepared, list(range(200)), set(), workers=2)  # 100 a controller: 4 groups
-    assert sorted(len(t) for t in many) == [25] * 8
-    rk4 = dataclasses.replace(lockstep, integrator="rk4")  # asked for, and not possible: said
-    with pytest.raises(StudyError, match=r'"lockstep": controller .smc.: .* "euler" only'):
-        prepare(dataclasses.replace(study, settings=rk4))
+    assert sorted(i for t in work for i in t) == list(range(16))
+    assert sorted(len(t) for t in work) == [8, 8]  # at least 8 a batch
+    many = tasks(prepared, list(range(200)), set(), workers=2)  # 50 a batch: 4 of them
+    assert sorted(len(t) for t in many) == [50] * 4
+    assert sorted(len(t) for t in tasks(prepared, list(range(300)), set(), 1)) == [60] * 5
 
 
 def test_without_the_extension_the_hybrid_loop_is_not_offered(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """With no native loop the default steps id and smc in lockstep, and a user's own
-    controller runs on the Python loop without a hint at the hybrid loop it cannot use."""
+    """With no native loop a user's own controller runs on the Python loop without a hint
+    at the hybrid loop it cannot use."""
     import dataclasses
 
     from smcvel_pin.sim import native
@@ -200,10 +188,9 @@ def test_without_the_extension_the_hybrid_loop_is_not_offered(
     from smcvel_pin.studies.runner import prepare
 
     monkeypatch.setattr(native, "available", lambda: False)
-    assert prepare(tiny_study()).lockstep == ("smc", "id")
     mine = (ControllerSpec("mine", "helpers:gravity_pd", {}),)
     study = dataclasses.replace(tiny_study(), controllers=mine)
-    assert prepare(study).python_loop == () and prepare(study).lockstep == ()
+    assert prepare(study).python_loop == ()
 
 
 @needs_native
@@ -262,7 +249,7 @@ def test_diverging_and_failing_runs_are_rows(tmp_path: Path) -> None:
 
 def test_a_study_resumes_on_another_loop(tmp_path: Path) -> None:
     """The loop is not part of a study's identity (every loop gives the same rows): begun
-    in Python, resumed in lockstep, the rows are those of one session."""
+    in Python, resumed on the default loop, the rows are those of one session."""
     import dataclasses
 
     study = tiny_study()
@@ -273,7 +260,7 @@ def test_a_study_resumes_on_another_loop(tmp_path: Path) -> None:
         )
 
     run_study(on("python"), tmp_path / "mixed", backend="serial", limit=5)
-    again = run_study(on("lockstep"), tmp_path / "mixed", backend="serial")
+    again = run_study(on(None), tmp_path / "mixed", backend="serial")
     assert (again.skipped, again.ran) == (5, 11)
     run_study(study, tmp_path / "whole", backend="serial")
     pd.testing.assert_frame_equal(
