@@ -42,6 +42,7 @@ from __future__ import annotations
 import importlib
 import importlib.util
 import os
+from concurrent.futures import Future, ThreadPoolExecutor
 from typing import Any
 
 import numpy as np
@@ -177,6 +178,16 @@ def supports(
 
 
 # ---------------------------------------------------------------------------- the loops
+def _idle_cpu() -> bool:
+    """Whether a CPU of this process is likely idle (the 1-minute load average is below
+    the usable CPUs less one)."""
+    try:
+        cpus = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else os.cpu_count()
+        return os.getloadavg()[0] < (cpus or 1) - 1
+    except (OSError, AttributeError):
+        return False
+
+
 class NativeLoop:
     """A run whose chunks of steps run in C++ (``loop="native"``, see the module docstring).
 
@@ -190,6 +201,10 @@ class NativeLoop:
     """
 
     name = "native"
+    #: tabulate the next chunk's reference while C++ steps this one (chunk_steps): None
+    #: decides per run, on when a CPU is idle (the load average below the usable CPUs
+    #: less one; on a busy machine the second thread only competes: measured 15 % slower)
+    prefetch: bool | None = None
 
     def __init__(self, record: RunRecord, chunk: int) -> None:
         if _native is None:
@@ -220,6 +235,10 @@ class NativeLoop:
         self._us = np.empty(chunk * n)
         self._no_noise = np.zeros((0, 2 * n))
         self.begun: tuple[Any, ...] | None = None
+        #: the next chunk's (k0, k1) and its reference table, being made (chunk_steps)
+        self.ahead: tuple[tuple[int, int], Future[np.ndarray | None]] | None = None
+        self.pool: ThreadPoolExecutor | None = None
+        self.ahead_on = self.prefetch if self.prefetch is not None else _idle_cpu()
 
     def nominal(self, truth: Any) -> Any:
         """The controller's nominal native model (None: it has none)."""
@@ -273,8 +292,22 @@ class NativeLoop:
         self.record.fold(ChunkRecords(k0, tab, qs, vs, Vs, cs, us, ctrl_idx))
 
     def chunk_steps(self, k0: int, k1: int) -> None:
-        """Steps k0 .. k1-1 in C++, then the run record's checks and metrics."""
-        args = self.begin(k0, k1)
+        """Steps k0 .. k1-1 in C++, then the run record's checks and metrics. While C++
+        steps (the GIL released), another thread tabulates the reference of the next chunk
+        (what :meth:`begin` then takes): the largest part of the Python work of a chunk
+        runs beside the C++ steps instead of between them."""
+        table = None
+        if self.ahead is not None and self.ahead[0] == (k0, k1):
+            table = self.ahead[1].result()
+        self.ahead = None
+        args = self.begin(k0, k1, table=table)
+        K = self.record.settings.n_steps
+        if self.ahead_on and self.name == "native" and k1 - k0 == self.chunk and k1 < K:
+            if self.pool is None:
+                self.pool = ThreadPoolExecutor(1, thread_name_prefix="smcvel-reference")
+            after = (k1, min(K, k1 + self.chunk))
+            psi0 = self.begun[1][-1, 2] if self.begun is not None else None
+            self.ahead = (after, self.pool.submit(self.tabulate, *after, psi0))
         try:
             self.native.chunk(*args)
         except _Crash as crash:  # a Python controller's error (hybrid), at failed_step
@@ -289,6 +322,15 @@ class NativeLoop:
             )
             self.record.stop_at(partial, k, crash)
         self.end()
+
+    def tabulate(self, k0: int, k1: int, psi0: np.ndarray) -> np.ndarray | None:
+        """The reference's table at steps k0 .. k1 from ψ_d(t_k0) = psi0 (None when it
+        fails: :meth:`begin` then makes it again, and reports where it fails)."""
+        h = self.record.settings.step
+        try:
+            return np.asarray(self.record.reference.table(np.arange(k0, k1 + 1) * h, psi0=psi0))
+        except Exception:
+            return None
 
     def final_row(self) -> None:
         """The log row at t = T, when T is a log instant (as the Python loop's)."""
@@ -325,6 +367,9 @@ class NativeLoop:
 
     def close(self) -> None:
         """Leave the plant (and the controller's last signals) as the Python loop would."""
+        if self.pool is not None:
+            self.pool.shutdown(wait=True)
+            self.pool = None
         state = self.native.state()
         rec = self.record
         plant = rec.plant

@@ -9,6 +9,7 @@ field (``cpp/plant.hpp``, ``cpp/sensor.hpp``, ``cpp/controllers.hpp``, bound in
 from __future__ import annotations
 
 import dataclasses
+import functools
 from typing import Any
 
 import numpy as np
@@ -56,19 +57,24 @@ NATIVE_CONTROLLERS: dict[type[Controller], tuple[tuple[str, ...], bool]] = {
 }
 
 
+@functools.cache
+def _fields_of(kind: type) -> tuple[str, ...] | None:
+    if dataclasses.is_dataclass(kind):
+        return tuple(f.name for f in dataclasses.fields(kind))
+    if issubclass(kind, tuple) and hasattr(kind, "_fields"):
+        return tuple(kind._fields)
+    return None
+
+
 def spec_fields(spec: Any) -> tuple[str, ...] | None:
     """The field names of a spec (a frozen dataclass or a named tuple), None for a value."""
-    if dataclasses.is_dataclass(spec) and not isinstance(spec, type):
-        return tuple(f.name for f in dataclasses.fields(spec))
-    if isinstance(spec, tuple) and hasattr(spec, "_fields"):
-        return tuple(spec._fields)
-    return None
+    return _fields_of(type(spec))
 
 
 def to_native(spec: Any, module: Any) -> Any:
     """The C++ struct of the same name as the spec in ``module`` (``smcvel_pin._native``),
     its fields set one by one from the spec's (nested specs and tuples of them too)."""
-    names = spec_fields(spec)
+    names = _fields_of(type(spec))
     if names is None:
         if isinstance(spec, tuple | list):
             return [to_native(x, module) for x in spec]

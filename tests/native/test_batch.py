@@ -169,3 +169,28 @@ def test_bad_batches_are_refused_before_any_step(arm: RobotModel) -> None:
         simulate(run.plant, run.controller, run.reference, backend="python")
     assert simulate_batch([]) == []
     assert PAPER_VELOCITY_GAINS.kv == 60.0
+
+
+@pytest.mark.parametrize("k", [0, 5, 21])
+def test_the_reference_made_ahead_changes_nothing(
+    arm: RobotModel, k: int, monkeypatch: pytest.MonkeyPatch
+) -> None:
+    """A single native run with the next chunk's reference tabulated beside the C++ steps
+    (NativeLoop.prefetch, on by itself only on an idle machine) is the Python loop's run,
+    a reference that fails mid-trip too."""
+    from nativeutil import assert_same
+
+    from smcvel_pin.sim.native import NativeLoop
+
+    monkeypatch.setattr(NativeLoop, "prefetch", True)
+    outcomes = {}
+    for loop in ("python", "native"):
+        ref = _failing_reference() if k == 21 else PaperReference()
+        run, kw = _make(k, arm, ref)
+        try:
+            outcomes[loop] = simulate(
+                run.plant, run.controller, ref, run.settings, chunk=250, loop=loop, **kw
+            )
+        except SimulationStoppedError as exc:
+            outcomes[loop] = exc
+    assert_same(outcomes["python"], outcomes["native"])
