@@ -29,7 +29,7 @@ namespace smcvel
     if (plant_->n() != spec_.n)
       throw std::invalid_argument("the plant and the loop differ in n");
     u_.assign(spec_.n, 0.0);
-    // _Run.signals starts as {}: a row logged before any signal would hold NaN
+    // PythonLoop.signals starts as {}: a row logged before any signal would hold NaN
     signals_.assign(static_cast<std::size_t>(controller_->n_signals()) * spec_.n,
                     std::numeric_limits<double>::quiet_NaN());
   }

@@ -1,8 +1,9 @@
 // The fixed-step closed loop of one run, advanced chunk by chunk: reference → sensors →
 // controller → drive → motor → true plant. Mirrors the hot loop of
-// smcvel_pin/sim/loop.py (_Run.chunk_steps, _Run.control and _Run.final_row); the
-// per-chunk work around it (the reference table, the noise samples, the checks of
-// _first_bad, the metrics and the log) stays in Python and is shared with the Python path.
+// smcvel_pin/sim/python_loop.py (PythonLoop.chunk_steps, .control and .final_row); the
+// per-chunk work around it (the reference table, the noise samples, the checks, the metrics
+// and the log: the run's RunRecord, smcvel_pin/sim/record.py) stays in Python, shared with
+// the Python loop.
 //
 // No limit logic here: a non-finite or runaway value is recorded like any other, and the
 // checks made on the records in Python report it (the same error for both paths).
@@ -45,7 +46,7 @@ namespace smcvel
     ClosedLoop(LoopSpec spec, std::unique_ptr<Plant> plant, std::unique_ptr<Controller> controller,
                std::optional<Sensor> sensor);
 
-    // Steps k0 .. k1−1 (the loop of _Run.chunk_steps). ref_rows: one row [q̇_d, q̈_d, ψ_d]
+    // Steps k0 .. k1−1 (the loop of PythonLoop.chunk_steps). ref_rows: one row [q̇_d, q̈_d, ψ_d]
     // (3n) per control instant of the chunk; noise: one row (2n) per control instant, or
     // nullptr. Returns the number of control steps taken. An exception from the controller
     // (a Python controller's) propagates with failed_step() = the step it was raised at;
@@ -53,7 +54,7 @@ namespace smcvel
     std::int64_t chunk(std::int64_t k0, std::int64_t k1, const double * ref_rows, std::int64_t n_ref,
                        const double * noise, const ChunkOut & out);
 
-    // _Run.final_row: the log row at t = K h; with `control`, a control step at K first.
+    // PythonLoop.final_row: the log row at t = K h; with `control`, a control step at K first.
     void final_row(std::int64_t K, bool control, const double * ref_row, const double * noise,
                    double * log_t, double * log);
 
@@ -66,7 +67,7 @@ namespace smcvel
     const Vector & signals() const { return signals_; }
 
   private:
-    // _Run.control: the controller's step at step k, with the sensors in between.
+    // PythonLoop.control: the controller's step at step k, with the sensors in between.
     void control(double t, const double * ref_row, const double * noise, bool record);
     void log_before(double t, double * row) const;
     void log_after(double * row, const double * V, const double * tau) const;

@@ -1,10 +1,10 @@
-// A controller written in Python, stepped from the native loop (backend="hybrid"): the
+// A controller written in Python, stepped from the native loop (loop="hybrid"): the
 // plant, drive, motor, sensors and records run in C++, and every control step calls
 //
 //     command(t, q, v, qa, va, ref, record) -> u
 //
-// the bound method smcvel_pin.sim.hybrid.HybridRun.command, which calls the controller's
-// step() (or compute()) exactly as the Python loop's _Run.control does: the same signals,
+// a closure of smcvel_pin.sim.native.HybridLoop, which calls the controller's step() (or
+// compute()) through the Python loop's call_controller (python_loop.py): the same signals,
 // the same typed errors, the command as a list of floats. q, v are two Python lists
 // updated in place, as the Python loop's plant.q, plant.v, or with sensors (fresh_lists)
 // two new lists per step, as the Python loop's measurements; qa, va two float64 numpy
@@ -78,17 +78,17 @@ namespace smcvel
       // command() checked the controller's command and made it a list of n floats
       PyObject * cmd = out.ptr();
       if (!PyList_CheckExact(cmd) || PyList_GET_SIZE(cmd) != n)
-        throw std::logic_error("HybridRun.command must return a list of n floats");
+        throw std::logic_error("HybridLoop's command must return a list of n floats");
       for (int j = 0; j < n; ++j)
       {
         PyObject * x = PyList_GET_ITEM(cmd, j);
         if (!PyFloat_CheckExact(x))
-          throw std::logic_error("HybridRun.command must return a list of n floats");
+          throw std::logic_error("HybridLoop's command must return a list of n floats");
         u[j] = PyFloat_AS_DOUBLE(x);
       }
     }
 
-    int n_signals() const override { return 0; } // logged by Python (HybridRun)
+    int n_signals() const override { return 0; } // logged by Python (HybridLoop)
     bool releases_gil() const override { return false; }
 
   private:
