@@ -19,11 +19,12 @@ from typing import Any, NamedTuple
 
 import numpy as np
 
+from .. import _validation as val
 from ..control.base import Controller
 from ..exceptions import InvalidInputError, SimulationStoppedError
 from . import native
 from .log import SimulationResult
-from .loop import Loop, finish, refuse_keywords, start
+from .loop import Loop, finish, known_keywords_no_backend, start
 from .native import NativeLoop
 from .plant import Plant
 from .references import Reference
@@ -31,6 +32,7 @@ from .sensing import Sensing
 from .settings import SimulationSettings
 
 
+@val.known_keywords
 class Run(NamedTuple):
     """One run of a batch: the arguments of :func:`~smcvel_pin.sim.loop.simulate`."""
 
@@ -47,9 +49,8 @@ class Run(NamedTuple):
 #: ``time``, ``step`` and partial ``result``), as :func:`simulate` would raise it.
 Outcome = SimulationResult | SimulationStoppedError
 
-_BATCH_KEYWORDS = ("runs", "loop", "threads", "chunk", "progress")
 
-
+@known_keywords_no_backend
 def simulate_batch(
     runs: Sequence[Run],
     *,
@@ -57,7 +58,6 @@ def simulate_batch(
     threads: int | None = None,
     chunk: int = 4096,
     progress: Callable[[float], None] | None = None,
-    **refused: Any,
 ) -> list[Outcome]:
     """Simulate many runs; one outcome per run, in their order.
 
@@ -84,8 +84,6 @@ def simulate_batch(
         InvalidInputError (and the other errors of bad input :func:`simulate` raises):
             before any run is stepped.
     """
-    if refused:
-        refuse_keywords("simulate_batch()", refused, _BATCH_KEYWORDS)
     runs = [Run(*r) if not isinstance(r, Run) else r for r in _sequence(runs)]
     if threads is None:
         threads = len(os.sched_getaffinity(0)) if hasattr(os, "sched_getaffinity") else 1

@@ -35,9 +35,10 @@ Many runs at once: :func:`~smcvel_pin.sim.batch.simulate_batch`.
 
 from __future__ import annotations
 
+import functools
 import gc
 from collections.abc import Callable
-from typing import Any, Protocol
+from typing import Any, Protocol, TypeVar
 
 from .. import _validation as val
 from ..control.base import Controller
@@ -85,20 +86,26 @@ LOOPS: dict[str, Callable[[RunRecord, int], Loop]] = {
 LOOP_NAMES = ("auto", *LOOPS)
 
 
-def refuse_keywords(owner: str, kw: dict[str, Any], valid: tuple[str, ...]) -> None:
-    """Unknown keywords of ``owner``; ``backend=``, gone, with one line that says what took
-    its place."""
-    if "backend" in kw:
-        raise UnknownKeywordError(
-            f"backend={kw['backend']!r} is not a keyword of {owner} any more: the loop is "
-            "loop='auto' | 'python' | 'native' | 'hybrid' (where a study's runs run is its "
-            "executor)"
-        )
-    if kw:
-        raise UnknownKeywordError(
-            f"{owner} got the unknown keyword(s) {', '.join(sorted(kw))}; valid: "
-            + ", ".join(valid)
-        )
+_F = TypeVar("_F", bound=Callable[..., Any])
+
+
+def known_keywords_no_backend(fn: _F) -> _F:
+    """:func:`~smcvel_pin._validation.known_keywords` for a function that once took
+    ``backend=``: that keyword is refused with one line that says what took its place."""
+    owner = f"{fn.__name__}()"
+    checked = val.known_keywords(fn)
+
+    @functools.wraps(fn)
+    def call(*args: Any, **kwargs: Any) -> Any:
+        if "backend" in kwargs:
+            raise UnknownKeywordError(
+                f"backend={kwargs['backend']!r} is not a keyword of {owner} any more: the loop "
+                "is loop='auto' | 'python' | 'native' | 'hybrid' (where a study's runs run is "
+                "its executor)"
+            )
+        return checked(*args, **kwargs)
+
+    return call  # type: ignore[return-value]
 
 
 def pick_loop(
@@ -129,12 +136,7 @@ def pick_loop(
     return "python"
 
 
-_SIMULATE_KEYWORDS = (
-    "plant", "controller", "reference", "settings", "q0", "v0", "sensing", "progress",
-    "chunk", "loop",
-)  # fmt: skip
-
-
+@known_keywords_no_backend
 def simulate(
     plant: Plant,
     controller: Controller,
@@ -147,7 +149,6 @@ def simulate(
     progress: ProgressCallback | None = None,
     chunk: int = 4096,
     loop: str = "auto",
-    **refused: Any,
 ) -> SimulationResult:
     """Run the closed loop from t = 0 and return its log and metrics.
 
@@ -184,8 +185,6 @@ def simulate(
         UnknownKeywordError: an unknown keyword; ``backend=``, the old name of ``loop=``,
             with a pointer to it.
     """
-    if refused:
-        refuse_keywords("simulate()", refused, _SIMULATE_KEYWORDS)
     run = start(plant, controller, reference, settings, sensing, chunk, q0, v0, loop)
     return finish(run, progress)
 
@@ -254,4 +253,4 @@ def finish(run: Loop, progress: ProgressCallback | None = None) -> SimulationRes
     return run.record.result(completed=True)
 
 
-__all__ = ["LOOPS", "LOOP_NAMES", "Loop", "pick_loop", "simulate"]
+__all__ = ["LOOPS", "LOOP_NAMES", "Loop", "known_keywords_no_backend", "pick_loop", "simulate"]

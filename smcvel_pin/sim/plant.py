@@ -45,7 +45,6 @@ from ..model.robot import RobotModel
 INTEGRATORS = ("euler", "rk4")
 
 
-@val.known_keywords
 class DriveJoint(NamedTuple):
     """The drive of a joint: V = a·u + b·q̇ [V]."""
 
@@ -86,6 +85,7 @@ class PlantSpec:
     torque: tuple[TorqueJoint, ...]  # per joint
 
 
+@val.known_keywords
 class Plant:
     """The true plant with its state; advance it with :meth:`step`.
 

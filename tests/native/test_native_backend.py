@@ -92,7 +92,7 @@ def test_a_bad_loop_name_and_the_old_keyword_are_refused(arm: RobotModel) -> Non
         simulate(*args, loop="c++")
     with pytest.raises(UnknownKeywordError, match=r"^backend='native' is not a keyword .* loop="):
         simulate(*args, backend="native")
-    with pytest.raises(UnknownKeywordError, match="unknown keyword.*lop.*valid: .*loop"):
+    with pytest.raises(UnknownKeywordError, match="unknown keyword 'lop' .did you mean 'loop'"):
         simulate(*args, lop="native")
 
 
