@@ -538,7 +538,8 @@ BATCH_THREADS = 2
 @scenario("closed_loop_batch", "closed-loop step (batch)", kind="trip", floor="rnea+aba")
 def closed_loop_batch(rs: RobotSetup, cfg: BenchConfig) -> Trip:
     """simulate_batch of BATCH_RUNS SMC runs on true plants that differ slightly (a study's
-    task) on BATCH_THREADS threads, trips of an eighth of ``cfg.trip_duration``: the wall
+    task) on BATCH_THREADS threads, trips of half ``cfg.trip_duration`` (a run's start and
+    log cost a few ms: shorter trips would measure them): the wall
     time per run-step."""
     _native()
     runs = BATCH_RUNS
@@ -547,7 +548,7 @@ def closed_loop_batch(rs: RobotSetup, cfg: BenchConfig) -> Trip:
         for r in range(runs)
     ]
     ctrls = [SlidingModeCompensatedController(rs.nominal) for _ in range(runs)]
-    duration = max(1, round(cfg.trip_duration / cfg.step / 8)) * cfg.step
+    duration = max(1, round(cfg.trip_duration / cfg.step / 2)) * cfg.step
     settings = SimulationSettings(duration=duration, step=cfg.step, log_rate=1 / duration)
 
     def trip(s: SimulationSettings) -> TripSample:
