@@ -98,7 +98,7 @@ from .sim import (
     SinusoidReference,
     l2_norm,
     simulate,
-    simulate_lockstep,
+    simulate_batch,
 )
 from .studies import Study, StudySettings, report_study, run_study
 
@@ -180,6 +180,6 @@ __all__ = [
     "run_paper_experiment",
     "run_study",
     "simulate",
-    "simulate_lockstep",
+    "simulate_batch",
     "sweep",
 ]

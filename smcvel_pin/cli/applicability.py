@@ -164,7 +164,7 @@ RULES: dict[str, list[Rule]] = {
         Rule(("force_gains",), lambda a: a.gains is None, "it is for --gains"),
         Rule(
             ("timeout",),
-            lambda a: a.backend != "dask",
+            lambda a: a.executor != "dask",
             "it is how long to wait for a Dask scheduler and its first worker (--executor dask)",
         ),
     ],

@@ -40,7 +40,7 @@ from ..model.motor import Drive, MotorParameters
 from ..model.robot import RobotModel
 from ..model.robots import load_robot, robot_spec, tool_frame_name
 from ..sim import (
-    BACKENDS,
+    LOOP_NAMES,
     PaperReference,
     Plant,
     Reference,
@@ -101,7 +101,7 @@ class PaperExperiment:
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", robot_spec(self.robot))  # a .urdf: its full path
         tool_frame_name(self.tool_frame)
-        val.choice(self.loop, "loop", BACKENDS)
+        val.choice(self.loop, "loop", LOOP_NAMES)
         if isinstance(self.locked_joints, str) or not all(
             isinstance(j, str) for j in self.locked_joints
         ):
@@ -227,7 +227,7 @@ class Run:
             }
         )
         out["controller"] = self.result.log.metadata.get("controller", {})
-        out["loop"] = self.result.backend  # the loop that stepped it
+        out["loop"] = self.result.loop
         return out
 
 
@@ -254,7 +254,7 @@ def run_controller(
             q0=q0,
             sensing=config.sensing,
             progress=progress,
-            backend=config.loop,  # simulate's keyword for the loop
+            loop=config.loop,
         )
         return Run(name, result)
     except SimulationDivergedError as exc:

@@ -1,9 +1,10 @@
 """Where a study's runs execute: in this process, in local processes, or on Dask.
 
 Every executor takes tasks (tuples of run indices, :func:`~smcvel_pin.studies.runner.tasks`:
-one run, or a group stepped in lockstep) and yields ``(row, log)`` per run as tasks finish,
-in any order (rows carry their run index; nothing depends on the order). At most a few
-tasks per worker are in flight, so memory does not grow with the number of runs.
+batches of runs, each stepped by one ``simulate_batch`` call) and yields ``(row, log)`` per
+run as tasks finish, in any order (rows carry their run index; nothing depends on the
+order). At most a few tasks per worker are in flight, so memory does not grow with the
+number of runs.
 
 - :class:`SerialExecutor`: one run after the other, here.
 - :class:`ProcessExecutor`: a ``ProcessPoolExecutor`` ("spawn"); a worker that dies breaks

@@ -68,7 +68,7 @@ class Booleans(Controller):
 def _run(controller: Any, backend: str = "python") -> Any:
     arm = RobotModel.paper_arm()
     settings = SimulationSettings(duration=0.02)
-    return simulate(Plant(arm), controller, PaperReference(), settings, backend=backend)
+    return simulate(Plant(arm), controller, PaperReference(), settings, loop=backend)
 
 
 @pytest.mark.parametrize("backend", ["python", pytest.param("hybrid", marks=needs_native)])

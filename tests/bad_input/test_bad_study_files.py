@@ -49,7 +49,7 @@ def parts(out: Path) -> list[Path]:
 
 
 def test_parts_carry_the_study_fingerprint(tmp_path: Path) -> None:
-    run_study(small(), tmp_path / "a", backend="serial", batch_size=2)
+    run_study(small(), tmp_path / "a", executor="serial", batch_size=2)
     meta = json.loads((tmp_path / "a" / "study.json").read_text())
     for part in parts(tmp_path / "a"):
         mark = pq.read_schema(part).metadata[PART_KEY].decode()
@@ -61,18 +61,18 @@ def test_a_part_of_another_study_is_refused(tmp_path: Path) -> None:
     """Same columns, another study (another payload range): refused, named, with its
     fingerprint and this study's, instead of being counted as already saved."""
     a, b = tmp_path / "a", tmp_path / "b"
-    run_study(small(), a, backend="serial", limit=2)
+    run_study(small(), a, executor="serial", limit=2)
     other = Study(
         name="small",
         controllers={"smc": {"law": "reduced"}},
         grid={"payload": {"start": 1.0, "stop": 9.0, "num": 4}},
         settings=StudySettings(duration=0.005),
     )
-    run_study(other, b, backend="serial")
+    run_study(other, b, executor="serial")
     stranger = parts(b)[0]
     shutil.copy(stranger, a / "rows" / "part-000099.parquet")
     with pytest.raises(ForeignFileError) as info:
-        run_study(small(), a, backend="serial")
+        run_study(small(), a, executor="serial")
     assert isinstance(info.value, StudyError)
     text = str(info.value)
     theirs = pq.read_schema(stranger).metadata[PART_KEY].decode()
@@ -85,41 +85,41 @@ def test_an_unmarked_part_in_a_new_folder_is_refused(tmp_path: Path) -> None:
     """A part with the right columns but no fingerprint (written by hand, or by pandas) in
     a folder whose parts are all marked."""
     out = tmp_path / "a"
-    run_study(small(), out, backend="serial", limit=2)
+    run_study(small(), out, executor="serial", limit=2)
     table = pq.read_table(parts(out)[0]).replace_schema_metadata(None)
     pq.write_table(table, out / "rows" / "part-000050.parquet")
     with pytest.raises(ForeignFileError, match=r"part-000050\.parquet.*no fingerprint"):
-        run_study(small(), out, backend="serial")
+        run_study(small(), out, executor="serial")
 
 
 def test_a_truncated_part_is_set_aside_and_its_runs_run_again(tmp_path: Path) -> None:
     out, whole = tmp_path / "a", tmp_path / "whole"
-    run_study(small(), out, backend="serial", batch_size=1)
+    run_study(small(), out, executor="serial", batch_size=1)
     victim = parts(out)[1]
     data = victim.read_bytes()
     victim.write_bytes(data[: len(data) // 2])
     with pytest.warns(DamagedFileWarning) as caught:
-        again = run_study(small(), out, backend="serial")
+        again = run_study(small(), out, executor="serial")
     text = str(caught[0].message)
     assert victim.name in text and "damaged" in text and "rows/damaged" in text
     assert (out / "rows" / "damaged" / victim.name).is_file()
     assert (again.skipped, again.ran) == (3, 1)
-    run_study(small(), whole, backend="serial")
+    run_study(small(), whole, executor="serial")
     pd.testing.assert_frame_equal(stable(out), stable(whole), check_exact=True)
 
 
 def test_a_text_file_named_as_a_part_is_set_aside(tmp_path: Path) -> None:
     out = tmp_path / "a"
-    run_study(small(), out, backend="serial", limit=1)
+    run_study(small(), out, executor="serial", limit=1)
     (out / "rows" / "part-000007.parquet").write_text("run,plant\n0,0\n")
     with pytest.warns(DamagedFileWarning, match=r"part-000007\.parquet is damaged"):
-        again = run_study(small(), out, backend="serial")
+        again = run_study(small(), out, executor="serial")
     assert again.finished == 4
 
 
 def test_a_damaged_part_in_a_report_is_named(tmp_path: Path) -> None:
     out = tmp_path / "a"
-    run_study(small(), out, backend="serial", batch_size=2)
+    run_study(small(), out, executor="serial", batch_size=2)
     (out / "rows" / "part-000000.parquet").write_bytes(b"PAR1 not really")
     with pytest.raises(DamagedFileError, match=r"part-000000\.parquet is damaged.*study run"):
         read_rows(out)
@@ -199,10 +199,10 @@ def test_a_concurrent_save_keeps_its_temporary(tmp_path: Path) -> None:
 
 def test_a_study_cleans_part_leftovers(tmp_path: Path) -> None:
     out = tmp_path / "a"
-    run_study(small(), out, backend="serial", limit=1)
+    run_study(small(), out, executor="serial", limit=1)
     leftover = out / "rows" / ".part-000001.parquet.abcd1234.tmp"
     leftover.write_bytes(b"half a part")
-    run_study(small(), out, backend="serial")
+    run_study(small(), out, executor="serial")
     assert not leftover.exists()
 
 
@@ -280,7 +280,7 @@ def test_sigterm_is_handled_as_ctrl_c_in_a_study(tmp_path: Path) -> None:
     )
     assert again.returncode == 0, again.stderr
     whole = tmp_path / "whole"
-    run_study(toml, whole, backend="serial")
+    run_study(toml, whole, executor="serial")
     pd.testing.assert_frame_equal(stable(out), stable(whole), check_exact=True)
     on_disk = pd.read_parquet(out / "rows")["run"]
     assert sorted(on_disk) == list(range(12))  # none written twice
@@ -303,7 +303,7 @@ def test_sigterm_in_process_raises_terminated(tmp_path: Path) -> None:
 
     before = signal.getsignal(signal.SIGTERM)
     with pytest.raises(Terminated):
-        run_study(small(), tmp_path / "a", backend="serial", batch_size=100, progress=kill_at)
+        run_study(small(), tmp_path / "a", executor="serial", batch_size=100, progress=kill_at)
     assert signal.getsignal(signal.SIGTERM) is before
     assert sorted(read_rows(tmp_path / "a")["run"]) == [0, 1]
 
@@ -315,8 +315,8 @@ def test_cli_study_with_a_foreign_part_is_one_line(tmp_path: Path) -> None:
         'law = "reduced"\n[uncertainty.grid]\npayload = [0.0, 1.0]\n'
     )
     out = tmp_path / "out"
-    run_study(toml, out, backend="serial", limit=1)
-    run_study(small(), tmp_path / "other", backend="serial")
+    run_study(toml, out, executor="serial", limit=1)
+    run_study(small(), tmp_path / "other", executor="serial")
     shutil.copy(parts(tmp_path / "other")[0], out / "rows" / "part-000042.parquet")
     proc = run_cli(
         "study",
@@ -334,11 +334,11 @@ def test_cli_study_with_a_foreign_part_is_one_line(tmp_path: Path) -> None:
 
 def test_a_damaged_study_json_is_named(tmp_path: Path) -> None:
     out = tmp_path / "a"
-    run_study(small(), out, backend="serial", limit=1)
+    run_study(small(), out, executor="serial", limit=1)
     meta = out / "study.json"
     meta.write_text(meta.read_text()[:100])
     with pytest.raises(DamagedFileError) as info:
-        run_study(small(), out, backend="serial")
+        run_study(small(), out, executor="serial")
     assert "study.json is damaged" in str(info.value) and "another --out" in str(info.value)
 
 

@@ -63,7 +63,7 @@ def test_interrupted_study_resumes(tmp_path: Path) -> None:
     with pytest.raises(KeyboardInterrupt):
         run_study(tiny_study(), out, executor="serial", batch_size=2, progress=interrupt)
     kept = read_rows(out)["run"].tolist()  # every finished row was kept (in any order:
-    assert len(kept) == len(set(kept)) == 5  # lockstep groups finish together)
+    assert len(kept) == len(set(kept)) == 5  # batches finish together)
     again = run_study(tiny_study(), out, executor="serial")
     assert (again.skipped, again.ran, again.finished) == (5, 11, 16)
     nothing = run_study(tiny_study(), out, executor="serial")
@@ -143,11 +143,43 @@ def test_same_rows_on_every_simulation_loop(tmp_path: Path) -> None:
     pd.testing.assert_frame_equal(frames["hybrid"], frames["python"], check_exact=True)
 
 
+def test_batches_give_the_python_loops_rows(tmp_path: Path) -> None:
+    """A task is a batch of runs (one ``simulate_batch`` call) on any executor; the same
+    rows, bit for bit, as one by one in Python, half of them diverging at different steps
+    (a speed limit of 1 rad/s)."""
+    import dataclasses
+
+    from smcvel_pin.studies.runner import prepare, tasks
+
+    study = tiny_study(duration=0.03)
+    frames = {}
+    for loop, backend, kw in (
+        ("python", "serial", {}),
+        ("native", "serial", {}),
+        (None, "dask", {"workers": 2}),
+    ):
+        settings = dataclasses.replace(study.settings, loop=loop, max_speed=1.0)
+        out = tmp_path / f"{loop}-{backend}"
+        run_study(dataclasses.replace(study, settings=settings), out, executor=backend, **kw)
+        frames[loop, backend] = stable(out)
+    python = frames["python", "serial"]
+    assert (python["status"] == "diverged").sum() == 8 and python["diverged_at"].nunique() > 4
+    pd.testing.assert_frame_equal(frames["native", "serial"], python, check_exact=True)
+    pd.testing.assert_frame_equal(frames[None, "dask"], python, check_exact=True)
+    prepared = prepare(study)
+    work = tasks(prepared, list(range(16)), {3}, workers=2)
+    assert sorted(i for t in work for i in t) == list(range(16))
+    assert sorted(len(t) for t in work) == [8, 8]  # at least 8 a batch
+    many = tasks(prepared, list(range(200)), set(), workers=2)  # 50 a batch: 4 of them
+    assert sorted(len(t) for t in many) == [50] * 4
+    assert sorted(len(t) for t in tasks(prepared, list(range(300)), set(), 1)) == [60] * 5
+
+
 def test_without_the_extension_the_hybrid_loop_is_not_offered(
     tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 ) -> None:
-    """With no native loop the default steps id and smc in lockstep, and a user's own
-    controller runs on the Python loop without a hint at the hybrid loop it cannot use."""
+    """With no native loop a user's own controller runs on the Python loop without a hint
+    at the hybrid loop it cannot use."""
     import dataclasses
 
     from smcvel_pin.sim import native
@@ -155,10 +187,9 @@ def test_without_the_extension_the_hybrid_loop_is_not_offered(
     from smcvel_pin.studies.runner import prepare
 
     monkeypatch.setattr(native, "available", lambda: False)
-    assert prepare(tiny_study()).lockstep == ("smc", "id")
     mine = (ControllerSpec("mine", "helpers:gravity_pd", {}),)
     study = dataclasses.replace(tiny_study(), controllers=mine)
-    assert prepare(study).python_loop == () and prepare(study).lockstep == ()
+    assert prepare(study).python_loop == ()
 
 
 @needs_native
@@ -352,7 +383,7 @@ def test_an_interruption_says_what_it_kept(
     assert "no run finished in this session (0 of 16 saved" in capsys.readouterr().err
     csv = pd.read_csv(empty / "runs.csv")
     assert len(csv) == 0 and list(csv.columns)[:2] == ["run", "plant"]
-    calls.update(n=0, stop_at=2)  # after the first task: one run, or a lockstep group
+    calls.update(n=0, stop_at=2)  # after the first task: a batch of runs
     some = tmp_path / "some"
     assert cli.main([*argv, "--out", str(some)]) == 130
     err = capsys.readouterr().err
