@@ -126,7 +126,9 @@ def parser() -> argparse.ArgumentParser:
     p = argparse.ArgumentParser(prog="run.py", description=__doc__.split("\n\n")[0])
     add, d, q = p.add_argument, Config(), QUICK
     add("scenarios", nargs="*", metavar="SCENARIO", help="what to run (default: all but opt-in)")
-    add("--quick", action="store_true", help="paper arm, short trips, fewer rounds (< 1 min)")
+    add(
+        "--quick", action="store_true", help="paper arm, 5 rounds, native paper trip once (< 1 min)"
+    )
     add("--rounds", type=positive(int), help=f"interleaved rounds ({d.rounds}; quick {q.rounds})")
     add("--trip", type=positive(float), help=f"a timed trip [s] ({d.trip:g}; quick {q.trip:g})")
     add("--json", metavar="FILE", help="pyperf JSON (default results/bench[-quick].json)")

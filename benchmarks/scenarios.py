@@ -76,9 +76,9 @@ class Config:
         return max(1, round(self.trip / self.step))
 
 
-#: ``--quick``: the paper arm (and the largest arm's two native probes), short trips, the
+#: ``--quick``: the paper arm (and the largest arm's two native probes), fewer rounds, the
 #: native paper trip once; under a minute.
-QUICK = Config(robots=("dd3dof",), rounds=9, trip=0.05, paper_repeats=1, paper_loops=("native",))
+QUICK = Config(robots=("dd3dof",), rounds=5, trip=0.2, paper_repeats=1, paper_loops=("native",))
 
 
 @dataclass
