@@ -94,5 +94,5 @@ def measure(b: Any, floor_trip: Callable[[Any, Any], Callable[[], float]]) -> di
         "floor_before_after_us": [statistics.median(before) * 1e6, statistics.median(after) * 1e6],
         "ratio": per / floor_s,
         "peak_tree_rss_mb": mem.peak / 2**20,
-        **{k: list(getattr(r, k)) for k in ("lockstep", "python_loop") if hasattr(r, k)},
+        "python_loop": list(r.python_loop),
     }

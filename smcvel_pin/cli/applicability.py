@@ -51,7 +51,7 @@ EXPERIMENT_OPTIONS = (
     "initial_current",
     "log_rate",
     "seed",
-    "backend",
+    "loop",
     "viscous",
     "coulomb",
     "encoder_counts",
@@ -192,7 +192,7 @@ RULES: dict[str, list[Rule]] = {
             "[study] and [settings] tables)",
         ),
         Rule(
-            ("backend", "workers", "initial_current", "quiet"),
+            ("executor", "workers", "initial_current", "quiet"),
             lambda a: a.verify is None,
             "it is for the verification (--verify N)",
         ),
