@@ -79,8 +79,8 @@ arm = RobotModel.paper_arm()
 plant = Plant(arm.perturbed(inertia_scale=1.5, payload=3.0))
 settings = SimulationSettings(duration=0.2)
 controller = SlidingModeCompensatedController.paper(arm)
-result = simulate(plant, controller, PaperReference(), settings, backend="native")
-assert result.backend == "native" and result.completed, result
+result = simulate(plant, controller, PaperReference(), settings, loop="native")
+assert result.loop == "native" and result.completed, result
 print(f"quick start, native loop: L2_T = {result.metrics.L2:.3g} rad/s ({installed})")
 
 # the wheel's module gives the Python loop's numbers bit for bit: the native loop, and
@@ -89,12 +89,12 @@ import numpy as np
 
 from smcvel_pin.sim import LOG_FIELDS
 
-def trip(backend):
+def trip(loop):
     plant = Plant(arm.perturbed(inertia_scale=1.5, payload=3.0))
     law = SlidingModeCompensatedController.paper(arm)
     run = simulate(plant, law, PaperReference(), SimulationSettings(duration=0.05),
-                   backend=backend)
-    assert run.backend == backend, (run.backend, backend)
+                   loop=loop)
+    assert run.loop == loop, (run.loop, loop)
     return run
 
 python = trip("python")
