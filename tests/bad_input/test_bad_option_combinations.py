@@ -14,6 +14,7 @@ from badutil import assert_one_line_error, run_cli
 
 from smcvel_pin.cli import build_parser, experiment, main
 from smcvel_pin.cli import experiments as cli_experiments
+from smcvel_pin.cli.args import RefusedOption
 from smcvel_pin.cli.applicability import (
     RULES,
     InapplicableOptionError,
@@ -46,7 +47,8 @@ def _options(parser: argparse.ArgumentParser) -> list[argparse.Action]:
     return [
         a
         for a in parser._actions
-        if a.option_strings and not isinstance(a, argparse._HelpAction | argparse._VersionAction)
+        if a.option_strings
+        and not isinstance(a, argparse._HelpAction | argparse._VersionAction | RefusedOption)
     ]
 
 
