@@ -5,11 +5,11 @@ Your own controller
 Plug your own controller into the simulator: a velocity PI on gravity compensation,
 compared with the paper's sliding-mode compensated controller on the same true plant.
 
-    python examples/plot_custom_controller.py [--duration 1.0] [--backend hybrid]
+    python examples/plot_custom_controller.py [--duration 1.0] [--loop hybrid]
 
 Under the default loop ("auto") the PI runs on the Python loop and the paper's
-controller natively; ``--backend hybrid`` calls both controllers' Python steps from the
-native loop, ``--backend python`` runs all in Python: the same numbers, to every digit
+controller natively; ``--loop hybrid`` calls both controllers' Python steps from the
+native loop, ``--loop python`` runs all in Python: the same numbers, to every digit
 printed.
 """
 
@@ -28,11 +28,11 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
-from smcvel_pin.sim import BACKENDS, native
+from smcvel_pin.sim import LOOP_NAMES, native
 
 #: The loops this example can run: not "native" (GravityPI has no C++ form: every native
 #: trip of it ends in NativeUnavailableError), and "hybrid" only where the C++ loop is built.
-LOOPS = tuple(b for b in BACKENDS if b != "native" and (b != "hybrid" or native.available()))
+LOOPS = tuple(b for b in LOOP_NAMES if b != "native" and (b != "hybrid" or native.available()))
 
 # the docstring's line breaks kept (its usage line stays a line)
 parser = argparse.ArgumentParser(
@@ -40,7 +40,7 @@ parser = argparse.ArgumentParser(
 )
 parser.add_argument("--duration", type=float, default=1.0, help="trip time T [s] (1)")
 parser.add_argument(
-    "--backend",
+    "--loop",
     choices=LOOPS,
     default="auto",
     help="the simulation loop (auto); no native: GravityPI is a Python controller with "
@@ -90,12 +90,12 @@ for name, ctrl in [
     ("gravity + PI", GravityPI(arm, kp=400.0, ki=4000.0)),
     ("paper SMC", SlidingModeCompensatedController.paper(arm)),
 ]:
-    result = simulate(Plant(true), ctrl, PaperReference(), settings, backend=args.backend)
+    result = simulate(Plant(true), ctrl, PaperReference(), settings, loop=args.loop)
     results[name] = result
     m = result.metrics
     print(
         f"{name:<14} L2_T = {m.L2:.4g} rad/s   max|e| = {m.max_abs_error:.3g} rad/s   "
-        f"({result.wall_time:.1f} s wall, {result.backend} loop)"
+        f"({result.wall_time:.1f} s wall, {result.loop} loop)"
     )
 
 # %%

@@ -32,7 +32,7 @@ for name, run in runs.items():
     m = run.result.metrics
     print(
         f"{name:<4} L2_T = {m.L2:.3g} rad/s  max|e| = {m.max_abs_error:.3g} rad/s  "
-        f"chattering = {m.chattering:.2g} N m/s  ({run.result.backend} loop, "
+        f"chattering = {m.chattering:.2g} N m/s  ({run.result.loop} loop, "
         f"{run.result.wall_time:.2f} s wall)"
     )
 print(f"L2_T(id) / L2_T(smc) = {runs['id'].result.metrics.L2 / runs['smc'].result.metrics.L2:.3g}")

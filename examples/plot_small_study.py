@@ -6,7 +6,8 @@ The paper shows one true plant; a study runs controllers over many. Here a 3 × 
 payload and link-inertia scale on the paper's arm, inverse dynamics against the paper's
 compensation, run serially into a folder (Parquet rows, resumable), then read back: the
 ECDF of L2_T per controller and the per-plant ratio L2_T(id)/L2_T(smc) as a heatmap.
-``smcvel-pin study run studies/paper_robustness.toml`` is the full-size version.
+``smcvel-pin study run paper_robustness`` (a shipped study, by name) is the full-size
+version.
 
     python examples/plot_small_study.py [--duration 0.1] [--out results/small_study]
 """
@@ -43,8 +44,8 @@ study = Study(
     },
     settings=StudySettings(duration=args.duration),
 )
-done = run_study(study, out, backend="serial")
-print(f"{done.finished} runs of {done.n_runs} in {done.wall_time:.1f} s ({done.backend})")
+done = run_study(study, out, executor="serial")
+print(f"{done.finished} runs of {done.n_runs} in {done.wall_time:.1f} s ({done.executor})")
 
 # %%
 # The report's statistics (``smcvel-pin study report`` prints and draws the same).

@@ -37,22 +37,22 @@ def test_custom_controller_states_its_trip_and_the_compensation_wins() -> None:
     # its docstring: the same numbers on every loop (all digits printed)
     from smcvel_pin.sim import native
 
-    for backend in ("hybrid", "python") if native.available() else ("python",):
-        other = run("plot_custom_controller.py", "--duration", "0.02", "--backend", backend)
-        assert l2_values(other) == [pi, smc] and f"{backend} loop" in other
+    for loop in ("hybrid", "python") if native.available() else ("python",):
+        other = run("plot_custom_controller.py", "--duration", "0.02", "--loop", loop)
+        assert l2_values(other) == [pi, smc] and f"{loop} loop" in other
 
 
 def test_custom_controller_offers_only_the_loops_it_can_run() -> None:
     """GravityPI has no native form: "native" is not offered (a one-line usage error, not a
     NativeUnavailableError traceback), and --help says why."""
     done = subprocess.run(
-        [sys.executable, str(EXAMPLES / "plot_custom_controller.py"), "--backend", "native"],
+        [sys.executable, str(EXAMPLES / "plot_custom_controller.py"), "--loop", "native"],
         capture_output=True,
         text=True,
         timeout=120,
     )
     assert done.returncode == 2 and "Traceback" not in done.stderr, done.stderr
-    assert "argument --backend: invalid choice: 'native'" in done.stderr
+    assert "argument --loop: invalid choice: 'native'" in done.stderr
     text = " ".join(run("plot_custom_controller.py", "--help").split())
     assert "no native: GravityPI is a Python controller with no C++ form" in text
 
