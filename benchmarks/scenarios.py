@@ -111,7 +111,7 @@ def setup(name: str) -> Setup:
 def largest_arm() -> str:
     """The example-robot-data arm with the most joints that loads (ties: first by name)."""
     best: tuple[int, str] | None = None
-    for name in smcvel_pin.example_robot_names():
+    for name in smcvel_pin.model.example_robot_names():
         try:
             nv = load_robot(name).nv
         except smcvel_pin.SmcvelError:

@@ -15,7 +15,7 @@ from __future__ import annotations
 
 import argparse
 
-from smcvel_pin import RobotModel
+from smcvel_pin import load_robot
 from smcvel_pin.control import PIGravityController, PIGravityGains
 from smcvel_pin.experiments import PaperExperiment, format_comparison, run_comparison
 from smcvel_pin.experiments.compare import comparison_figure, summarize_comparison
@@ -41,6 +41,6 @@ fig = comparison_figure(runs)
 # %%
 # A baseline built by hand in Python: its gains come from the velocity gains by the
 # same rule (``PIGravityController(arm)`` alone would lack them).
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 pi = PIGravityController(arm, PIGravityGains.from_velocity_gains(arm))
 print(pi.describe())

@@ -24,10 +24,10 @@ from smcvel_pin import (
     InverseDynamicsVelocityController,
     PaperReference,
     Plant,
-    RobotModel,
     SimulationSettings,
     SimulationStoppedError,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
     simulate_batch,
 )
@@ -44,7 +44,7 @@ args = parser.parse_args()
 # One ``Run`` per trip: the arguments of ``simulate()`` (plant, controller, reference,
 # settings, sensing, q0, v0). Each run needs its own plant and controller object; runs
 # may share a reference (its table is then computed once per chunk).
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 payloads = np.linspace(0.0, 10.0, 8)
 settings = SimulationSettings(duration=args.duration)
 reference = PaperReference()

@@ -26,6 +26,7 @@ from smcvel_pin import (
     RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
 from smcvel_pin.sim import LOOP_NAMES, native
@@ -78,7 +79,7 @@ class GravityPI(Controller):
 
 # %%
 # Both controllers on the paper's true plant (links ×1.5, 3 kg payload).
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 true = arm.perturbed(inertia_scale=1.5, payload=3.0)
 settings = SimulationSettings(duration=args.duration)
 print(

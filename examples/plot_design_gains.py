@@ -23,9 +23,9 @@ from smcvel_pin import (
     InverseDynamicsVelocityController,
     PaperReference,
     Plant,
-    RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
 from smcvel_pin.design import design_study, loop_figure, run_design
@@ -64,7 +64,7 @@ fig_loop = loop_figure(design)
 # %%
 # The paper's own true plant at that controller period, inverse dynamics against the
 # designed compensation, both trips starting held by the motors.
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 settings = SimulationSettings(
     duration=args.duration,
     controller_period=design.controller_period,

@@ -23,10 +23,10 @@ import pandas as pd
 from smcvel_pin import (
     PaperReference,
     Plant,
-    RobotModel,
     SimulationLog,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
 from smcvel_pin.sim.log import SIGNALS
@@ -42,7 +42,7 @@ out = args.out if args.out is not None else Path(tempfile.mkdtemp(prefix="smcvel
 # %%
 # One run of the paper's controller; ``print`` gives one line for the result and one for
 # its log, and :data:`~smcvel_pin.sim.log.SIGNALS` describes the controller's signals.
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 plant = Plant(arm.perturbed(inertia_scale=1.5, payload=3.0))
 controller = SlidingModeCompensatedController.paper(arm)
 settings = SimulationSettings(duration=args.duration)

@@ -22,9 +22,9 @@ from matplotlib.figure import Figure
 from smcvel_pin import (
     PaperReference,
     Plant,
-    RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
 from smcvel_pin.sim import Sensing
@@ -50,7 +50,7 @@ cases = {
     "velocity noise 1e-3 rad/s": Sensing(velocity_noise=1e-3),
     "delay 2 periods": Sensing(delay=2),
 }
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 settings = SimulationSettings(duration=args.duration, seed=1)
 results = {}
 for name, sensing in cases.items():

@@ -21,9 +21,9 @@ from matplotlib.figure import Figure
 from smcvel_pin import (
     PaperReference,
     Plant,
-    RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
 from smcvel_pin.control import SWITCHING_FUNCTIONS, phi
@@ -48,7 +48,7 @@ ax.legend()
 # %%
 # The same SMC with three boundary layers on the paper's plant: L2_T (eq. 58) and the
 # command's total variation (chattering).
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 runs = {}
 for delta in (0.001, 0.01, 0.1):
     controller = SlidingModeCompensatedController.paper(arm, delta=delta)

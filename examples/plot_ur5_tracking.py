@@ -9,7 +9,7 @@ python examples/plot_ur5_tracking.py [--duration 0.5] [--out results/ur5]
 Inverse dynamics and the sliding-mode compensation (reduced law, δ = 0.01 rad/s) with the
 paper's gains, on a UR5 whose links are 30 % heavier than the model with a 2 kg payload,
 behind the default DC motors. ``--out`` writes each run's log (NPZ) and an HTML replay.
-Any URDF loads the same way: ``RobotModel.from_urdf(path, tool_frame=...)``.
+Any URDF loads the same way: ``load_robot(path, tool_frame=...)``.
 """
 
 from __future__ import annotations
@@ -20,15 +20,15 @@ from pathlib import Path
 import numpy as np
 
 from smcvel_pin import (
-    CallableReference,
     InverseDynamicsVelocityController,
     MotorParameters,
     Plant,
-    RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
+from smcvel_pin.sim import CallableReference
 from smcvel_pin.viz.html import export_html
 
 parser = argparse.ArgumentParser(
@@ -51,7 +51,7 @@ def velocity(t: np.ndarray) -> np.ndarray:
     return AMPLITUDE * np.sin(OMEGA * np.asarray(t)[:, None])
 
 
-ur5 = RobotModel.example_robot("ur5")
+ur5 = load_robot("ur5")
 true = ur5.perturbed(inertia_scale=1.3, payload=2.0)
 ref = CallableReference(
     velocity,

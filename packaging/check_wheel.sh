@@ -75,7 +75,7 @@ assert installed in paper_arm_urdf().parents and paper_arm_urdf().is_file()
 assert {"paper_robustness", "ur5"} <= set(shipped_study_names())
 assert installed in shipped_study("ur5").parents
 
-arm = RobotModel.paper_arm()
+arm = load_robot("paper")
 plant = Plant(arm.perturbed(inertia_scale=1.5, payload=3.0))
 settings = SimulationSettings(duration=0.2)
 controller = SlidingModeCompensatedController.paper(arm)

@@ -5,152 +5,84 @@ payload variation and actuator dynamics for inverse dynamics velocity control of
 drive robot manipulator". Quick start::
 
     from smcvel_pin import *
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     plant = Plant(arm.perturbed(inertia_scale=1.5, payload=3.0))      # true plant + motors
     ctrl = SlidingModeCompensatedController.paper(arm)              # on the nominal model
     result = simulate(plant, ctrl, PaperReference(), SimulationSettings(duration=0.5))
     print(result.metrics.L2)                                        # eq. 58 [rad/s]
 
-Layout: :mod:`smcvel_pin.model` (robots, motors, drives), :mod:`smcvel_pin.control`
-(controllers), :mod:`smcvel_pin.sim` (references, plant, loop, log, metrics),
-:mod:`smcvel_pin.experiments` (the paper's, sweeps), :mod:`smcvel_pin.viz` (figures,
-meshcat, HTML replays), :mod:`smcvel_pin.studies` (robustness studies: grids and Monte
-Carlo over the uncertainty, on Dask), :mod:`smcvel_pin.design` (bounds of eq. 33, gains and
-the boundary layer from them, verified by studies).
+The top level holds what a user needs to load a robot, build the paper's controllers, run a
+trip, a batch of trips, the paper's experiment or a study. The rest is in the subpackages:
+:mod:`smcvel_pin.model` (robots, motors, drives), :mod:`smcvel_pin.control` (controllers:
+the baselines, gains, switching functions, compiled laws), :mod:`smcvel_pin.sim`
+(references, plant, sensors, loops, log, metrics), :mod:`smcvel_pin.experiments` (the
+paper's, comparisons, sweeps), :mod:`smcvel_pin.viz` (figures, meshcat, HTML replays),
+:mod:`smcvel_pin.studies` (robustness studies: grids and Monte Carlo over the uncertainty,
+on Dask), :mod:`smcvel_pin.design` (bounds of eq. 33, gains and the boundary layer from
+them, verified by studies), :mod:`smcvel_pin.exceptions` (every error and warning).
 """
 
 from ._version import __version__ as __version__
 from .control import (
-    LAWS,
-    PAPER_SLIDING_MODE_GAINS,
-    PAPER_VELOCITY_GAINS,
-    SWITCHING_FUNCTIONS,
-    BoundaryLayerGains,
-    BoundaryLayerSlidingModeController,
-    ConstantCommand,
     Controller,
     FloatController,
-    GainCondition,
     InverseDynamicsVelocityController,
-    ModelBasedController,
-    PIGravityController,
-    PIGravityGains,
     SlidingModeCompensatedController,
     SlidingModeGains,
-    SuperTwistingController,
-    SuperTwistingGains,
-    TimeDelayEstimationController,
-    TimeDelayGains,
     VelocityGains,
-    check_gain_conditions,
-    phi,
 )
 from .exceptions import (
-    CommandShapeError,
-    CommandSizeError,
-    ControllerFailedError,
-    DesignFileError,
-    DimensionError,
-    InfeasibleDesignError,
     InvalidInputError,
-    LogFormatError,
-    LogTooLargeError,
-    ModelError,
-    ModelNotFoundError,
-    NativeUnavailableError,
-    OutputPathError,
-    ReferenceFailedError,
-    SchedulerUnavailableError,
-    ServerTimeoutError,
-    SimulationDivergedError,
     SimulationStoppedError,
     SmcvelError,
-    StudyError,
-    UnknownKeywordError,
-    UnknownNameError,
 )
-from .experiments import PaperExperiment, run_comparison, run_paper_experiment, sweep
+from .experiments import (
+    PaperExperiment,
+    run_comparison,
+    run_paper_experiment,
+)
 from .model import (
-    DRIVE_KINDS,
-    EXAMPLE_ROBOTS,
     Drive,
     MotorParameters,
     Perturbation,
     RobotModel,
-    example_robot_names,
     load_robot,
     robot_names,
 )
 from .sim import (
-    INTEGRATORS,
-    CachedReference,
-    CallableReference,
-    Metrics,
     PaperReference,
     Plant,
     Reference,
-    ReferenceSample,
-    SampledReference,
+    Run,
     Sensing,
     SimulationLog,
     SimulationResult,
     SimulationSettings,
     SinusoidReference,
-    l2_norm,
     simulate,
     simulate_batch,
 )
-from .studies import Study, StudySettings, report_study, run_study
+from .studies import (
+    Study,
+    report_study,
+    run_study,
+)
 
 __all__ = [
-    "BoundaryLayerGains",
-    "BoundaryLayerSlidingModeController",
-    "CachedReference",
-    "CallableReference",
-    "CommandShapeError",
-    "CommandSizeError",
-    "ConstantCommand",
     "Controller",
-    "ControllerFailedError",
-    "DRIVE_KINDS",
-    "DesignFileError",
-    "DimensionError",
     "Drive",
-    "EXAMPLE_ROBOTS",
     "FloatController",
-    "GainCondition",
-    "INTEGRATORS",
-    "InfeasibleDesignError",
     "InvalidInputError",
     "InverseDynamicsVelocityController",
-    "LAWS",
-    "LogFormatError",
-    "LogTooLargeError",
-    "Metrics",
-    "ModelBasedController",
-    "ModelError",
-    "ModelNotFoundError",
     "MotorParameters",
-    "NativeUnavailableError",
-    "OutputPathError",
-    "PAPER_SLIDING_MODE_GAINS",
-    "PAPER_VELOCITY_GAINS",
-    "PIGravityController",
-    "PIGravityGains",
     "PaperExperiment",
     "PaperReference",
     "Perturbation",
     "Plant",
     "Reference",
-    "ReferenceFailedError",
-    "ReferenceSample",
     "RobotModel",
-    "SWITCHING_FUNCTIONS",
-    "SampledReference",
-    "SchedulerUnavailableError",
+    "Run",
     "Sensing",
-    "ServerTimeoutError",
-    "SimulationDivergedError",
     "SimulationLog",
     "SimulationResult",
     "SimulationSettings",
@@ -160,20 +92,8 @@ __all__ = [
     "SlidingModeGains",
     "SmcvelError",
     "Study",
-    "StudyError",
-    "StudySettings",
-    "SuperTwistingController",
-    "SuperTwistingGains",
-    "TimeDelayEstimationController",
-    "TimeDelayGains",
-    "UnknownKeywordError",
-    "UnknownNameError",
     "VelocityGains",
-    "check_gain_conditions",
-    "example_robot_names",
-    "l2_norm",
     "load_robot",
-    "phi",
     "report_study",
     "robot_names",
     "run_comparison",
@@ -181,5 +101,4 @@ __all__ = [
     "run_study",
     "simulate",
     "simulate_batch",
-    "sweep",
 ]

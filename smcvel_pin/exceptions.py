@@ -92,6 +92,16 @@ class StudyError(InvalidInputError):
     controller, its output folder or its scheduler (see :mod:`smcvel_pin.studies`)."""
 
 
+class ForeignPartError(StudyError, ForeignFileError):
+    """A file in a study's ``rows/`` is not one of its parts (another study's fingerprint,
+    other columns)."""
+
+
+class DamagedStudyFileError(StudyError, DamagedFileError):
+    """A file of a study's folder cannot be read: its study.json, or a part when the rows
+    are read for a report (a resume sets damaged parts aside)."""
+
+
 class SchedulerUnavailableError(StudyError):
     """A Dask scheduler address did not answer (or is not a scheduler address)."""
 
@@ -227,10 +237,12 @@ __all__ = [
     "DamagedDesignError",
     "DamagedFileError",
     "DamagedFileWarning",
+    "DamagedStudyFileError",
     "DesignFileError",
     "DimensionError",
     "ForeignDesignError",
     "ForeignFileError",
+    "ForeignPartError",
     "InapplicableOptionError",
     "InfeasibleDesignError",
     "InvalidInputError",

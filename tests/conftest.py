@@ -5,22 +5,22 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from smcvel_pin import RobotModel
+from smcvel_pin import RobotModel, load_robot
 
 
 @pytest.fixture(scope="session")
 def arm() -> RobotModel:
-    return RobotModel.paper_arm()
+    return load_robot("paper")
 
 
 @pytest.fixture(scope="session")
 def ur5() -> RobotModel:
-    return RobotModel.example_robot("ur5")
+    return load_robot("ur5")
 
 
 @pytest.fixture(scope="session")
 def panda() -> RobotModel:
-    return RobotModel.example_robot("panda")
+    return load_robot("panda")
 
 
 @pytest.fixture

@@ -15,10 +15,25 @@ def test_all_is_sorted_and_importable() -> None:
         assert getattr(smcvel_pin, name) is not None, name
 
 
+def test_the_top_level_is_what_a_user_needs() -> None:
+    """About 30 names (issue 23): load a robot, the paper's controllers and gains, a trip or
+    a batch of trips, the paper's experiment, a study, the root errors; every other public
+    name lives in its subpackage and is not repeated here."""
+    assert 25 <= len(smcvel_pin.__all__) <= 35, len(smcvel_pin.__all__)
+    public = {n for n in vars(smcvel_pin) if not n.startswith("_")}
+    subpackages = {"control", "data", "design", "exceptions", "experiments", "model", "sim"}
+    subpackages |= {"studies", "viz", "cli"}
+    assert public - subpackages <= set(smcvel_pin.__all__), public - set(smcvel_pin.__all__)
+
+
 def test_every_error_derives_from_the_project_error() -> None:
-    for name in smcvel_pin.__all__:
-        obj = getattr(smcvel_pin, name)
-        if isinstance(obj, type) and issubclass(obj, Exception):
+    import smcvel_pin.exceptions as exceptions
+
+    for name in exceptions.__all__:
+        obj = getattr(exceptions, name)
+        if isinstance(obj, type) and issubclass(obj, Warning):
+            assert issubclass(obj, exceptions.SmcvelWarning), name
+        elif isinstance(obj, type) and issubclass(obj, Exception):
             assert issubclass(obj, smcvel_pin.SmcvelError), name
 
 
@@ -31,7 +46,7 @@ def test_console_script() -> None:
 
 def test_every_public_exception_is_exported() -> None:
     """Every exception class of the package (raised anywhere) is defined in
-    smcvel_pin.exceptions and exported there and at the top level."""
+    smcvel_pin.exceptions and exported there (the top level keeps the root ones)."""
     import importlib
     import pkgutil
 
@@ -53,5 +68,5 @@ def test_every_public_exception_is_exported() -> None:
     assert {"NativeUnavailableError", "CommandShapeError", "ServerTimeoutError"} <= set(found)
     for name, cls in found.items():
         assert cls.__module__ == "smcvel_pin.exceptions", (name, cls.__module__)
-        assert name in exceptions.__all__ and name in smcvel_pin.__all__, name
-        assert getattr(smcvel_pin, name) is cls
+        assert name in exceptions.__all__, name
+    assert {"SmcvelError", "InvalidInputError", "SimulationStoppedError"} <= set(smcvel_pin.__all__)

@@ -9,7 +9,6 @@ import numpy as np
 import pytest
 
 from smcvel_pin import (
-    ConstantCommand,
     Drive,
     InverseDynamicsVelocityController,
     MotorParameters,
@@ -21,6 +20,7 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
+from smcvel_pin.control import ConstantCommand
 
 
 def roundtrip(obj):  # type: ignore[no-untyped-def]

@@ -111,8 +111,7 @@ class RobotModel:
 
     # ------------------------------------------------------------------ loading
     @classmethod
-    @val.known_keywords
-    def from_urdf(
+    def _from_urdf(
         cls,
         path: str | Path,
         *,
@@ -121,7 +120,8 @@ class RobotModel:
         locked_joints: Sequence[str] = (),
         name: str | None = None,
     ) -> RobotModel:
-        """Load a fixed-base arm from a URDF file.
+        """Load a fixed-base arm from a URDF file (what :func:`~smcvel_pin.model.load_robot`
+        does for a path: the one public way to load a robot).
 
         Args:
             path: the URDF file.
@@ -148,34 +148,6 @@ class RobotModel:
         model = _reduced(_parse_urdf(source.path, source.locked_joints), source)[0]
         return cls(model, name=name or model.name, tool_frame=tool_frame, source=source)
 
-    @classmethod
-    @val.known_keywords
-    def paper_arm(cls) -> RobotModel:
-        """The paper's 3-DOF direct-drive arm (``data/urdf/dd3dof.urdf``), nominal parameters."""
-        from .robots import load_robot
-
-        return load_robot("dd3dof")
-
-    @staticmethod
-    @val.known_keywords
-    def paper_arm_path() -> Path:
-        """Path of the paper arm's URDF file."""
-        from .robots import paper_arm_urdf
-
-        return paper_arm_urdf()
-
-    @classmethod
-    @val.known_keywords
-    def example_robot(cls, name: str) -> RobotModel:
-        """An arm shipped by example-robot-data ("ur5", "panda", ...)."""
-        from .robots import EXAMPLE_ROBOTS, load_robot
-
-        if name not in EXAMPLE_ROBOTS:
-            raise UnknownNameError(
-                f"unknown example robot {name!r}; known: {', '.join(sorted(EXAMPLE_ROBOTS))}"
-            )
-        return load_robot(name)
-
     @property
     def visual_model(self) -> pin.GeometryModel | None:
         """The visual ``GeometryModel`` for viewers (loaded from the URDF on first use), or
@@ -198,7 +170,9 @@ class RobotModel:
     def is_paper_arm(self) -> bool:
         """True when loaded from the paper arm's URDF (``data/urdf/dd3dof.urdf``), whatever its
         name: it then gets the paper's references."""
-        return self.urdf_path == str(self.paper_arm_path().resolve())
+        from ..data import shipped_urdf
+
+        return self.urdf_path == str(shipped_urdf("dd3dof.urdf").resolve())
 
     def source(self) -> dict[str, Any] | None:
         """How to load this arm again (JSON): its URDF, package folders, locked joints,
@@ -219,7 +193,7 @@ class RobotModel:
     def from_source(cls, source: dict[str, Any]) -> RobotModel:
         """The arm of :meth:`source` (the nominal one: perturbations are not kept)."""
         try:
-            return cls.from_urdf(
+            return cls._from_urdf(
                 source["urdf"],
                 tool_frame=source["tool_frame"],
                 package_dirs=source["package_dirs"],

@@ -113,17 +113,27 @@ def tool_frame_name(value: Any) -> str | None:
 
 @known_keywords
 def load_robot(
-    name: str | Path, *, tool_frame: str | None = None, locked_joints: Sequence[str] = ()
+    robot: str | Path,
+    *,
+    tool_frame: str | None = None,
+    locked_joints: Sequence[str] = (),
+    package_dirs: Sequence[str | Path] | None = None,
+    name: str | None = None,
 ) -> RobotModel:
-    """The robot called ``name``: "dd3dof" (or "paper"), an example-robot-data arm
-    ("ur5", "panda", ...; see :func:`example_robot_names`) or the path of a .urdf file.
+    """The one way to load a robot: ``robot`` is "dd3dof" (or "paper", the paper's arm), an
+    example-robot-data arm ("ur5", "panda", ...; see :func:`example_robot_names`) or the
+    path of a .urdf file (a ``str`` ending in .urdf, or any :class:`~pathlib.Path`).
 
     ``tool_frame``: the frame a payload is attached to, instead of the robot's own (the
     shipped arms' tool, a URDF's last frame, which for a URDF without a tip link is the
     last joint's).
 
     ``locked_joints``: joint names held at zero and removed from the model (a gripper's
-    jaw, say), besides those an example robot locks already (its fingers)."""
+    jaw, say), besides those an example robot locks already (its fingers).
+
+    ``package_dirs`` (a URDF file only): folders that its ``package://`` mesh paths are
+    resolved against (default: the URDF's own folder and its parents). ``name``: a short
+    name for tables and plots (default: the robot's name, or the URDF's robot name)."""
     from .robot import RobotModel
 
     tool_frame_name(tool_frame)
@@ -132,34 +142,46 @@ def load_robot(
             f"locked_joints must be a list of joint names, got {locked_joints!r}"
         )
     locked = tuple(dict.fromkeys(locked_joints))
-    if _is_urdf(name):
-        return RobotModel.from_urdf(name, tool_frame=tool_frame, locked_joints=locked)
-    if not isinstance(name, str):
-        raise InvalidInputError(f"robot must be a name or a .urdf path, got {name!r}")
-    if name in PAPER_ARM_NAMES:
+    if name is not None and (not isinstance(name, str) or not name):
+        raise InvalidInputError(f"name must be a non-empty string, got {name!r}")
+    if _is_urdf(robot) or (isinstance(robot, str) and Path(robot).is_dir()):
+        # a folder too: the loader says what it holds
+        return RobotModel._from_urdf(
+            robot,
+            tool_frame=tool_frame,
+            package_dirs=package_dirs,
+            locked_joints=locked,
+            name=name,
+        )
+    if not isinstance(robot, str):
+        raise InvalidInputError(f"robot must be a name or a .urdf path, got {robot!r}")
+    if package_dirs is not None:
+        raise InvalidInputError(
+            f"package_dirs is for a .urdf file; robot {robot!r} is a shipped one (its meshes "
+            "are found without it)"
+        )
+    if robot in PAPER_ARM_NAMES:
         path = paper_arm_urdf()
-        return RobotModel.from_urdf(
+        return RobotModel._from_urdf(
             path,
             tool_frame=tool_frame or "tool",
             package_dirs=[path.parent],
             locked_joints=locked,
-            name="dd3dof",
+            name=name or "dd3dof",
         )
-    entry = EXAMPLE_ROBOTS.get(name)
-    if entry is None and Path(name).is_dir():  # a folder: from_urdf says what it holds
-        return RobotModel.from_urdf(name, tool_frame=tool_frame)
+    entry = EXAMPLE_ROBOTS.get(robot)
     if entry is None:
         raise UnknownNameError(
-            f"unknown robot {name!r}; known: {', '.join(robot_names())} (or a .urdf file)"
+            f"unknown robot {robot!r}; known: {', '.join(robot_names())} (or a .urdf file)"
         )
     root = example_robot_data_dir()
     # their URDFs say package://example-robot-data/robots/...: resolve against share/
-    return RobotModel.from_urdf(
+    return RobotModel._from_urdf(
         root / entry.urdf,
         tool_frame=tool_frame or entry.tool_frame,
         package_dirs=[root.parent.parent],
         locked_joints=tuple(dict.fromkeys((*entry.locked_joints, *locked))),
-        name=name,
+        name=name or robot,
     )
 
 

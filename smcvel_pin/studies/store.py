@@ -40,7 +40,12 @@ import pyarrow.parquet as pq
 
 from .. import _validation as val
 from .._io import atomic_open, write_json
-from ..exceptions import DamagedFileError, DamagedFileWarning, ForeignFileError, StudyError
+from ..exceptions import (
+    DamagedFileWarning,
+    DamagedStudyFileError,
+    ForeignPartError,
+    StudyError,
+)
 
 ROWS_DIR = "rows"
 #: Where a resume moves the parts it cannot read (below ``rows/``).
@@ -50,16 +55,6 @@ PART_KEY = b"smcvel_pin.fingerprint"
 META_FILE = "study.json"
 CSV_FILE = "runs.csv"
 LOGS_DIR = "logs"
-
-
-class ForeignPartError(StudyError, ForeignFileError):
-    """A file in a study's ``rows/`` is not one of its parts (another study's fingerprint,
-    other columns)."""
-
-
-class DamagedStudyFileError(StudyError, DamagedFileError):
-    """A file of a study's folder cannot be read: its study.json, or a part when the rows
-    are read for a report (a resume sets damaged parts aside)."""
 
 
 def fingerprint(study_json: str) -> str:

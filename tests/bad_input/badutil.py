@@ -10,9 +10,9 @@ import sys
 from collections.abc import Callable
 from pathlib import Path
 
-from smcvel_pin import RobotModel
+from smcvel_pin.model.robots import paper_arm_urdf
 
-PAPER_URDF = RobotModel.paper_arm_path()
+PAPER_URDF = paper_arm_urdf()
 
 
 def _command() -> list[str]:

@@ -7,10 +7,10 @@ import pytest
 from smcvel_pin import (
     PaperReference,
     Plant,
-    RobotModel,
     SimulationLog,
     SimulationSettings,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
 
@@ -18,7 +18,7 @@ from smcvel_pin import (
 @pytest.fixture(scope="session")
 def small_log() -> SimulationLog:
     """The log of a 10 ms run of the paper's SMC (11 rows, 3 joints)."""
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     ctrl = SlidingModeCompensatedController.paper(arm)
     result = simulate(Plant(arm), ctrl, PaperReference(), SimulationSettings(duration=0.01))
     return result.log

@@ -11,8 +11,6 @@ import numpy as np
 import pytest
 
 from smcvel_pin import (
-    ConstantCommand,
-    DimensionError,
     Drive,
     FloatController,
     InvalidInputError,
@@ -20,25 +18,24 @@ from smcvel_pin import (
     PaperExperiment,
     PaperReference,
     Plant,
-    RobotModel,
-    SampledReference,
     Sensing,
     SimulationSettings,
     SinusoidReference,
     SlidingModeCompensatedController,
     SlidingModeGains,
-    StudySettings,
-    UnknownKeywordError,
     VelocityGains,
     load_robot,
-    phi,
     run_paper_experiment,
     simulate,
 )
+from smcvel_pin.control import ConstantCommand, phi
+from smcvel_pin.exceptions import DimensionError, UnknownKeywordError
+from smcvel_pin.sim import SampledReference
+from smcvel_pin.studies import StudySettings
 
 
 def _simulate(**kw: Any) -> Any:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     ctrl = ConstantCommand(3)
     return simulate(Plant(arm), ctrl, PaperReference(), SimulationSettings(duration=1e-4), **kw)
 
@@ -64,12 +61,12 @@ KEYWORD_CASES: dict[str, tuple[Callable[[], Any], str, str]] = {
     "study settings": (lambda: StudySettings(durations=1.0), "StudySettings", "'duration'"),
     "simulate": (lambda: _simulate(q_0=[0, 0, 0]), "simulate()", "'q0'"),
     "perturbed": (
-        lambda: RobotModel.paper_arm().perturbed(paylod=3.0),
+        lambda: load_robot("paper").perturbed(paylod=3.0),
         "RobotModel.perturbed()",
         "'payload'",
     ),
     "controller": (
-        lambda: SlidingModeCompensatedController.paper(RobotModel.paper_arm(), dleta=1.0),
+        lambda: SlidingModeCompensatedController.paper(load_robot("paper"), dleta=1.0),
         "unknown sliding-mode setting(s) dleta",
         "known: c, alpha, beta, gamma, delta",
     ),
@@ -100,7 +97,7 @@ def test_a_seed_that_is_not_an_integer(seed: Any) -> None:
 
 def test_a_perturbation_seed_that_is_not_an_integer() -> None:
     with pytest.raises(InvalidInputError, match="seed = 1.5 is not allowed: it must be an integer"):
-        RobotModel.paper_arm().randomly_perturbed(0.1, seed=1.5)
+        load_robot("paper").randomly_perturbed(0.1, seed=1.5)
 
 
 def test_settings_given_as_a_dict() -> None:
@@ -111,7 +108,7 @@ def test_settings_given_as_a_dict() -> None:
 
 
 def _simulate_with(settings: Any) -> Any:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     return simulate(Plant(arm), ConstantCommand(3), PaperReference(), settings)
 
 
@@ -139,16 +136,16 @@ def test_phi_with_s_not_numbers_or_shapes_that_disagree() -> None:
 
 
 BOOLEAN_CASES: dict[str, tuple[Callable[[], Any], str]] = {
-    "a configuration": (lambda: RobotModel.paper_arm().gravity([True, False, True]), "q must"),
+    "a configuration": (lambda: load_robot("paper").gravity([True, False, True]), "q must"),
     "a numpy bool array": (
-        lambda: RobotModel.paper_arm().mass_matrix(np.array([True, False, True])),
+        lambda: load_robot("paper").mass_matrix(np.array([True, False, True])),
         "q must",
     ),
     "an initial state": (lambda: _simulate(q0=[True, False, False]), "q0 must"),
     "a gain vector": (lambda: VelocityGains(kv=[True, True, True]), "kv must"),
     "a reference amplitude": (lambda: SinusoidReference([True, False], 1.0), "amplitude must"),
     "a payload offset": (
-        lambda: RobotModel.paper_arm().perturbed(payload_offset=[False, False, True]),
+        lambda: load_robot("paper").perturbed(payload_offset=[False, False, True]),
         "payload_offset must",
     ),
 }
@@ -173,16 +170,16 @@ STRING_CASES: dict[str, tuple[Callable[[], Any], str]] = {
         "duration must be a number, got the string '0.1'",
     ),
     "perturbation": (
-        lambda: RobotModel.paper_arm().perturbed(payload="3"),
+        lambda: load_robot("paper").perturbed(payload="3"),
         "payload must be a number, got the string '3'",
     ),
     "gains": (lambda: SlidingModeGains(delta="0.01"), "delta must be a number, got the string"),
     "vector": (
-        lambda: Plant(RobotModel.paper_arm()).reset(["0", "0", "0"], [0.0, 0.0, 0.0]),
+        lambda: Plant(load_robot("paper")).reset(["0", "0", "0"], [0.0, 0.0, 0.0]),
         r"q0 must be a vector of numbers, got strings: \['0', '0', '0'\]",
     ),
     "array of strings": (
-        lambda: Plant(RobotModel.paper_arm()).reset(np.array(["0", "0", "0"]), [0.0] * 3),
+        lambda: Plant(load_robot("paper")).reset(np.array(["0", "0", "0"]), [0.0] * 3),
         "q0 must be a vector of numbers, got strings",
     ),
 }
@@ -217,13 +214,13 @@ class _NoSuper(FloatController):
 
 
 def _configured_plant() -> Plant:
-    plant = Plant(RobotModel.paper_arm())
+    plant = Plant(load_robot("paper"))
     plant.configure(1e-5)
     return plant
 
 
 def _run(controller: Any, reference: Any = None, duration: float = 1e-3) -> Any:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     ref = PaperReference() if reference is None else reference
     return simulate(Plant(arm), controller, ref, SimulationSettings(duration=duration))
 
@@ -235,12 +232,12 @@ NEWCOMER_CASES: dict[str, tuple[Callable[[], Any], type, str]] = {
         r"the controller _NoSuper has no nv: its __init__ must call super\(\).__init__\(nv\)",
     ),
     "for_robot not unpacked": (
-        lambda: _run(ConstantCommand(3), SinusoidReference.for_robot(RobotModel.paper_arm())),
+        lambda: _run(ConstantCommand(3), SinusoidReference.for_robot(load_robot("paper"))),
         InvalidInputError,
         r"got tuple whose first item is a Reference; unpack it: reference, q0 = Sinus",
     ),
     "drive as a name": (
-        lambda: Plant(RobotModel.paper_arm(), drive="torque"),
+        lambda: Plant(load_robot("paper"), drive="torque"),
         InvalidInputError,
         r"drive must be a Drive, got 'torque' \(build one: Drive\(kind='torque'\)\)",
     ),
@@ -304,7 +301,7 @@ def test_samples_may_be_extrapolated_on_request() -> None:
 @pytest.mark.parametrize("integrator", ["euler", "rk4"])
 @pytest.mark.parametrize("drive", ["torque", "ideal"])
 def test_a_command_of_strings_leaves_the_plant_as_it_was(integrator: str, drive: str) -> None:
-    plant = Plant(RobotModel.paper_arm(), drive=Drive(drive))
+    plant = Plant(load_robot("paper"), drive=Drive(drive))
     plant.configure(1e-5, integrator)
     plant.reset([0.1, 0.2, 0.3], [0.5, -0.5, 1.0])
     plant.step([1.0, 2.0, 3.0])

@@ -20,17 +20,17 @@ import smcvel_pin
 from smcvel_pin import (
     Controller,
     FloatController,
-    ModelBasedController,
     PaperReference,
     Plant,
     Reference,
-    RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
-    UnknownKeywordError,
+    load_robot,
     simulate,
 )
+from smcvel_pin.control import ModelBasedController
 from smcvel_pin.design import Requirements
+from smcvel_pin.exceptions import UnknownKeywordError
 
 ROOT = Path(__file__).resolve().parents[2]
 PACKAGES = ("model", "control", "sim", "experiments", "studies", "design", "viz")
@@ -73,7 +73,7 @@ def test_the_walk_finds_the_api() -> None:
 def _positional(name: str) -> tuple[Any, ...]:
     """What the callables that take ``**options`` (checked inside) need before them."""
     return {
-        "smcvel_pin.SlidingModeCompensatedController.paper": (RobotModel.paper_arm(),),
+        "smcvel_pin.SlidingModeCompensatedController.paper": (load_robot("paper"),),
         "smcvel_pin.design.run_design": ("paper_robustness", 1e-4),
     }.get(name, ())
 
@@ -122,7 +122,7 @@ def test_the_abstract_bases_name_a_misspelt_keyword(cls: type) -> None:
 
 
 def _held_objects() -> dict[str, Any]:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     plant = Plant(arm)
     result = simulate(
         plant,
@@ -167,12 +167,10 @@ def test_a_new_users_slips_say_what_was_meant() -> None:
         (lambda: Study(robot="ur5", gird={}), "did you mean 'grid'"),
         (lambda: design_study("dd3dof", payloads=(0, 5)), "did you mean 'payload'"),
         (
-            lambda: smcvel_pin.InverseDynamicsVelocityController.paper(
-                RobotModel.paper_arm(), kvv=1
-            ),
+            lambda: smcvel_pin.InverseDynamicsVelocityController.paper(load_robot("paper"), kvv=1),
             "valid names: robot",
         ),
-        (lambda: RobotModel.example_robot("ur5", tool_frame="x"), "valid names: name"),
+        (lambda: load_robot("ur5", tool_frame="x"), "valid names: name"),
     ]
     for call, text in cases:
         with pytest.raises(UnknownKeywordError, match=text):

@@ -12,7 +12,8 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from smcvel_pin import LogFormatError, SimulationLog
+from smcvel_pin import SimulationLog
+from smcvel_pin.exceptions import LogFormatError
 from smcvel_pin.sim.log import csv_metadata_path
 from smcvel_pin.viz.trajectory import log_trajectory
 

@@ -11,31 +11,33 @@ import numpy as np
 import pytest
 
 from smcvel_pin import (
-    CallableReference,
-    CommandSizeError,
-    ConstantCommand,
     Controller,
-    ControllerFailedError,
-    DimensionError,
     FloatController,
-    LogTooLargeError,
     PaperReference,
     Plant,
     Reference,
-    ReferenceFailedError,
-    RobotModel,
-    SimulationDivergedError,
     SimulationSettings,
     SimulationStoppedError,
     SlidingModeCompensatedController,
+    load_robot,
     simulate,
 )
+from smcvel_pin.control import ConstantCommand
+from smcvel_pin.exceptions import (
+    CommandSizeError,
+    ControllerFailedError,
+    DimensionError,
+    LogTooLargeError,
+    ReferenceFailedError,
+    SimulationDivergedError,
+)
+from smcvel_pin.sim import CallableReference
 
 SHORT = SimulationSettings(duration=0.05)  # 5000 steps: two chunks
 
 
 def _run(controller: Any = None, reference: Any = None, settings: Any = SHORT) -> Any:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     ctrl = SlidingModeCompensatedController.paper(arm) if controller is None else controller
     return simulate(Plant(arm), ctrl, reference or PaperReference(), settings)
 

@@ -14,17 +14,15 @@ from helpers import needs_native
 
 from smcvel_pin import (
     Controller,
-    ControllerFailedError,
-    DimensionError,
     InvalidInputError,
     PaperReference,
     Plant,
-    RobotModel,
     SimulationLog,
     SimulationSettings,
+    load_robot,
     simulate,
 )
-from smcvel_pin.exceptions import LogFormatError
+from smcvel_pin.exceptions import ControllerFailedError, DimensionError, LogFormatError
 from smcvel_pin.sim.log import csv_metadata_path
 
 
@@ -33,7 +31,7 @@ from smcvel_pin.sim.log import csv_metadata_path
     ["gravity", "mass_matrix", "potential_energy", "tool_position"],
 )
 def test_none_for_q_is_called_none(call: str) -> None:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     with pytest.raises(InvalidInputError) as info:
         getattr(arm, call)(None)
     text = str(info.value)
@@ -42,7 +40,7 @@ def test_none_for_q_is_called_none(call: str) -> None:
 
 
 def test_none_for_v_or_a_is_named() -> None:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     with pytest.raises(InvalidInputError, match=r"^v is None: .*nv = 3"):
         arm.inverse_dynamics(np.zeros(3), None, np.zeros(3))
     with pytest.raises(InvalidInputError, match=r"^a is None"):
@@ -51,7 +49,7 @@ def test_none_for_v_or_a_is_named() -> None:
 
 def test_a_single_number_for_q_is_called_so() -> None:
     with pytest.raises(DimensionError) as info:
-        RobotModel.paper_arm().gravity(0.5)
+        load_robot("paper").gravity(0.5)
     assert "q is a single number (0.5), expected a vector of 3" in str(info.value)
 
 
@@ -66,7 +64,7 @@ class Booleans(Controller):
 
 
 def _run(controller: Any, backend: str = "python") -> Any:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     settings = SimulationSettings(duration=0.02)
     return simulate(Plant(arm), controller, PaperReference(), settings, loop=backend)
 

@@ -10,7 +10,8 @@ import pinocchio as pin
 import pytest
 from badutil import PAPER_URDF, sub, urdf_variant
 
-from smcvel_pin import InvalidInputError, ModelError, RobotModel, load_robot
+from smcvel_pin import InvalidInputError, RobotModel, load_robot
+from smcvel_pin.exceptions import ModelError
 
 URDF_CASES = {
     "mass zero with an inertia": (
@@ -56,7 +57,7 @@ def test_a_link_that_is_not_physical(tmp_path: Path, case: str, capfd) -> None: 
     edit, what = URDF_CASES[case]
     path = urdf_variant(tmp_path, "arm", edit)
     with pytest.raises(ModelError) as info:
-        RobotModel.from_urdf(path)
+        load_robot(path)
     assert what in str(info.value)
     assert str(path) in str(info.value)
     assert capfd.readouterr().err == ""  # refused before Pinocchio prints a C++ warning
@@ -125,7 +126,7 @@ def test_a_file_that_is_not_xml(tmp_path: Path) -> None:
     path = tmp_path / "garbage.urdf"
     path.write_text("<robot name='x'><link name='a'>")
     with pytest.raises(ModelError, match=r"garbage\.urdf' could not be parsed"):
-        RobotModel.from_urdf(path)
+        load_robot(path)
 
 
 def test_model_errors_are_input_errors_and_the_shipped_arms_load() -> None:

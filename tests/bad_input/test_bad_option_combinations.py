@@ -14,7 +14,6 @@ from badutil import assert_one_line_error, run_cli
 
 from smcvel_pin.cli import build_parser, experiment, main
 from smcvel_pin.cli import experiments as cli_experiments
-from smcvel_pin.cli.args import RefusedOption
 from smcvel_pin.cli.applicability import (
     RULES,
     InapplicableOptionError,
@@ -23,6 +22,7 @@ from smcvel_pin.cli.applicability import (
     subparsers,
     typed_options,
 )
+from smcvel_pin.cli.args import RefusedOption
 
 CLI_SOURCE = "\n".join(p.read_text() for p in Path(cli_experiments.__file__).parent.glob("*.py"))
 

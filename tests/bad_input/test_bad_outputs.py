@@ -10,8 +10,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from smcvel_pin import OutputPathError, PaperExperiment, RobotModel, SimulationLog
+from smcvel_pin import PaperExperiment, RobotModel, SimulationLog, load_robot
 from smcvel_pin._io import atomic_open, check_output_dir, check_output_file, write_json
+from smcvel_pin.exceptions import OutputPathError
 from smcvel_pin.experiments import write_outputs
 from smcvel_pin.experiments.compare import write_comparison
 from smcvel_pin.viz.html import export_html
@@ -136,11 +137,12 @@ def test_an_os_error_while_writing_names_the_file_and_leaves_nothing(tmp_path: P
 
 
 def test_a_csv_log_into_a_folder_leaves_no_side_file(tmp_path) -> None:  # type: ignore[no-untyped-def]
-    from smcvel_pin import ConstantCommand, PaperReference, Plant, RobotModel, SimulationSettings
+    from smcvel_pin import PaperReference, Plant, SimulationSettings
     from smcvel_pin import simulate as run
+    from smcvel_pin.control import ConstantCommand
     from smcvel_pin.exceptions import OutputPathError
 
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     log = run(
         Plant(arm), ConstantCommand(3), PaperReference(), SimulationSettings(duration=1e-3)
     ).log

@@ -82,7 +82,7 @@ def test_the_registry_runs_every_scenario_on_a_tiny_trip(tiny: dict[str, Any]) -
 
 
 def test_the_largest_arm_has_the_most_joints() -> None:
-    nv = {n: smcvel_pin.load_robot(n).nv for n in smcvel_pin.example_robot_names()}
+    nv = {n: smcvel_pin.load_robot(n).nv for n in smcvel_pin.model.example_robot_names()}
     assert nv[largest_arm()] == max(nv.values())
 
 

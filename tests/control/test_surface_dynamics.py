@@ -25,11 +25,11 @@ from smcvel_pin import (
     Drive,
     PaperReference,
     Plant,
-    RobotModel,
     SimulationSettings,
     SlidingModeCompensatedController,
     SlidingModeGains,
     VelocityGains,
+    load_robot,
     simulate,
 )
 
@@ -38,7 +38,7 @@ H = 1e-5
 
 
 def _run(controller: Any, backend: str = "auto") -> Any:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     plant = Plant(arm, drive=Drive("ideal"))
     s = SimulationSettings(step=H, duration=0.02, log_rate=1.0 / H, integrator="rk4")
     return simulate(plant, controller, PaperReference(), s, v0=[1.0, -1.0, 0.5], loop=backend).log
@@ -61,7 +61,7 @@ def _misfit(measured: np.ndarray, predicted: np.ndarray) -> float:
 
 
 def _paper_gains(law: str) -> SlidingModeCompensatedController:
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     smc = SlidingModeGains(c=C, alpha=ALPHA, beta=BETA, gamma=GAMMA, delta=DELTA, law=law)
     return SlidingModeCompensatedController(arm, VelocityGains(kv=KV, ki=KI), smc)
 

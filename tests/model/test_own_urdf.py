@@ -20,14 +20,15 @@ from smcvel_pin import (
     RobotModel,
     SimulationSettings,
     SinusoidReference,
+    load_robot,
     simulate,
 )
 from smcvel_pin.exceptions import UnknownNameError
-from smcvel_pin.model.robots import robot_spec
+from smcvel_pin.model.robots import paper_arm_urdf, robot_spec
 from smcvel_pin.studies import load_study
 from smcvel_pin.viz.trajectory import log_trajectory
 
-PAPER_URDF = RobotModel.paper_arm_path()
+PAPER_URDF = paper_arm_urdf()
 
 
 def _copy(folder: Path, name: str, edit=lambda s: s) -> Path:  # type: ignore[no-untyped-def]
@@ -56,14 +57,14 @@ def _shift(m: re.Match[str]) -> str:
 
 
 def test_the_paper_arm_is_known_by_its_file(tmp_path: Path) -> None:
-    assert RobotModel.paper_arm().is_paper_arm
-    assert not RobotModel.example_robot("ur5").is_paper_arm
-    copy = RobotModel.from_urdf(_copy(tmp_path, "dd3dof.urdf"))  # same name, another file
+    assert load_robot("paper").is_paper_arm
+    assert not load_robot("ur5").is_paper_arm
+    copy = load_robot(_copy(tmp_path, "dd3dof.urdf"))  # same name, another file
     assert copy.name == "dd3dof" and not copy.is_paper_arm
     exp = PaperExperiment(robot=str(_copy(tmp_path, "mine.urdf")))
     ref, q0 = exp.reference(exp.nominal())
     assert isinstance(ref, SinusoidReference)  # not the paper's, whatever the name
-    ref, q0 = PaperExperiment().reference(RobotModel.paper_arm())
+    ref, q0 = PaperExperiment().reference(load_robot("paper"))
     assert isinstance(ref, PaperReference) and not q0.any()
 
 
@@ -75,14 +76,14 @@ def test_paper_keeps_a_urdfs_own_joint_friction() -> None:
     assert plant.coulomb == [1.0] * 7
     replaced = PaperExperiment(robot="xarm7", viscous=0.5, coulomb=0.0).plant(nominal)
     assert replaced.viscous == [0.5] * 7 and replaced.coulomb == [0.0] * 7
-    paper = PaperExperiment().plant(RobotModel.paper_arm())  # the paper: no friction
+    paper = PaperExperiment().plant(load_robot("paper"))  # the paper: no friction
     assert paper.viscous == [0.0] * 3 and paper.coulomb == [0.0] * 3
 
 
 def test_a_log_is_replayed_on_the_arm_that_was_simulated(tmp_path: Path) -> None:
     path = _copy(tmp_path, "long.urdf", _longer)
-    arm = RobotModel.from_urdf(path)
-    shipped = RobotModel.paper_arm()
+    arm = load_robot(path)
+    shipped = load_robot("paper")
     assert arm.name == shipped.name == "dd3dof"
     s = SimulationSettings(duration=0.002)
     log = simulate(
@@ -100,7 +101,7 @@ def test_a_log_is_replayed_on_the_arm_that_was_simulated(tmp_path: Path) -> None
 
 def test_a_log_of_an_unknown_arm_says_how_to_replay_it(tmp_path: Path) -> None:
     path = _copy(tmp_path, "mine.urdf", lambda s: s.replace('name="dd3dof"', 'name="mine"', 1))
-    arm = RobotModel.from_urdf(path)
+    arm = load_robot(path)
     s = SimulationSettings(duration=0.002)
     log = simulate(
         Plant(arm), InverseDynamicsVelocityController.paper(arm), PaperReference(), s
@@ -132,7 +133,7 @@ def test_a_studys_urdf_path_is_read_from_the_studys_folder(tmp_path: Path, monke
 def test_a_warning_points_at_the_users_line(tmp_path: Path) -> None:
     from smcvel_pin.viz import export_html
 
-    bare = RobotModel(RobotModel.paper_arm().model)  # built in code: no visual geometry
+    bare = RobotModel(load_robot("paper").model)  # built in code: no visual geometry
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         export_html(bare, [0.0, 0.1], np.zeros((2, 3)), path=tmp_path / "a.html")
@@ -140,7 +141,7 @@ def test_a_warning_points_at_the_users_line(tmp_path: Path) -> None:
 
 
 def test_a_missing_mesh_is_named_where_the_user_draws(tmp_path: Path) -> None:
-    arm = RobotModel.from_urdf(_meshed(tmp_path))
+    arm = load_robot(_meshed(tmp_path))
     with pytest.warns(
         UserWarning, match=r"visual meshes of .*meshed.urdf could not be loaded"
     ) as seen:
@@ -193,9 +194,9 @@ def test_review_mends(tmp_path: Path, monkeypatch) -> None:  # type: ignore[no-u
         with pytest.raises(InvalidInputError, match="tool_frame must be a frame's name"):
             PaperExperiment(tool_frame=bad)
     monkeypatch.chdir(PAPER_URDF.parent)
-    arm = RobotModel.from_urdf(PAPER_URDF.name, package_dirs=["."])
+    arm = load_robot(PAPER_URDF.name, package_dirs=["."])
     assert arm.source()["package_dirs"] == [str(PAPER_URDF.parent.resolve())]
-    meshed = RobotModel.from_urdf(_meshed(tmp_path))
+    meshed = load_robot(_meshed(tmp_path))
     with warnings.catch_warnings(record=True) as seen:
         warnings.simplefilter("always")
         assert meshed.visual_model is None and meshed.visual_model is None

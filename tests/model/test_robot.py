@@ -8,7 +8,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 from hypothesis.extra.numpy import arrays
 
-from smcvel_pin import RobotModel
+from smcvel_pin import RobotModel, load_robot
 from smcvel_pin.exceptions import (
     DimensionError,
     InvalidInputError,
@@ -16,7 +16,7 @@ from smcvel_pin.exceptions import (
     SmcvelError,
     UnknownNameError,
 )
-from smcvel_pin.model.robots import example_robot_names
+from smcvel_pin.model.robots import example_robot_names, paper_arm_urdf
 
 G = 9.81
 
@@ -181,10 +181,10 @@ def test_identities_example_robots(name: str, seed: int, request: pytest.Fixture
 
 def test_example_robots_load_as_arms() -> None:
     for name in example_robot_names():
-        robot = RobotModel.example_robot(name)
+        robot = load_robot(name)
         assert robot.nq == robot.nv >= 6, name
         assert robot.visual_model is not None and len(robot.visual_model.geometryObjects) > 0
-    panda = RobotModel.example_robot("panda")
+    panda = load_robot("panda")
     assert panda.nv == 7 and all("finger" not in j for j in panda.joint_names)
 
 
@@ -249,13 +249,13 @@ def test_bad_input_is_named(arm: RobotModel, call, error, text: str) -> None:  #
 
 def test_missing_files_and_names() -> None:
     with pytest.raises(ModelNotFoundError, match="does not exist"):
-        RobotModel.from_urdf("/nonexistent/robot.urdf")
-    with pytest.raises(UnknownNameError, match="unknown example robot 'talos'; known: panda, ur10"):
-        RobotModel.example_robot("talos")
+        load_robot("/nonexistent/robot.urdf")
+    with pytest.raises(UnknownNameError, match="unknown robot 'talos'; known: dd3dof, panda, ur10"):
+        load_robot("talos")
     with pytest.raises(UnknownNameError, match="tool frame 'nope'"):
-        RobotModel.from_urdf(RobotModel.paper_arm_path(), tool_frame="nope")
+        load_robot(paper_arm_urdf(), tool_frame="nope")
     with pytest.raises(SmcvelError):
-        RobotModel.example_robot("")
+        load_robot("")
 
 
 def test_continuous_joints_are_refused(tmp_path) -> None:  # type: ignore[no-untyped-def]
@@ -267,4 +267,4 @@ def test_continuous_joints_are_refused(tmp_path) -> None:  # type: ignore[no-unt
         '<axis xyz="0 0 1"/></joint></robot>'
     )
     with pytest.raises(InvalidInputError, match="nq = 2 but nv = 1"):
-        RobotModel.from_urdf(urdf)
+        load_robot(urdf)

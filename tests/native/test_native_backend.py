@@ -42,11 +42,11 @@ def test_the_fallback_without_the_extension(tmp_path: Any) -> None:
     code = (
         "from smcvel_pin.sim import native, simulate, SimulationSettings, PaperReference\n"
         "from smcvel_pin.sim.plant import Plant\n"
-        "from smcvel_pin import RobotModel, SlidingModeCompensatedController as SMC\n"
+        "from smcvel_pin import load_robot, SlidingModeCompensatedController as SMC\n"
         "from smcvel_pin.exceptions import NativeUnavailableError\n"
         "assert not native.available(), native.unavailable_reason()\n"
         "print(native.unavailable_reason())\n"
-        "arm = RobotModel.paper_arm()\n"
+        "arm = load_robot('paper')\n"
         "s = SimulationSettings(step=1e-4, duration=0.005)\n"
         "r = simulate(Plant(arm), SMC.paper(arm), PaperReference(), s)\n"
         "assert r.loop == 'python', r.loop\n"

@@ -13,7 +13,7 @@ import numpy as np
 import pytest
 from nativeutil import compare, needs_native, run
 
-from smcvel_pin import RobotModel
+from smcvel_pin import RobotModel, load_robot
 from smcvel_pin.control import (
     SlidingModeCompensatedController,
     TimeDelayEstimationController,
@@ -126,7 +126,7 @@ def test_ctrl_c_from_the_progress_callback_between_chunks(arm: RobotModel) -> No
 
 def test_ctrl_c_as_a_signal_stops_a_long_native_run() -> None:
     """SIGINT while C++ runs a chunk (GIL released): KeyboardInterrupt right after it."""
-    arm = RobotModel.paper_arm()
+    arm = load_robot("paper")
     plant, ctrl, ref = smc(arm)()
     s = SimulationSettings(step=1e-5, duration=20.0, log_rate=100.0)
     timer = threading.Timer(0.3, _thread.interrupt_main)

@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 from helpers import rotor
 
-from smcvel_pin import Drive, MotorParameters, Plant, RobotModel
+from smcvel_pin import Drive, MotorParameters, Plant, RobotModel, load_robot
 from smcvel_pin.exceptions import SmcvelError
 
 J = 0.5  # [kg m^2]
@@ -147,7 +147,7 @@ def test_a_plant_pickled_by_the_previous_version_steps_through_the_check() -> No
     must not shadow the checked step."""
     from smcvel_pin.exceptions import DimensionError
 
-    plant = Plant(RobotModel.paper_arm())
+    plant = Plant(load_robot("paper"))
     plant.configure(1e-5, "rk4")
     state = plant.__getstate__()
     state["step"] = state.pop("_advance")

@@ -6,7 +6,6 @@ import numpy as np
 import pytest
 
 from smcvel_pin import (
-    ConstantCommand,
     Controller,
     Drive,
     PaperReference,
@@ -17,6 +16,7 @@ from smcvel_pin import (
     SlidingModeCompensatedController,
     simulate,
 )
+from smcvel_pin.control import ConstantCommand
 from smcvel_pin.exceptions import InvalidInputError, UnknownNameError
 
 
