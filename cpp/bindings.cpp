@@ -135,6 +135,7 @@ namespace smcvel
                  // plant (Plant.configure's constants)
                  bool motor, bool rk4, const Array2 & drive, std::optional<double> voltage_limit,
                  const Array2 & exact, const Array2 & lawson, const Array2 & torque,
+                 const Array2 & stick, const Array1 & command_limit,
                  const Array1 & q0, const Array1 & v0, const Array1 & i0,
                  // controller (its reset()'s constants)
                  const std::string & controller, const Array2 & joint, const Array1 & params,
@@ -155,6 +156,14 @@ namespace smcvel
       ps.k = column(torque, 0);
       ps.b = column(torque, 1);
       ps.fc = column(torque, 2);
+      ps.karnopp = stick.shape(0) > 0; // Plant._stick: rows (f_s, dv), none: no stiction
+      if (ps.karnopp)
+      {
+        check_rows("static friction", stick.shape(0), n);
+        check_size("static friction per joint", stick.shape(1), 2);
+        ps.fs = column(stick, 0);
+        ps.dv = column(stick, 1);
+      }
       if (motor)
       {
         check_rows("drive coefficients", drive.shape(0), n);
@@ -167,6 +176,9 @@ namespace smcvel
         ps.drive_b = column(drive, 1);
         ps.limited = voltage_limit.has_value();
         ps.limit = voltage_limit.value_or(0.0);
+        ps.clipped = command_limit.shape(0) > 0; // Plant._command_limit (a current limit)
+        if (ps.clipped)
+          ps.command_limit = vec(command_limit, n, "command limit");
         ps.kb = column(exact, 0);
         ps.inv_r = column(exact, 1);
         ps.decay = column(exact, 2);
@@ -324,19 +336,21 @@ NB_MODULE(_native, m)
       [](Run * self, const NativeModel & truth, const NativeModel * nominal, double h,
          std::int64_t control_every, std::int64_t log_every, bool motor, bool rk4,
          const Array2 & drive, std::optional<double> voltage_limit, const Array2 & exact,
-         const Array2 & lawson, const Array2 & torque, const Array1 & q0, const Array1 & v0,
+         const Array2 & lawson, const Array2 & torque, const Array2 & stick,
+         const Array1 & command_limit, const Array1 & q0, const Array1 & v0,
          const Array1 & i0, const std::string & controller, const Array2 & joint,
          const Array1 & params, const Array1 & state, bool sensed, std::optional<double> resolution,
          bool difference, double period, std::int64_t delay, nb::object command,
          nb::object qa, nb::object va) {
         new (self) Run(make_run(truth, nominal, h, control_every, log_every, motor, rk4, drive,
-                                voltage_limit, exact, lawson, torque, q0, v0, i0, controller, joint,
+                                voltage_limit, exact, lawson, torque, stick, command_limit, q0, v0,
+                                i0, controller, joint,
                                 params, state, sensed, resolution, difference, period, delay,
                                 command, qa, va));
       },
       "truth"_a, "nominal"_a.none(), nb::kw_only(), "h"_a, "control_every"_a, "log_every"_a,
       "motor"_a, "rk4"_a, "drive"_a, "voltage_limit"_a.none(), "exact"_a, "lawson"_a, "torque"_a,
-      "q0"_a, "v0"_a, "i0"_a, "controller"_a, "joint"_a, "params"_a, "state"_a, "sensed"_a,
+      "stick"_a, "command_limit"_a, "q0"_a, "v0"_a, "i0"_a, "controller"_a, "joint"_a, "params"_a, "state"_a, "sensed"_a,
       "resolution"_a.none(), "difference"_a, "period"_a, "delay"_a, "command"_a = nb::none(),
       "qa"_a = nb::none(), "va"_a = nb::none())
     .def_prop_ro("failed_step", [](const Run & r) { return r.loop->failed_step(); },

@@ -23,8 +23,12 @@ namespace smcvel
     if (workspace_nv(*truth_) != n)
       throw std::invalid_argument("the plant's model has another nv than its spec");
     for (Vector * x : {&q, &v, &i, &voltage, &mean_current, &torque, &acc_, &V1_, &q2_, &q3_, &q4_,
-                       &v2_, &v3_, &v4_, &c2_, &c3_, &c4_, &E_, &E2_})
+                       &v2_, &v3_, &v4_, &c2_, &c3_, &c4_, &E_, &E2_, &held_, &bias_, &zeros_})
       x->assign(n, 0.0);
+    mode_.assign(n, 0);
+    band_.assign(n, 0);
+    if (spec_.karnopp && (static_cast<int>(spec_.fs.size()) != n || static_cast<int>(spec_.dv.size()) != n))
+      throw std::invalid_argument("the plant's static friction needs one value per joint");
     for (int s = 0; s < 4; ++s)
     {
       a_[s].assign(n, 0.0);
@@ -53,7 +57,14 @@ namespace smcvel
   {
     for (int j = 0; j < spec_.n; ++j)
     {
-      double x = spec_.drive_a[j] * u[j] + spec_.drive_b[j] * vel[j];
+      double uj = u[j];
+      if (spec_.clipped) // min(max(u, −c), c) as in Python: the current limit
+      {
+        const double c = spec_.command_limit[j];
+        uj = (-c > uj) ? -c : uj;
+        uj = (c < uj) ? c : uj;
+      }
+      double x = spec_.drive_a[j] * uj + spec_.drive_b[j] * vel[j];
       if (spec_.limited) // min(max(x, −lim), lim): NaN passes through, as in Python
       {
         const double lim = spec_.limit;
@@ -81,20 +92,67 @@ namespace smcvel
       mean_current[j] = i_inf + d * spec_.mean_factor[j];
     }
     torques(mean_current.data(), v.data(), torque.data());
-    euler_advance();
+    euler_advance(mean_current.data());
   }
 
-  void Plant::euler_advance()
+  void Plant::euler_advance(const double * x)
   {
     const double h = spec_.h;
+    if (spec_.karnopp)
+      karnopp(x, v.data(), torque.data());
     aba(*truth_, q.data(), v.data(), torque.data(), acc_.data());
     for (int j = 0; j < spec_.n; ++j)
     {
-      const double w = v[j] + h * acc_[j];
-      const double x = q[j] + h * w;
+      const double vj = v[j];
+      double w = vj + h * acc_[j];
+      if (spec_.karnopp && (mode_[j] == 2 || (mode_[j] == 1 && w * vj < 0.0)))
+        w = 0.0; // stuck, or a sliding joint that stops within the step
+      const double y = q[j] + h * w;
       v[j] = w;
-      q[j] = x;
+      q[j] = y;
     }
+  }
+
+  void Plant::karnopp(const double * x, const double * vel, double * tau)
+  {
+    bool any = false;
+    for (int j = 0; j < spec_.n; ++j)
+    {
+      mode_[j] = 0;
+      band_[j] = 0;
+      if (spec_.fs[j] > 0.0)
+      {
+        const double dv = spec_.dv[j];
+        if (-dv < vel[j] && vel[j] < dv)
+          band_[j] = 1, any = true;
+        else
+          mode_[j] = 1;
+      }
+    }
+    if (!any)
+      return;
+    rnea(*truth_, q.data(), v.data(), zeros_.data(), bias_.data());
+    for (int j = 0; j < spec_.n; ++j)
+    {
+      if (!band_[j])
+        continue;
+      const double fs = spec_.fs[j];
+      const double ta = spec_.k[j] * x[j] - spec_.b[j] * vel[j];
+      const double net = ta - bias_[j];
+      double f = (-fs > net) ? -fs : net; // min(max(net, −f_s), f_s), as in Python
+      f = (fs < f) ? fs : f;
+      held_[j] = f;
+      tau[j] = ta - f;
+      if (-fs <= net && net <= fs)
+        mode_[j] = 2;
+    }
+  }
+
+  void Plant::hold(const double * x, const double * vel, double * tau) const
+  {
+    for (int j = 0; j < spec_.n; ++j)
+      if (band_[j])
+        tau[j] = spec_.k[j] * x[j] - spec_.b[j] * vel[j] - held_[j];
   }
 
   void Plant::stage(const double * u, const double * vel, const double * cur, double * V,
@@ -124,6 +182,9 @@ namespace smcvel
     const double * E2 = E2_.data();
     Vector scratch(n);
     stage(u, v.data(), i.data(), V1_.data(), g_[0].data(), t_[0].data());
+    const bool stick = spec_.karnopp;
+    if (stick) // decided at the first stage, held over the step
+      karnopp(spec_.motor ? i.data() : u, v.data(), t_[0].data());
     aba(*truth_, q.data(), v.data(), t_[0].data(), a_[0].data());
     for (int j = 0; j < n; ++j)
     {
@@ -132,6 +193,8 @@ namespace smcvel
       c2_[j] = E2[j] * (i[j] + hh * g_[0][j]);
     }
     stage(u, v2_.data(), c2_.data(), scratch.data(), g_[1].data(), t_[1].data());
+    if (stick)
+      hold(spec_.motor ? c2_.data() : u, v2_.data(), t_[1].data());
     aba(*truth_, q2_.data(), v2_.data(), t_[1].data(), a_[1].data());
     for (int j = 0; j < n; ++j)
     {
@@ -140,6 +203,8 @@ namespace smcvel
       c3_[j] = E2[j] * i[j] + hh * g_[1][j];
     }
     stage(u, v3_.data(), c3_.data(), scratch.data(), g_[2].data(), t_[2].data());
+    if (stick)
+      hold(spec_.motor ? c3_.data() : u, v3_.data(), t_[2].data());
     aba(*truth_, q3_.data(), v3_.data(), t_[2].data(), a_[2].data());
     for (int j = 0; j < n; ++j)
     {
@@ -148,12 +213,18 @@ namespace smcvel
       c4_[j] = E[j] * i[j] + h * E2[j] * g_[2][j];
     }
     stage(u, v4_.data(), c4_.data(), scratch.data(), g_[3].data(), t_[3].data());
+    if (stick)
+      hold(spec_.motor ? c4_.data() : u, v4_.data(), t_[3].data());
     aba(*truth_, q4_.data(), v4_.data(), t_[3].data(), a_[3].data());
     for (int j = 0; j < n; ++j)
     {
       // rk(x0, k1..k4) = x + h/6 (k1 + 2 k2 + 2 k3 + k4)
-      const double qn = q[j] + h6 * (v[j] + 2.0 * v2_[j] + 2.0 * v3_[j] + v4_[j]);
-      const double vn = v[j] + h6 * (a_[0][j] + 2.0 * a_[1][j] + 2.0 * a_[2][j] + a_[3][j]);
+      double qn = q[j] + h6 * (v[j] + 2.0 * v2_[j] + 2.0 * v3_[j] + v4_[j]);
+      double vn = v[j] + h6 * (a_[0][j] + 2.0 * a_[1][j] + 2.0 * a_[2][j] + a_[3][j]);
+      if (stick && mode_[j] == 2)
+        qn = q[j], vn = 0.0;
+      else if (stick && mode_[j] == 1 && vn * v[j] < 0.0)
+        vn = 0.0;
       if (spec_.motor)
       {
         const double c = i[j];
@@ -177,7 +248,7 @@ namespace smcvel
     else
     {
       torques(u, v.data(), torque.data()); // Plant._euler_ideal
-      euler_advance();
+      euler_advance(u);
     }
   }
 

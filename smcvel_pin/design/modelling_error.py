@@ -100,15 +100,17 @@ class ModellingError:
         self._nom = nominal.model
         self._nom_data = nominal.model.createData()
         true = pin.Model(plant.robot.model)
-        true.armature = np.asarray(plant.robot.armature + m.rotor_inertia, dtype=float)
+        true.armature = np.asarray(plant.robot.armature + m.reflected_inertia, dtype=float)
         self._true = true
         self._true_data = true.createData()
-        self._km, self._r, self._l = m.torque_constant, m.resistance, m.inductance
+        self._km, self._r, self._l = m.joint_torque_constant, m.resistance, m.inductance
         self._viscous = m.friction + np.asarray(plant.robot.model.damping, dtype=float)
         self._coulomb = np.asarray(plant.robot.model.friction, dtype=float)
-        self._amp = hat.torque_constant / hat.resistance  # K̂m / R̂
-        self._emf = m.back_emf - hat.back_emf  # Kb − K̂b
-        self.kappa = m.torque_constant * hat.resistance / (m.resistance * hat.torque_constant)
+        self._amp = hat.joint_torque_constant / hat.resistance  # K̂m / R̂ (η N on the joint)
+        self._emf = m.joint_back_emf - hat.joint_back_emf  # Kb − K̂b (N on the joint)
+        self.kappa = (
+            m.joint_torque_constant * hat.resistance / (m.resistance * hat.joint_torque_constant)
+        )
         self.time_constant = m.inductance / m.resistance
 
     def _full(self, upper: np.ndarray) -> np.ndarray:

@@ -1,22 +1,28 @@
 """Permanent-magnet DC motors on the joints, and the drives that feed them (eq. 12).
 
-Each joint j carries a direct-drive PMDC motor (no gearing):
+Each joint j carries a PMDC motor behind a gear of ratio N_j (motor turns per joint turn;
+N = 1, the default, is the paper's direct drive) and efficiency η_j:
 
-    L_j di_j/dt = V_j − R_j i_j − Kb_j q̇_j          (armature circuit)
-    τ_j        = Km_j i_j − B_j q̇_j                  (torque on the joint, viscous friction)
+    L_j di_j/dt = V_j − R_j i_j − Kb_j N_j q̇_j          (armature circuit, motor speed N q̇)
+    τ_j        = η_j N_j Km_j i_j − B_j q̇_j              (torque on the joint, viscous friction)
 
-and its rotor inertia Jm_j adds to the joint's diagonal of M (``model.armature``).
+and its rotor inertia, reflected through the gear as N_j² Jm_j, adds to the joint's
+diagonal of M (``model.armature``). The plant and the drives see only these joint-side
+constants (:attr:`MotorArrays.joint_torque_constant`, :attr:`MotorArrays.joint_back_emf`,
+:attr:`MotorArrays.reflected_inertia`); B is on the joint side, as before.
 
 A *drive* turns the controller's command into the armature voltage V:
 
 - ``"torque"`` (default): an amplifier inverts the nominal static motor model,
-  V = (R/Km) τ_cmd + Kb q̇. In steady state the motor then delivers τ_cmd; the current,
+  V = (R/(η N Km)) τ_cmd + Kb N q̇. In steady state the motor then delivers τ_cmd; the current,
   hence the torque, lags the command with the time constant L/R, and B and Jm stay
   unmodelled actuator dynamics.
 - ``"voltage"``: the command *is* the armature voltage in [V] (the reading of eq. 17).
 - ``"ideal"``: no motor: the command is the joint torque in [N·m].
 
-An optional symmetric voltage limit clips V.
+An optional symmetric voltage limit clips V. An optional current limit I_max (torque drive
+only) saturates the amplifier's current command: the torque command is clipped to
+±η N Km I_max (of the nominal motor) before the voltage is formed.
 
 Discretisation. Over one integration step of length h the voltage and the speed are held,
 so the current equation is linear with constant input and is integrated *exactly*:
@@ -81,7 +87,9 @@ class MotorParameters:
     back_emf: Scalars = 0.26  # Kb, back-EMF constant [V·s/rad], >= 0
     torque_constant: Scalars = 0.26  # Km, torque constant [N·m/A], > 0
     rotor_inertia: Scalars = 2e-4  # Jm, rotor inertia on the joint [kg·m²], >= 0
-    friction: Scalars = 1e-3  # B, viscous friction [N·m·s/rad], >= 0
+    friction: Scalars = 1e-3  # B, viscous friction on the joint [N·m·s/rad], >= 0
+    gear_ratio: Scalars = 1.0  # N, motor turns per joint turn [-], > 0 (1: direct drive)
+    efficiency: Scalars = 1.0  # η, the gear's torque efficiency [-], in (0, 1]
 
     _RULES: ClassVar[dict[str, tuple[float, bool, str]]] = {
         "resistance": (0.0, True, "ohm"),
@@ -90,6 +98,8 @@ class MotorParameters:
         "torque_constant": (0.0, True, "N m/A"),
         "rotor_inertia": (0.0, False, "kg m^2"),
         "friction": (0.0, False, "N m s/rad"),
+        "gear_ratio": (0.0, True, ""),
+        "efficiency": (0.0, True, ""),
     }
 
     def __post_init__(self) -> None:
@@ -97,6 +107,9 @@ class MotorParameters:
             minimum, strict, unit = self._RULES[f.name]
             value = _field_value(getattr(self, f.name), f.name, minimum, strict, unit)
             object.__setattr__(self, f.name, value)
+        eta = self.efficiency
+        if any(x > 1.0 for x in (eta if isinstance(eta, tuple) else (eta,))):
+            raise InvalidInputError(f"efficiency = {eta!r} is not allowed: it must be in (0, 1]")
 
     def for_joints(self, n: int) -> MotorArrays:
         """The parameters resolved to ``n`` joints (a scalar is repeated)."""
@@ -129,6 +142,23 @@ class MotorArrays:
     torque_constant: np.ndarray
     rotor_inertia: np.ndarray
     friction: np.ndarray
+    gear_ratio: np.ndarray
+    efficiency: np.ndarray
+
+    @property
+    def joint_torque_constant(self) -> np.ndarray:
+        """η N Km per joint: the joint torque per ampere [N·m/A] (Km when N = η = 1)."""
+        return self.efficiency * self.gear_ratio * self.torque_constant
+
+    @property
+    def joint_back_emf(self) -> np.ndarray:
+        """N Kb per joint: the back-EMF per joint speed [V·s/rad] (Kb when N = 1)."""
+        return self.gear_ratio * self.back_emf
+
+    @property
+    def reflected_inertia(self) -> np.ndarray:
+        """N² Jm per joint: the rotor inertia seen by the joint [kg·m²] (Jm when N = 1)."""
+        return self.gear_ratio * self.gear_ratio * self.rotor_inertia
 
     @property
     def time_constant(self) -> np.ndarray:
@@ -150,6 +180,9 @@ class Drive:
             static motor model), ``"voltage"`` (command is V in [V]) or ``"ideal"``
             (command is the joint torque, no motor).
         voltage_limit: symmetric limit on V in [V] (> 0), or None for none.
+        current_limit: the amplifier's current limit I_max in [A] (> 0; one value or one
+            per joint; torque drive only), or None for none: the torque command is clipped
+            to ±η N Km I_max of the nominal motor.
         nominal_motor: the motor data the torque drive believes in; None means the
             plant's own motor (a perfectly calibrated amplifier).
     """
@@ -157,6 +190,7 @@ class Drive:
     kind: str = "torque"
     voltage_limit: float | None = None
     nominal_motor: MotorParameters | None = None
+    current_limit: Scalars | None = None
 
     def __post_init__(self) -> None:
         val.choice(self.kind, "drive", DRIVE_KINDS)
@@ -165,6 +199,14 @@ class Drive:
                 self.voltage_limit, "voltage_limit", minimum=0.0, strict=True, unit="V"
             )
             object.__setattr__(self, "voltage_limit", lim)
+        if self.current_limit is not None:
+            if self.kind != "torque":
+                raise InvalidInputError(
+                    f"current_limit = {self.current_limit!r} needs the torque drive, not "
+                    f"{self.kind!r} (it clips the torque command)"
+                )
+            lim = _field_value(self.current_limit, "current_limit", 0.0, True, "A")
+            object.__setattr__(self, "current_limit", lim)
         if self.nominal_motor is not None and not isinstance(self.nominal_motor, MotorParameters):
             raise InvalidInputError(
                 f"nominal_motor must be a MotorParameters or None, got {self.nominal_motor!r}"
@@ -175,13 +217,24 @@ class Drive:
         """False for the ideal drive (no electrical state)."""
         return self.kind != "ideal"
 
+    def _nominal(self, motor: MotorArrays) -> MotorArrays:
+        return motor if self.nominal_motor is None else self.nominal_motor.for_joints(motor.n)
+
     def voltage_coefficients(self, motor: MotorArrays) -> tuple[np.ndarray, np.ndarray]:
-        """(a, b) with V = a·command + b·q̇ before the limit, per joint."""
+        """(a, b) with V = a·command + b·q̇ before the limit, per joint:
+        a = R/(η N Km), b = Kb N of the nominal motor for the torque drive."""
         if self.kind == "torque":
-            nominal = (
-                motor if self.nominal_motor is None else self.nominal_motor.for_joints(motor.n)
-            )
-            return nominal.resistance / nominal.torque_constant, nominal.back_emf.copy()
+            nominal = self._nominal(motor)
+            return nominal.resistance / nominal.joint_torque_constant, nominal.joint_back_emf
+
+    def command_limit(self, motor: MotorArrays) -> list[float] | None:
+        """The torque-command limit η N Km I_max per joint [N·m] of the current limit
+        (nominal motor), or None without one."""
+        if self.current_limit is None:
+            return None
+        limit = np.broadcast_to(np.asarray(self.current_limit, dtype=float), (motor.n,))
+        out: list[float] = (self._nominal(motor).joint_torque_constant * limit).tolist()
+        return out
         if self.kind == "voltage":
             return np.ones(motor.n), np.zeros(motor.n)
         raise InvalidInputError("the ideal drive has no voltage: there is no motor")

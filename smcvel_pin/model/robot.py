@@ -41,6 +41,8 @@ class Perturbation:
         payload_offset: where the payload sits in the tool frame [m].
         viscous, coulomb: the joint friction set on the copy [N·m·s/rad], [N·m], or None
             when left as it was (the URDF's ``<dynamics damping friction>``).
+        static: the joint static friction f_s set on the copy [N·m], or None: the Coulomb
+            friction (no stiction beyond it).
     """
 
     inertia_scale: tuple[float, ...]
@@ -49,6 +51,7 @@ class Perturbation:
     payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
     viscous: tuple[float, ...] | None = None
     coulomb: tuple[float, ...] | None = None
+    static: tuple[float, ...] | None = None
 
     def as_dict(self) -> dict[str, Any]:
         return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
@@ -257,6 +260,16 @@ class RobotModel:
         return np.array([self.model.inertias[j].mass for j in range(1, self.model.njoints)])
 
     @property
+    def static_friction(self) -> np.ndarray:
+        """Static (break-away) friction f_s per joint in [N·m] (copy): as set by
+        :meth:`perturbed`, else the Coulomb friction ``model.friction`` (the URDF's
+        ``<dynamics friction>``). The plant's Karnopp law uses it (:mod:`smcvel_pin.sim.plant`)."""
+        p = self.perturbation
+        if p is not None and p.static is not None:
+            return np.array(p.static, dtype=float)
+        return np.array(self.model.friction, dtype=float)
+
+    @property
     def armature(self) -> np.ndarray:
         """Rotor inertia on each joint in [kg·m²] (copy)."""
         return np.array(self.model.armature, dtype=float)
@@ -353,6 +366,7 @@ class RobotModel:
         payload_offset: Sequence[float] = (0.0, 0.0, 0.0),
         viscous: float | Sequence[float] | None = None,
         coulomb: float | Sequence[float] | None = None,
+        static: float | Sequence[float] | None = None,
     ) -> RobotModel:
         """A perturbed copy, for use as the true plant; this model is left untouched.
 
@@ -366,6 +380,8 @@ class RobotModel:
             viscous: joint viscous friction [N·m·s/rad] (one value or one per joint),
                 replacing the model's ``damping``; None keeps it.
             coulomb: joint Coulomb friction [N·m], replacing the model's ``friction``.
+            static: joint static friction f_s [N·m] (>= the Coulomb friction, checked by
+                the plant); None keeps the earlier one, or the Coulomb friction.
 
         The plant (:class:`~smcvel_pin.sim.plant.Plant`) applies the friction; the
         rigid-body quantities (RNEA, ABA, M, C, g) do not include it.
@@ -376,12 +392,13 @@ class RobotModel:
         offset = tuple(
             val.vector(payload_offset, 3, "payload_offset", "it is a 3-D position").tolist()
         )
-        arm, visc, coul = (
+        arm, visc, coul, stat = (
             None if x is None else val.per_joint(x, n, name, minimum=0.0, unit=unit)
             for x, name, unit in (
                 (armature, "armature", "kg m^2"),
                 (viscous, "viscous", "N m s/rad"),
                 (coulomb, "coulomb", "N m"),
+                (static, "static", "N m"),
             )
         )
         model = pin.Model(self.model)
@@ -398,7 +415,7 @@ class RobotModel:
         for values, field in ((arm, "armature"), (visc, "damping"), (coul, "friction")):
             if values is not None:
                 setattr(model, field, np.array(values, dtype=float))
-        p = Perturbation(scales, mass, arm, offset, visc, coul)
+        p = Perturbation(scales, mass, arm, offset, visc, coul, stat)
         base = self.perturbation
         if base is not None:  # compose with an earlier perturbation
             p = Perturbation(
@@ -408,6 +425,7 @@ class RobotModel:
                 offset if mass > 0.0 else base.payload_offset,
                 visc if visc is not None else base.viscous,
                 coul if coul is not None else base.coulomb,
+                stat if stat is not None else base.static,
             )
         return RobotModel(
             model,

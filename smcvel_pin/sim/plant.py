@@ -2,16 +2,38 @@
 
 Eq. (12) of the paper with the motor of :mod:`smcvel_pin.model.motor`:
 
-    L di/dt = V − R i − Kb q̇,     V = drive(command, q̇)
-    (M'(q) + Jm) q̈ + C'(q, q̇) q̇ + g'(q) = Km i − B q̇ − d q̇ − f_c sign(q̇)
+    L di/dt = V − R i − Kb N q̇,     V = drive(command, q̇)
+    (M'(q) + N² Jm) q̈ + C'(q, q̇) q̇ + g'(q) = η N Km i − B q̇ − d q̇ − τ_f
 
 M', C', g' are those of the true-plant :class:`~smcvel_pin.model.robot.RobotModel` (a
-perturbed copy of the nominal one); the motors' rotor inertias Jm are added to its
-armature; d and f_c are the joint's own viscous and Coulomb friction (the URDF's
-``<dynamics damping friction>``, Pinocchio's ``model.damping`` and ``model.friction``),
-which the nominal model used by a controller never sees. With the ideal drive the command
-is the joint torque (less the joint friction). q̈ comes from ABA. The command is held over
-each integration step (zero-order hold).
+perturbed copy of the nominal one); the motors' reflected rotor inertias N² Jm are added
+to its armature (N the gear ratio, η its efficiency, :mod:`smcvel_pin.model.motor`); d is
+the joint's own viscous friction and τ_f its dry friction (the URDF's ``<dynamics damping
+friction>``, Pinocchio's ``model.damping`` and ``model.friction`` = Coulomb f_c, and the
+static friction f_s >= f_c of :attr:`RobotModel.static_friction`, f_c unless set), which
+the nominal model used by a controller never sees. With the ideal drive the command is the
+joint torque (less the joint friction). q̈ comes from ABA. The command is held over each
+integration step (zero-order hold).
+
+Dry friction (``friction=``):
+
+- ``"karnopp"`` (default): Karnopp's stick band. Out of the band |q̇| < dv it is
+  τ_f = f_c sign(q̇). In the band it is the torque that holds the joint,
+  τ_f = sat(τ_a − b_j, ±f_s), where τ_a = Km ī − B q̇ is the motor's torque on the joint and
+  b_j = RNEA(q, q̇, 0)_j the Coriolis and gravity torque it must hold; if |τ_a − b_j| <= f_s
+  the joint is *stuck*: the step ends with q̇_j = 0 (q_j unchanged), else it breaks away
+  under τ_a − f_s sign(τ_a − b_j). A sliding joint whose velocity would change sign over a
+  step stops at q̇_j = 0 instead (friction cannot reverse a motion; the next step decides
+  whether it sticks): so the band need not be wider than the velocity change of one step.
+  The decision is joint by joint: b_j is the torque that holds joint j when *no* joint
+  accelerates, so the reaction of the other joints' accelerations through M(q) is left out
+  (exact for one joint, and when every joint is stuck, as in an arm at rest; the exact
+  multi-joint answer is a complementarity problem on M(q), an O(h)-short transient here,
+  since a stuck joint's velocity is reset at every step). With RK4 the band, the stuck
+  joints and their friction torque are decided at the first stage and held over the step.
+  Joints with f_s = 0 have no dry friction at all (the same numbers as without it).
+- ``"coulomb"``: the earlier model, τ_f = f_c sign(q̇) with sign(0) = 0 and no stiction (a
+  round-off velocity draws a full ±f_c: an arm held at rest chatters).
 
 Integrators (``integrator=``):
 
@@ -42,6 +64,10 @@ from ..model.robot import RobotModel
 
 #: Integrators of :class:`Plant`.
 INTEGRATORS = ("euler", "rk4")
+#: Dry-friction laws of :class:`Plant` (see the module docstring).
+FRICTION_LAWS = ("karnopp", "coulomb")
+#: Default stick band dv of Karnopp's law [rad/s].
+STICK_VELOCITY = 1e-4
 
 
 @val.known_keywords
@@ -57,8 +83,11 @@ class Plant:
         motor: motor data (default: the representative set); ignored by the ideal drive.
         drive: how commands become voltages (default: torque drive, no voltage limit).
         joint_friction: apply the robot's own joint friction (``model.damping`` viscous
-            [N·m·s/rad], ``model.friction`` Coulomb [N·m]; from the URDF's ``<dynamics>``);
-            False ignores it.
+            [N·m·s/rad], ``model.friction`` Coulomb [N·m]; from the URDF's ``<dynamics>``;
+            and its static friction ``robot.static_friction`` [N·m]); False ignores it.
+        friction: the dry-friction law, ``"karnopp"`` (default: stiction, a held arm rests)
+            or ``"coulomb"`` (f_c sign(q̇), no stiction); see the module docstring.
+        stick_velocity: Karnopp's stick band dv [rad/s] (> 0), one value or one per joint.
 
     Attributes:
         robot: the rigid-body model actually integrated (rotor inertia added to armature).
@@ -78,6 +107,8 @@ class Plant:
         drive: Drive | None = None,
         *,
         joint_friction: bool = True,
+        friction: str = "karnopp",
+        stick_velocity: float | list[float] = STICK_VELOCITY,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise InvalidInputError(f"robot must be a RobotModel, got {robot!r}")
@@ -94,10 +125,21 @@ class Plant:
         self.motor: MotorArrays | None = None
         if self.drive.uses_motor:
             self.motor = self.motor_parameters.for_joints(n)
-            robot = robot.perturbed(armature=robot.armature + self.motor.rotor_inertia)
+            robot = robot.perturbed(armature=robot.armature + self.motor.reflected_inertia)
         self.robot = robot
         self.viscous = robot.model.damping.tolist() if joint_friction else [0.0] * n
         self.coulomb = robot.model.friction.tolist() if joint_friction else [0.0] * n
+        self.static = robot.static_friction.tolist() if joint_friction else [0.0] * n
+        for name, fs, fc in zip(robot.joint_names, self.static, self.coulomb, strict=True):
+            if not fs >= fc:
+                raise InvalidInputError(
+                    f"joint {name!r}: static friction {fs} N m is below its Coulomb friction "
+                    f"{fc} N m; f_s >= f_c is required"
+                )
+        self.friction = val.choice(friction, "friction", FRICTION_LAWS)
+        self.stick_velocity = val.per_joint(
+            stick_velocity, n, "stick_velocity", minimum=0.0, strict=True, unit="rad/s"
+        )
         self.h: float | None = None
         self.integrator = "euler"
         self.q, self.v, self.i = [0.0] * n, [0.0] * n, [0.0] * n
@@ -170,6 +212,7 @@ class Plant:
         self.integrator = val.choice(integrator, "integrator", INTEGRATORS)
         n, h, m = self.n, self.h, self.motor
         friction = list(zip(self.viscous, self.coulomb, strict=True))
+        self._command_limit: list[float] | None = None
         if m is None:
             # τ = 1·u − d q̇ − f_c sign(q̇)
             self._torque_coeffs = [(1.0, d, fc) for d, fc in friction]
@@ -178,15 +221,28 @@ class Plant:
             self._drive_coeffs = list(zip(a_u.tolist(), b_v.tolist(), strict=True))
             limit = self.drive.voltage_limit
             self._limit = None if limit is None else float(limit)
+            self._command_limit = self.drive.command_limit(m)
             full, half, mean = decay_factors(h, m)
-            kb, r, ell = m.back_emf.tolist(), m.resistance.tolist(), m.inductance.tolist()
+            # the joint-side constants: back-EMF N Kb, torque constant η N Km
+            kb, r, ell = m.joint_back_emf.tolist(), m.resistance.tolist(), m.inductance.tolist()
             # the exact current update over a step: Kb, 1/R, e^(−hR/L), mean-current factor
             self._exact = [(kb[j], 1.0 / r[j], full[j], mean[j]) for j in range(n)]
             # Lawson RK4: Kb, 1/L, e^(−hR/L), e^(−hR/2L)
             self._lawson = [(kb[j], 1.0 / ell[j], full[j], half[j]) for j in range(n)]
             # τ = Km ī − (B + d) q̇ − f_c sign(q̇)
-            km, b = m.torque_constant.tolist(), m.friction.tolist()
+            km, b = m.joint_torque_constant.tolist(), m.friction.tolist()
             self._torque_coeffs = [(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction)]
+        # Karnopp's law on the joints with static friction: (j, f_s, dv)
+        self._stick = (
+            [
+                (j, fs, dv)
+                for j, (fs, dv) in enumerate(zip(self.static, self.stick_velocity, strict=True))
+                if fs > 0.0
+            ]
+            if self.friction == "karnopp"
+            else []
+        )
+        self._zeros = np.zeros(n)
         if self.integrator == "euler":
             self._advance = self._euler_motor if m is not None else self._euler_ideal  # type: ignore[method-assign]
         else:
@@ -242,8 +298,16 @@ class Plant:
 
     # ------------------------------------------------------------------ the laws
     def _voltages(self, u: list[float], v: list[float]) -> list[float]:
-        """The drive: V = a·u + b·q̇ per joint, clipped to ±limit [V]."""
-        V = [a * uj + b * vj for (a, b), uj, vj in zip(self._drive_coeffs, u, v)]
+        """The drive: V = a·u + b·q̇ per joint, clipped to ±limit [V]; u first clipped to
+        ±the command limit of the current limit, if any."""
+        c = self._command_limit
+        if c is None:
+            V = [a * uj + b * vj for (a, b), uj, vj in zip(self._drive_coeffs, u, v)]
+        else:
+            V = [
+                a * min(max(uj, -cj), cj) + b * vj
+                for (a, b), cj, uj, vj in zip(self._drive_coeffs, c, u, v)
+            ]
         if self._limit is not None:
             lim = self._limit
             V = [min(max(x, -lim), lim) for x in V]
@@ -278,24 +342,66 @@ class Plant:
             cur[j] = i_inf + d * decay
             mean[j] = i_inf + d * mean_factor
         self.voltage[:] = V
-        self._euler_advance(self._torques(mean, v))
+        self._euler_advance(self._torques(mean, v), mean)
 
     def _euler_ideal(self, u: list[float]) -> None:
-        self._euler_advance(self._torques(u, self.v))
+        self._euler_advance(self._torques(u, self.v), u)
 
-    def _euler_advance(self, tau: list[float]) -> None:
-        """Semi-implicit Euler update of (q, q̇) under the joint torque τ."""
+    def _euler_advance(self, tau: list[float], x: list[float]) -> None:
+        """Semi-implicit Euler update of (q, q̇) under the joint torque τ (of the motor
+        current or command x), with Karnopp's stick band where it applies."""
         h, q, v, mq, mv, mt = self.h, self.q, self.v, self._mq, self._mv, self._mt
         assert h is not None
+        modes = self._karnopp(x, v, tau)[0] if self._stick else None
         self.torque[:] = tau
-        for j, x in enumerate(tau):
-            mt[j] = x
+        for j, t in enumerate(tau):
+            mt[j] = t
         acc = pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist()
+        if modes is None:
+            for j, aj in enumerate(acc):
+                w = v[j] + h * aj
+                y = q[j] + h * w
+                v[j] = mv[j] = w
+                q[j] = mq[j] = y
+            return
         for j, aj in enumerate(acc):
-            w = v[j] + h * aj
-            x = q[j] + h * w
+            vj = v[j]
+            w = vj + h * aj
+            mode = modes[j]
+            if mode == _STUCK or (mode == _SLIDING and w * vj < 0.0):
+                w = 0.0  # stuck, or a sliding joint that stops within the step
+            y = q[j] + h * w
             v[j] = mv[j] = w
-            q[j] = mq[j] = x
+            q[j] = mq[j] = y
+
+    def _karnopp(
+        self, x: list[float], v: list[float], tau: list[float]
+    ) -> tuple[list[int], dict[int, float]]:
+        """Karnopp's law at the present state (q, q̇) (module docstring): the joints in the
+        stick band get τ_j = τ_a − sat(τ_a − b_j, ±f_s) in ``tau`` (in place), with
+        τ_a = k x_j − B q̇_j. Returns each joint's mode (_FREE: no dry friction or breaking
+        away, _SLIDING: out of the band, _STUCK) and the friction torque of the band's joints."""
+        modes = [_FREE] * self.n
+        band: list[tuple[int, float]] = []
+        for j, fs, dv in self._stick:
+            if -dv < v[j] < dv:
+                band.append((j, fs))
+            else:
+                modes[j] = _SLIDING
+        held: dict[int, float] = {}
+        if band:
+            # the Coriolis and gravity torque at no acceleration (q, q̇ are the state's)
+            bias = pin.rnea(self._model, self._data, self.qa, self.va, self._zeros).tolist()
+            for j, fs in band:
+                k, b, _ = self._torque_coeffs[j]
+                ta = k * x[j] - b * v[j]
+                net = ta - bias[j]
+                f = min(max(net, -fs), fs)
+                held[j] = f
+                tau[j] = ta - f
+                if -fs <= net <= fs:
+                    modes[j] = _STUCK
+        return modes, held
 
     def _stage(
         self, u: list[float], v: list[float], cur: list[float]
@@ -309,6 +415,14 @@ class Plant:
         g = [(Vj - kb * vj) * inv_l for (kb, inv_l, _, _), Vj, vj in zip(self._lawson, V, v)]
         return V, g, self._torques(cur, v)
 
+    def _hold(
+        self, held: dict[int, float], x: list[float], v: list[float], tau: list[float]
+    ) -> None:
+        """An RK4 stage's torque on the band's joints: τ_a − the friction of the first stage."""
+        for j, f in held.items():
+            k, b, _ = self._torque_coeffs[j]
+            tau[j] = k * x[j] - b * v[j] - f
+
     def _rk4(self, u: list[float]) -> None:
         """Classic RK4 on (q, q̇); integrating-factor (Lawson) RK4 on the current, exact on
         its linear part −(R/L) i (the ideal drive has no current: the factors are 1)."""
@@ -319,21 +433,30 @@ class Plant:
         E = [p[2] for p in self._lawson] if self.motor is not None else [1.0] * self.n
         E2 = [p[3] for p in self._lawson] if self.motor is not None else [1.0] * self.n
         V1, g1, t1 = self._stage(u, v, c)
+        modes: list[int] | None = None
+        if self._stick:  # decided at the first stage, held over the step
+            modes, held = self._karnopp(c if self.motor is not None else u, v, t1)
         a1 = self._accel(q, v, t1)
         q2 = [x + hh * y for x, y in zip(q, v)]
         v2 = [x + hh * y for x, y in zip(v, a1)]
         c2 = [e2 * (x + hh * y) for e2, x, y in zip(E2, c, g1)]
         _, g2, t2 = self._stage(u, v2, c2)
+        if modes is not None:
+            self._hold(held, u if self.motor is None else c2, v2, t2)
         a2 = self._accel(q2, v2, t2)
         q3 = [x + hh * y for x, y in zip(q, v2)]
         v3 = [x + hh * y for x, y in zip(v, a2)]
         c3 = [e2 * x + hh * y for e2, x, y in zip(E2, c, g2)]
         _, g3, t3 = self._stage(u, v3, c3)
+        if modes is not None:
+            self._hold(held, u if self.motor is None else c3, v3, t3)
         a3 = self._accel(q3, v3, t3)
         q4 = [x + h * y for x, y in zip(q, v3)]
         v4 = [x + h * y for x, y in zip(v, a3)]
         c4 = [e * x + h * e2 * y for e, e2, x, y in zip(E, E2, c, g3)]
         _, g4, t4 = self._stage(u, v4, c4)
+        if modes is not None:
+            self._hold(held, u if self.motor is None else c4, v4, t4)
         a4 = self._accel(q4, v4, t4)
 
         def rk(x0: list[float], *ks: list[float]) -> list[float]:
@@ -342,6 +465,12 @@ class Plant:
             ]
 
         qn, vn = rk(q, v, v2, v3, v4), rk(v, a1, a2, a3, a4)
+        if modes is not None:
+            for j, mode in enumerate(modes):
+                if mode == _STUCK:
+                    qn[j], vn[j] = q[j], 0.0
+                elif mode == _SLIDING and vn[j] * v[j] < 0.0:
+                    vn[j] = 0.0
         if self.motor is not None:
             # the mean current over the step from the stage currents, i_k first: c is
             # self.i, so this comes before i is advanced
@@ -357,10 +486,14 @@ class Plant:
         self._set_state(qn, vn)
 
 
+#: Karnopp modes of a joint over a step (Plant._karnopp).
+_FREE, _SLIDING, _STUCK = 0, 1, 2
+
+
 def _views(*arrays: np.ndarray) -> Any:
     """Memoryviews on float64 arrays: element writes through them are about twice as fast
     as through numpy (the loops write per joint)."""
     return tuple(memoryview(a) for a in arrays)  # type: ignore[arg-type]
 
 
-__all__ = ["INTEGRATORS", "Plant"]
+__all__ = ["FRICTION_LAWS", "INTEGRATORS", "STICK_VELOCITY", "Plant"]
