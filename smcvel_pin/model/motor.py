@@ -226,6 +226,9 @@ class Drive:
         if self.kind == "torque":
             nominal = self._nominal(motor)
             return nominal.resistance / nominal.joint_torque_constant, nominal.joint_back_emf
+        if self.kind == "voltage":
+            return np.ones(motor.n), np.zeros(motor.n)
+        raise InvalidInputError("the ideal drive has no voltage: there is no motor")
 
     def command_limit(self, motor: MotorArrays) -> list[float] | None:
         """The torque-command limit η N Km I_max per joint [N·m] of the current limit
@@ -235,9 +238,6 @@ class Drive:
         limit = np.broadcast_to(np.asarray(self.current_limit, dtype=float), (motor.n,))
         out: list[float] = (self._nominal(motor).joint_torque_constant * limit).tolist()
         return out
-        if self.kind == "voltage":
-            return np.ones(motor.n), np.zeros(motor.n)
-        raise InvalidInputError("the ideal drive has no voltage: there is no motor")
 
 
 def decay_factors(h: float, motor: MotorArrays) -> tuple[list[float], list[float], list[float]]:

@@ -33,7 +33,8 @@ SHORT = SimulationSettings(step=1e-5, duration=0.01, log_rate=10_000.0)
 
 
 def plants(arm: RobotModel, count: int, drive: Drive | None = None, friction: bool = True) -> list:
-    """Different true plants: inertia, payload, motor and friction vary run to run."""
+    """Different true plants: inertia, payload, motor and friction vary run to run (the
+    Coulomb law: the lockstep loop has no stiction, Karnopp's plants run alone)."""
     out = []
     for r in range(count):
         true = arm.perturbed(
@@ -44,7 +45,7 @@ def plants(arm: RobotModel, count: int, drive: Drive | None = None, friction: bo
         )
         motor = MotorParameters(resistance=1.26 * (1 + 0.05 * r), inductance=1e-3 * (1 + 0.1 * r))
         drive = drive if drive is not None else Drive(nominal_motor=MotorParameters())
-        out.append(Plant(true, motor, drive))
+        out.append(Plant(true, motor, drive, friction="coulomb"))
     return out
 
 
@@ -171,6 +172,11 @@ def test_what_it_leaves_to_the_python_loop(arm: RobotModel) -> None:
     """RK4, another controller class: the same outcome, from the Python loop."""
     rk4 = dataclasses.replace(SHORT, integrator="rk4")
     assert not lockstep_supported(plants(arm, 1)[0], smc(arm, 1)[0], rk4)
+    stiction = Plant(arm.perturbed(coulomb=1.0))  # Karnopp's law, f_s = f_c = 1 N m
+    assert not lockstep_supported(stiction, smc(arm, 1)[0], SHORT)
+    assert lockstep_supported(Plant(arm), smc(arm, 1)[0], SHORT)  # f_s = 0: no stiction
+    limited = Plant(arm, drive=Drive(current_limit=10.0))
+    assert not lockstep_supported(limited, smc(arm, 1)[0], SHORT)
 
     class Mine(SlidingModeCompensatedController):
         pass
