@@ -16,6 +16,7 @@ from ..exceptions import SmcvelError
 from ..model.motor import DRIVE_KINDS, Drive
 from ..model.robots import robot_names
 from ..sim import BACKENDS, INTEGRATORS, Sensing, SimulationSettings
+from ..sim.plant import FRICTION_LAWS, STICK_VELOCITY
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import INITIAL_CURRENTS
 from .args import _progress, nonnegative, nonnegative_int, positive, positive_int
@@ -115,6 +116,34 @@ def add_experiment_options(p: argparse.ArgumentParser, *, many_laws: bool = Fals
         "URDF's <dynamics friction>; none on the paper arm)",
     )
     f.add_argument(
+        "--static",
+        type=nonnegative,
+        default=None,
+        help="joint static (break-away) friction of the true plant, every joint [N m], >= "
+        "the Coulomb friction (default: the Coulomb friction)",
+    )
+    f.add_argument(
+        "--friction",
+        choices=FRICTION_LAWS,
+        default="karnopp",
+        help="dry-friction law: karnopp (stiction: a held joint rests) or coulomb "
+        "(f_c sign(q_dot), no stiction)",
+    )
+    f.add_argument(
+        "--stick-velocity",
+        type=positive,
+        default=STICK_VELOCITY,
+        help=f"Karnopp's stick band [rad/s] (default {STICK_VELOCITY:g})",
+    )
+    f.add_argument(
+        "--actuators",
+        choices=("auto", "geared", "direct"),
+        default="auto",
+        help="motors: geared ones sized from the URDF's effort and velocity limits, with "
+        "their amplifier's voltage and current limits, or the paper's direct drive (auto: "
+        "geared for the example-robot-data arms)",
+    )
+    f.add_argument(
         "--encoder-counts",
         type=positive_int,
         default=None,
@@ -160,7 +189,14 @@ def experiment(args: argparse.Namespace) -> Any:
         inertia_scale=args.inertia_scale,
         viscous=args.viscous,
         coulomb=args.coulomb,
-        drive=Drive(args.drive, args.voltage_limit),
+        static=args.static,
+        friction=args.friction,
+        stick_velocity=args.stick_velocity,
+        motor=None if args.actuators == "auto" else args.actuators,
+        # the torque drive without a voltage limit: the actuators' own limits (if geared)
+        drive=None
+        if args.drive == "torque" and args.voltage_limit is None
+        else Drive(args.drive, args.voltage_limit),
         gains=gains,
         smc=smc,
         settings=SimulationSettings(

@@ -117,7 +117,10 @@ class PlantFamily:
             )
         self.motor = study.motor
         self.drive = Drive(
-            study.drive["kind"], study.drive.get("voltage_limit"), nominal_motor=study.motor
+            study.drive["kind"],
+            study.drive.get("voltage_limit"),
+            nominal_motor=study.motor,
+            current_limit=study.drive.get("current_limit"),
         )
         delays = [float(study.sensing.get("delay", 0))]
         for name in ("delay",):
@@ -181,7 +184,9 @@ class PlantFamily:
             **{
                 field: tuple((getattr(base, field) * np.broadcast_to(v.get(name, 1.0), n)).tolist())
                 for name, field in MOTOR_FIELDS.items()
-            }
+            },
+            gear_ratio=tuple(base.gear_ratio.tolist()),
+            efficiency=tuple(base.efficiency.tolist()),
         )
         return TruePlant(robot, motor, self.drive, np.asarray(x, dtype=float), v)
 

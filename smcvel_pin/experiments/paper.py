@@ -36,9 +36,9 @@ from ..exceptions import (
     UnknownKeywordError,
     UnknownNameError,
 )
-from ..model.motor import Drive, MotorParameters
+from ..model.motor import Drive, MotorParameters, geared_actuators
 from ..model.robot import RobotModel
-from ..model.robots import load_robot, robot_spec, tool_frame_name
+from ..model.robots import EXAMPLE_ROBOTS, load_robot, robot_spec, tool_frame_name
 from ..sim import (
     BACKENDS,
     PaperReference,
@@ -50,6 +50,7 @@ from ..sim import (
     SinusoidReference,
     simulate,
 )
+from ..sim.plant import FRICTION_LAWS, STICK_VELOCITY
 
 #: Controller names of the paper experiment, in order.
 CONTROLLERS = ("id", "smc")
@@ -69,8 +70,13 @@ class PaperExperiment:
         viscous, coulomb: joint friction of the true plant [N·m·s/rad], [N·m], one value
             for every joint (the paper names uncompensated friction); None (default): the
             URDF's own ``<dynamics damping friction>`` (none on the paper arm).
-        motor: the motor data of the true plant.
-        drive: how commands reach the motors (torque drive, no voltage limit).
+        motor: the motor data of the true plant; or "geared" (representative geared
+            actuators sized from the URDF's limits,
+            :func:`~smcvel_pin.model.motor.geared_actuators`) or "direct" (the paper's
+            direct-drive motor); None (default): "geared" for the example-robot-data arms,
+            "direct" for the paper arm and .urdf files.
+        drive: how commands reach the motors; None (default): the torque drive, with the
+            geared actuators' voltage and current limits, none for direct drive.
         gains: Kv, Ki of eq. (5).
         smc: the sliding-mode settings (C, α, β, γ, δ, φ, law).
         settings: step, duration, controller period, integrator, log rate, seed.
@@ -79,6 +85,11 @@ class PaperExperiment:
             "hybrid" or "python" (see :func:`~smcvel_pin.sim.loop.simulate`).
         tool_frame: the frame the payload is attached to (None: the robot's tool; see
             :func:`~smcvel_pin.model.robots.load_robot`).
+        static: joint static friction of the true plant [N·m], every joint (>= its Coulomb
+            friction); None: the Coulomb friction.
+        friction: the dry-friction law, "karnopp" (stiction, default) or "coulomb"
+            (:mod:`smcvel_pin.sim.plant`).
+        stick_velocity: Karnopp's stick band [rad/s].
     """
 
     robot: str = "dd3dof"
@@ -86,14 +97,17 @@ class PaperExperiment:
     inertia_scale: float = 1.5
     viscous: float | None = None
     coulomb: float | None = None
-    motor: MotorParameters = field(default_factory=MotorParameters)
-    drive: Drive = field(default_factory=Drive)
+    motor: MotorParameters | str | None = None
+    drive: Drive | None = None
     gains: VelocityGains = PAPER_VELOCITY_GAINS
     smc: SlidingModeGains = PAPER_SLIDING_MODE_GAINS
     settings: SimulationSettings = field(default_factory=SimulationSettings)
     sensing: Sensing = field(default_factory=Sensing)
     backend: str = "auto"
-    tool_frame: str | None = None  # last: the positional order of the fields above stays
+    tool_frame: str | None = None  # the positional order of the fields above stays
+    static: float | None = None
+    friction: str = "karnopp"
+    stick_velocity: float = STICK_VELOCITY
 
     def __post_init__(self) -> None:
         object.__setattr__(self, "robot", robot_spec(self.robot))  # a .urdf: its full path
@@ -101,9 +115,12 @@ class PaperExperiment:
         val.choice(self.backend, "backend", BACKENDS)
         val.scalar(self.payload, "payload", minimum=0.0, unit="kg")
         val.scalar(self.inertia_scale, "inertia_scale", minimum=0.0, strict=True)
-        for name, unit in (("viscous", "N m s/rad"), ("coulomb", "N m")):
+        for name, unit in (("viscous", "N m s/rad"), ("coulomb", "N m"), ("static", "N m")):
             if getattr(self, name) is not None:
                 val.scalar(getattr(self, name), name, minimum=0.0, unit=unit)
+        val.choice(self.friction, "friction", FRICTION_LAWS)
+        val.scalar(self.stick_velocity, "stick_velocity", minimum=0.0, strict=True, unit="rad/s")
+        self._resolve_actuators()
         for name, kind in (
             ("motor", MotorParameters),
             ("drive", Drive),
@@ -116,6 +133,27 @@ class PaperExperiment:
                 raise InvalidInputError(
                     f"{name} must be a {kind.__name__}, got {getattr(self, name)!r}"
                 )
+
+    def _resolve_actuators(self) -> None:
+        """``motor`` and ``drive`` resolved: a MotorParameters and a Drive."""
+        choice = self.motor
+        if choice is None:
+            choice = "geared" if self.robot in EXAMPLE_ROBOTS else "direct"
+        drive = self.drive
+        if isinstance(choice, str):
+            if choice == "direct":
+                motor, sized = MotorParameters(), Drive()
+            elif choice == "geared":
+                robot = self.nominal()
+                motor, sized = geared_actuators(robot.model.effortLimit, robot.model.velocityLimit)
+            else:
+                raise InvalidInputError(
+                    f'motor = {choice!r} is not allowed: a MotorParameters, "geared" or "direct"'
+                )
+            object.__setattr__(self, "motor", motor)
+            if drive is None:
+                drive = sized
+        object.__setattr__(self, "drive", drive if drive is not None else Drive())
 
     def replace(self, **changes: Any) -> PaperExperiment:
         """A copy with fields replaced; nested fields by dotted name ("smc.delta",
@@ -159,9 +197,19 @@ class PaperExperiment:
     def plant(self, nominal: RobotModel) -> Plant:
         """The true plant: the perturbed arm behind the motors."""
         true = nominal.perturbed(
-            self.inertia_scale, self.payload, viscous=self.viscous, coulomb=self.coulomb
+            self.inertia_scale,
+            self.payload,
+            viscous=self.viscous,
+            coulomb=self.coulomb,
+            static=self.static,
         )
-        return Plant(true, self.motor, self.drive)
+        return Plant(
+            true,
+            self.motor,  # type: ignore[arg-type]
+            self.drive,
+            friction=self.friction,
+            stick_velocity=self.stick_velocity,
+        )
 
     def controller(self, name: str, nominal: RobotModel) -> Controller:
         """ "id" (eqs. 4-6) or "smc" (eq. 30) on the nominal model."""
@@ -179,8 +227,21 @@ class PaperExperiment:
             "inertia_scale": self.inertia_scale,
             "viscous": self.viscous,
             "coulomb": self.coulomb,
-            "motor": self.motor.as_dict(),
-            "drive": {"kind": self.drive.kind, "voltage_limit": self.drive.voltage_limit},
+            "static": self.static,
+            "friction": self.friction,
+            "stick_velocity": self.stick_velocity,
+            "motor": self.motor.as_dict(),  # type: ignore[union-attr]
+            "drive": {
+                "kind": self.drive.kind,  # type: ignore[union-attr]
+                "voltage_limit": self.drive.voltage_limit,  # type: ignore[union-attr]
+                "current_limit": (
+                    None
+                    if (c := self.drive.current_limit) is None  # type: ignore[union-attr]
+                    else list(c)
+                    if isinstance(c, tuple)
+                    else c
+                ),
+            },
             "gains": self.gains.as_dict(),
             "smc": self.smc.as_dict(),
             "settings": self.settings.as_dict(),

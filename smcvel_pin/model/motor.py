@@ -249,4 +249,74 @@ def decay_factors(h: float, motor: MotorArrays) -> tuple[list[float], list[float
     return full, half, mean
 
 
-__all__ = ["DRIVE_KINDS", "Drive", "MotorArrays", "MotorParameters", "decay_factors"]
+#: The amplifier's bus voltage [V] and the rated motor speed [rad/s] (3000 rpm) of the
+#: representative geared actuators of :func:`geared_actuators`.
+BUS_VOLTAGE = 48.0
+RATED_SPEED = 100.0 * math.pi
+#: The gear efficiency of those actuators [-].
+GEAR_EFFICIENCY = 0.9
+
+
+def geared_actuators(
+    effort_limit: Sequence[float], velocity_limit: Sequence[float]
+) -> tuple[MotorParameters, Drive]:
+    """Representative geared PMDC actuators sized from a URDF's limits, and their drive.
+
+    The rule, per joint j with effort limit τ_max [N·m] and velocity limit q̇_max [rad/s]:
+
+    - gear ratio N = ω_r / q̇_max: the rated motor speed ω_r = 3000 rpm maps to the joint's
+      velocity limit; efficiency η = 0.9;
+    - Kb = Km = 0.6 V_bus / ω_r (SI units): the back-EMF takes 60 % of the bus V_bus = 48 V
+      at the rated speed;
+    - peak current I_max = τ_max / (η N Km): N Km I_max η equals the effort limit;
+    - R = 0.4 V_bus / I_max: the rest of the bus drives the peak current, so the peak torque
+      at the velocity limit needs exactly V_bus;
+    - L = R × 1 ms (an electrical time constant of 1 ms); rotor inertia Jm = 2e-5 kg·m² per
+      N·m of motor peak torque Km I_max (small servo motors: 1e-5 to 4e-5); viscous friction
+      on the joint B = N² × 1e-6 N·m·s/rad (1e-6 at the motor shaft).
+
+    The drive: torque drive with the voltage limit V_bus and the current limit I_max.
+
+    Raises:
+        InvalidInputError: a limit that is not finite and > 0 (a URDF without limits).
+    """
+    tau = np.asarray(effort_limit, dtype=float)
+    vel = np.asarray(velocity_limit, dtype=float)
+    if (
+        tau.shape != vel.shape
+        or not np.all(np.isfinite(tau) & (tau > 0))
+        or not np.all(np.isfinite(vel) & (vel > 0))
+    ):
+        raise InvalidInputError(
+            f"geared actuators need finite effort and velocity limits > 0 per joint, got "
+            f"effort {tau.tolist()} and velocity {vel.tolist()}"
+        )
+    ratio = RATED_SPEED / vel
+    km = 0.6 * BUS_VOLTAGE / RATED_SPEED
+    eta = GEAR_EFFICIENCY
+    i_max = tau / (eta * ratio * km)
+    r = 0.4 * BUS_VOLTAGE / i_max
+    motor = MotorParameters(
+        resistance=tuple(r.tolist()),
+        inductance=tuple((r * 1e-3).tolist()),
+        back_emf=km,
+        torque_constant=km,
+        rotor_inertia=tuple((2e-5 * km * i_max).tolist()),
+        friction=tuple((ratio**2 * 1e-6).tolist()),
+        gear_ratio=tuple(ratio.tolist()),
+        efficiency=eta,
+    )
+    return motor, Drive(voltage_limit=BUS_VOLTAGE, current_limit=tuple(i_max.tolist()))
+
+
+__all__ = [
+    "BUS_VOLTAGE",
+    "DRIVE_KINDS",
+    "GEAR_EFFICIENCY",
+    "RATED_SPEED",
+    "Drive",
+    "MotorArrays",
+    "MotorParameters",
+    "decay_factors",
+    "geared_actuators",
+]

@@ -133,13 +133,14 @@ def plant_spec(plant: Plant) -> dict[str, Any]:
         "torque": torque,
         # Karnopp's law: (f_s, dv) per joint (f_s = 0: none), no rows when no joint has it
         "stick": (
-            np.array([(fs if fs > 0.0 else 0.0, dv) for fs, dv in zip(plant.static, plant.stick_velocity)], dtype=float).reshape(n, 2)
+            np.array(list(zip(plant.static, plant.stick_velocity)), dtype=float).reshape(n, 2)
             if plant._stick
             else np.zeros((0, 2))
         ),
         # the amplifier's current limit as a command limit per joint; none: no entries
         "command_limit": (
-            np.zeros(0) if plant.motor is None or plant._command_limit is None
+            np.zeros(0)
+            if plant.motor is None or plant._command_limit is None
             else np.array(plant._command_limit, dtype=float)
         ),
         "q0": np.array(plant.q, dtype=float),

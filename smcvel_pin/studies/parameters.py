@@ -11,6 +11,8 @@ Plant (the ``[plant]`` table holds fixed values, the defaults leave the nominal 
 - ``payload_x``, ``payload_y``, ``payload_z``: where it sits in the tool frame [m];
 - ``viscous``, ``coulomb``: joint friction [N·m·s/rad], [N·m] (per joint, >= 0), which
   replace the URDF's ``<dynamics damping friction>``;
+- ``static_ratio``: static over Coulomb friction f_s / f_c (per joint, >= 1; default 1:
+  f_s = f_c), the break-away torque of Karnopp's law (``[plant] friction``);
 - ``resistance_scale``, ``inductance_scale``, ``torque_constant_scale``,
   ``back_emf_scale``, ``rotor_inertia_scale``, ``motor_friction_scale``: factors on the
   study's motor data R, L, Km, Kb, Jm, B (per joint). The torque drive's amplifier keeps
@@ -128,6 +130,7 @@ PARAMETERS: dict[str, Parameter] = {
         _p("payload_z", "plant", "common", None, False, "m", default=0.0),
         _p("viscous", "plant", "joint", 0.0, False, "N m s/rad"),
         _p("coulomb", "plant", "joint", 0.0, False, "N m"),
+        _p("static_ratio", "plant", "joint", 1.0, False, ""),
         *(
             _p(
                 f"{m}_scale",

@@ -45,6 +45,7 @@ from ..sim import (
 from ..sim.lockstep import lockstep_reason, simulate_lockstep
 from ..sim.log import SimulationLog
 from ..sim.metrics import Metrics
+from ..sim.plant import STICK_VELOCITY
 from ..sim.sensing import Sensing
 from . import controllers as registry
 from .parameters import MOTOR_FIELDS
@@ -136,7 +137,7 @@ def prepare(study: Study, *, check: bool = True) -> Prepared:
                     "(give one value or one per joint)"
                 )
     varied = set(study.grid) | set(study.random)
-    friction = {"viscous", "coulomb"} & (varied | set(study.plant))
+    friction = {"viscous", "coulomb", "static_ratio"} & (varied | set(study.plant))
     if friction and not study.plant["joint_friction"]:
         raise StudyError(
             f"{', '.join(sorted(friction))} set, but [plant] joint_friction = false ignores "
@@ -217,7 +218,8 @@ def _from_payload(payload: str) -> Prepared:
 def _objects(prepared: Prepared, point: RunPoint) -> tuple[Plant, Sensing, Controller]:
     """The true plant, the sensors and the controller of a run."""
     study, nominal = prepared.study, prepared.nominal
-    v = {**{k: x for k, x in study.plant.items() if k != "joint_friction"}, **point.values}
+    options = ("joint_friction", "friction", "stick_velocity")
+    v = {**{k: x for k, x in study.plant.items() if k not in options}, **point.values}
     true = nominal.perturbed(
         v.get("inertia_scale", 1.0),
         v.get("payload", 0.0),
@@ -225,6 +227,9 @@ def _objects(prepared: Prepared, point: RunPoint) -> tuple[Plant, Sensing, Contr
         viscous=v.get("viscous"),
         coulomb=v.get("coulomb"),
     )
+    if "static_ratio" in v:  # f_s = ratio × f_c of the true plant
+        ratio = np.broadcast_to(np.asarray(v["static_ratio"], dtype=float), nominal.nv)
+        true = true.perturbed(static=(ratio * true.model.friction).tolist())
     base = study.motor.for_joints(nominal.nv)
     motor = MotorParameters(
         **{
@@ -232,10 +237,24 @@ def _objects(prepared: Prepared, point: RunPoint) -> tuple[Plant, Sensing, Contr
                 (getattr(base, field) * np.broadcast_to(v.get(name, 1.0), nominal.nv)).tolist()
             )
             for name, field in MOTOR_FIELDS.items()
-        }
+        },
+        gear_ratio=tuple(base.gear_ratio.tolist()),
+        efficiency=tuple(base.efficiency.tolist()),
     )
-    drive = Drive(study.drive["kind"], study.drive.get("voltage_limit"), nominal_motor=study.motor)
-    plant = Plant(true, motor, drive, joint_friction=study.plant["joint_friction"])
+    drive = Drive(
+        study.drive["kind"],
+        study.drive.get("voltage_limit"),
+        nominal_motor=study.motor,
+        current_limit=study.drive.get("current_limit"),
+    )
+    plant = Plant(
+        true,
+        motor,
+        drive,
+        joint_friction=study.plant["joint_friction"],
+        friction=study.plant.get("friction", "karnopp"),
+        stick_velocity=study.plant.get("stick_velocity", STICK_VELOCITY),
+    )
     s = {**{k: x for k, x in study.sensing.items()}, **point.values}
     counts = s.get("encoder_counts")
     sensing = Sensing(
