@@ -9,6 +9,7 @@ from pathlib import Path
 import pytest
 from studyutil import tiny_study, write_tiny
 
+from smcvel_pin import MotorParameters
 from smcvel_pin.exceptions import InvalidInputError, StudyError
 from smcvel_pin.studies import Normal, Study, StudySettings, Uniform, load_study, prepare
 from smcvel_pin.studies.spec import shipped_study
@@ -55,6 +56,7 @@ def test_shipped_studies_parse_and_prepare() -> None:
         "montecarlo_1000": (1000, ()),
         "paper_robustness": (60, (6, 5)),
         "ur5": (24, (4, 3)),
+        "ur5_montecarlo": (80, ()),
     }
     assert shipped_study("paper_robustness") == SHIPPED / "paper_robustness.toml"
     assert load_study("paper_robustness").name == "paper_robustness"
@@ -229,3 +231,33 @@ def test_a_factory_beside_the_study_file_needs_pythonpath() -> None:
             controllers={"mine": {"type": "nosuch_module_xyz:factory"}},
             settings=StudySettings(duration=0.005),
         )
+
+
+def test_example_arms_get_geared_actuators_with_their_limits_by_default() -> None:
+    from smcvel_pin.studies import Study
+
+    ur5 = Study(robot="ur5", controllers=["id"])
+    assert all(95 < n < 105 for n in ur5.motor.gear_ratio)  # type: ignore[union-attr]
+    assert ur5.drive["voltage_limit"] == 48.0 and len(ur5.drive["current_limit"]) == 6
+    again = Study.from_dict(ur5.to_dict())  # the resolved tables read back alike
+    assert again.to_dict() == ur5.to_dict()
+    paper = Study(controllers=["id"])
+    assert paper.motor == MotorParameters() and "current_limit" not in paper.drive
+    direct = Study.from_dict(
+        {"study": {"robot": "ur5"}, "motor": {"actuators": "direct"}, "controllers": {"id": {}}}
+    )
+    assert direct.motor == MotorParameters() and "voltage_limit" not in direct.drive
+
+
+def test_friction_options_and_actuators_are_checked(tmp_path: Path) -> None:
+    assert "friction = 'lugre' is not allowed" in _error(
+        tmp_path, BASE + '[plant]\nfriction = "lugre"\n'
+    )
+    assert "stick_velocity" in _error(tmp_path, BASE + "[plant]\nstick_velocity = 0.0\n")
+    assert "static_ratio" in _error(tmp_path, BASE + "[plant]\nstatic_ratio = 0.5\n")
+    assert "give one or the other" in _error(
+        tmp_path, BASE + '[motor]\nactuators = "geared"\nresistance = 1.0\n'
+    )
+    assert "actuators = 'belted' is not allowed" in _error(
+        tmp_path, BASE + '[motor]\nactuators = "belted"\n'
+    )
