@@ -185,3 +185,63 @@ def test_without_static_friction_the_laws_agree_bit_for_bit() -> None:
             )
         )
     np.testing.assert_array_equal(runs[0].log.v, runs[1].log.v)
+
+
+@needs_native
+@pytest.mark.parametrize("integrator", ["euler", "rk4"])
+def test_stick_slip_in_a_tracking_trip_is_the_same_on_both_loops(integrator: str) -> None:
+    """The paper's SMC trip with stiction: the joints stick where the reference turns
+    round and slip again; every stick decision the same on both loops."""
+    nominal = RobotModel.paper_arm()
+    true = nominal.perturbed(1.5, payload=3.0, coulomb=[3.0, 2.0, 1.0], static=[4.5, 3.0, 1.2])
+    settings = SimulationSettings(duration=0.3, integrator=integrator)
+
+    def run(backend: str):  # type: ignore[no-untyped-def]
+        controller = SlidingModeCompensatedController(
+            nominal, VelocityGains(kv=60.0, ki=900.0), SlidingModeGains()
+        )
+        return simulate(
+            Plant(true, stick_velocity=1e-3),
+            controller,
+            PaperReference(),
+            settings,
+            backend=backend,
+        )
+
+    py, nat = run("python"), run("native")
+    assert_same(py, nat)
+    stuck = np.count_nonzero(py.log.v == 0.0)
+    assert stuck > 0  # the joints did stick (the reference starts at rest)
+
+
+@needs_native
+def test_a_geared_arm_at_its_current_limit_is_the_same_on_both_loops() -> None:
+    """UR5 on its sized geared motors, both amplifier limits on: the SMC saturates the
+    current of several joints (the command is clipped); both loops agree bit for bit."""
+    from smcvel_pin.model.motor import geared_actuators
+
+    nominal = RobotModel.example_robot("ur5")
+    motor, drive = geared_actuators(nominal.model.effortLimit, nominal.model.velocityLimit)
+    reference, q0 = SinusoidReference.for_robot(nominal)
+    true = nominal.perturbed(1.2, payload=3.0)
+
+    def run(backend: str):  # type: ignore[no-untyped-def]
+        controller = SlidingModeCompensatedController(
+            nominal, VelocityGains(kv=60.0, ki=900.0), SlidingModeGains()
+        )
+        return simulate(
+            Plant(true, motor, drive),
+            controller,
+            reference,
+            SimulationSettings(duration=0.03),
+            q0=q0,
+            backend=backend,
+        )
+
+    py, nat = run("python"), run("native")
+    assert_same(py, nat)
+    i_max = np.array(drive.current_limit)
+    peak = np.max(np.abs(py.log.current), axis=0)
+    assert np.any(peak > 0.99 * i_max)  # the limit is reached
+    assert np.all(peak < 1.01 * i_max)  # and holds (the current lags the clipped command)
+    assert np.max(np.abs(py.log.voltage)) <= drive.voltage_limit
