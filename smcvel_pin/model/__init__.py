@@ -1,7 +1,7 @@
 """Models: the rigid body (RobotModel, true plants), the PMDC motors and drives, and the
 robot name resolver."""
 
-from .motor import DRIVE_KINDS, Drive, MotorParameters
+from .motor import DRIVE_KINDS, Drive, MotorParameters, geared_actuators
 from .robot import Perturbation, RobotModel
 from .robots import EXAMPLE_ROBOTS, example_robot_names, load_robot, robot_names
 
@@ -13,6 +13,7 @@ __all__ = [
     "Perturbation",
     "RobotModel",
     "example_robot_names",
+    "geared_actuators",
     "load_robot",
     "robot_names",
 ]

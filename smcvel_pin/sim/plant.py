@@ -162,6 +162,13 @@ class Plant:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state.pop("step", None)  # an older version's integrator, where _advance is now
+        if "friction" not in state:  # pickled before stiction: the law it was made with
+            state.update(
+                friction="coulomb",
+                static=list(state["coulomb"]),
+                stick_velocity=(STICK_VELOCITY,) * state["n"],
+            )
+            state.pop("_advance", None)  # configure() again: the new coefficients
         self.__dict__.update(state)
         self._setup()
         if self.h is not None and "_advance" not in state:
@@ -190,7 +197,7 @@ class Plant:
 
     def holding_current(self) -> list[float]:
         """The armature currents [A] for which the true arm does not accelerate at its
-        present state (q, q̇): Km i = RNEA(q, q̇, 0) + (B + d) q̇ + f_c sign(q̇) per joint,
+        present state (q, q̇): η N Km i = RNEA(q, q̇, 0) + (B + d) q̇ + f_c sign(q̇) per joint,
         gravity (and at q̇ ≠ 0 Coriolis and friction) balanced by the motors.
 
         Raises:
