@@ -163,3 +163,44 @@ def test_paper_writes_the_new_figures_csv_and_the_machine(tmp_path, capsys) -> N
     for dist, module in (("pinocchio", "pinocchio"), ("numpy", "numpy")):
         assert machine[dist] == __import__(module).__version__
     assert machine["platform"] and machine["processor"]
+
+
+def test_friction_and_actuator_flags_reach_the_experiment(tmp_path, capsys) -> None:  # type: ignore[no-untyped-def]
+    rows = sweep_rows(
+        tmp_path,
+        "delta",
+        "--values",
+        "0.01",
+        "--coulomb",
+        "2",
+        "--static",
+        "3",
+        "--friction",
+        "coulomb",
+        "--stick-velocity",
+        "1e-3",
+    )
+    s = rows[0]["settings"]
+    assert (s["coulomb"], s["static"], s["friction"], s["stick_velocity"]) == (
+        2.0,
+        3.0,
+        "coulomb",
+        1e-3,
+    )
+    assert s["motor"]["gear_ratio"] == 1.0 and s["drive"]["current_limit"] is None  # direct
+    rows = sweep_rows(tmp_path, "delta", "--values", "0.01", "--robot", "ur5")
+    s = rows[0]["settings"]
+    assert all(95 < n < 105 for n in s["motor"]["gear_ratio"])  # geared by default
+    assert s["drive"]["voltage_limit"] == 48.0 and len(s["drive"]["current_limit"]) == 6
+    rows = sweep_rows(
+        tmp_path, "delta", "--values", "0.01", "--robot", "ur5", "--actuators", "direct"
+    )
+    assert rows[0]["settings"]["motor"]["gear_ratio"] == 1.0
+    # static below Coulomb: one line, before any run
+    assert (
+        cli.main(["paper", "--coulomb", "2", "--static", "1", "--out", str(tmp_path / "p"), *SHORT])
+        == 2
+    )
+    assert (
+        "static friction 1.0 N m is below its Coulomb friction 2.0 N m" in capsys.readouterr().err
+    )
