@@ -192,11 +192,14 @@ def experiment(args: argparse.Namespace) -> Any:
         static=args.static,
         friction=args.friction,
         stick_velocity=args.stick_velocity,
-        motor=None if args.actuators == "auto" else args.actuators,
+        # a name or None, a Drive or None: resolved by PaperExperiment
+        motor=None if args.actuators == "auto" else args.actuators,  # type: ignore[arg-type]
         # the torque drive without a voltage limit: the actuators' own limits (if geared)
-        drive=None
-        if args.drive == "torque" and args.voltage_limit is None
-        else Drive(args.drive, args.voltage_limit),
+        drive=(
+            None  # type: ignore[arg-type]
+            if args.drive == "torque" and args.voltage_limit is None
+            else Drive(args.drive, args.voltage_limit)
+        ),
         gains=gains,
         smc=smc,
         settings=SimulationSettings(

@@ -97,8 +97,10 @@ class PaperExperiment:
     inertia_scale: float = 1.5
     viscous: float | None = None
     coulomb: float | None = None
-    motor: MotorParameters | str | None = None
-    drive: Drive | None = None
+    # given as a MotorParameters, "geared", "direct" or None, a Drive or None; resolved to a
+    # MotorParameters and a Drive by __post_init__ (what every reader sees)
+    motor: MotorParameters = None  # type: ignore[assignment]
+    drive: Drive = None  # type: ignore[assignment]
     gains: VelocityGains = PAPER_VELOCITY_GAINS
     smc: SlidingModeGains = PAPER_SLIDING_MODE_GAINS
     settings: SimulationSettings = field(default_factory=SimulationSettings)
@@ -136,10 +138,10 @@ class PaperExperiment:
 
     def _resolve_actuators(self) -> None:
         """``motor`` and ``drive`` resolved: a MotorParameters and a Drive."""
-        choice = self.motor
+        choice: Any = self.motor
         if choice is None:
             choice = "geared" if self.robot in EXAMPLE_ROBOTS else "direct"
-        drive = self.drive
+        drive: Drive | None = self.drive
         if isinstance(choice, str):
             if choice == "direct":
                 motor, sized = MotorParameters(), Drive()
@@ -205,7 +207,7 @@ class PaperExperiment:
         )
         return Plant(
             true,
-            self.motor,  # type: ignore[arg-type]
+            self.motor,
             self.drive,
             friction=self.friction,
             stick_velocity=self.stick_velocity,
@@ -230,13 +232,13 @@ class PaperExperiment:
             "static": self.static,
             "friction": self.friction,
             "stick_velocity": self.stick_velocity,
-            "motor": self.motor.as_dict(),  # type: ignore[union-attr]
+            "motor": self.motor.as_dict(),
             "drive": {
-                "kind": self.drive.kind,  # type: ignore[union-attr]
-                "voltage_limit": self.drive.voltage_limit,  # type: ignore[union-attr]
+                "kind": self.drive.kind,
+                "voltage_limit": self.drive.voltage_limit,
                 "current_limit": (
                     None
-                    if (c := self.drive.current_limit) is None  # type: ignore[union-attr]
+                    if (c := self.drive.current_limit) is None
                     else list(c)
                     if isinstance(c, tuple)
                     else c

@@ -253,7 +253,9 @@ class Study:
     settings: StudySettings = field(default_factory=StudySettings)
     plant: Mapping[str, Any] = field(default_factory=dict)
     sensing: Mapping[str, Any] = field(default_factory=dict)
-    motor: MotorParameters | str | None = None
+    # given as a MotorParameters, "geared", "direct" or None; a MotorParameters after
+    # __post_init__ (what every reader of a Study sees)
+    motor: MotorParameters = None  # type: ignore[assignment]
     drive: Mapping[str, Any] = field(default_factory=dict)
     reference: Mapping[str, Any] = field(default_factory=dict)
     name: str = "study"
@@ -411,6 +413,14 @@ class Study:
             raise StudyError(
                 "the study has no [controllers]; e.g. [controllers.id] and [controllers.smc]"
             )
+        # the motor's data, a name or None (resolved by Study)
+        given: Any = (
+            actuators
+            if actuators is not None
+            else _wrap("[motor]", MotorParameters, **motor)
+            if "motor" in data
+            else None
+        )
         return cls(
             robot=head.get("robot", "dd3dof"),
             controllers=data["controllers"],
@@ -421,13 +431,7 @@ class Study:
             settings=_wrap("[settings]", StudySettings, **settings),
             plant=data.get("plant", {}),
             sensing=data.get("sensing", {}),
-            motor=(
-                actuators
-                if actuators is not None
-                else _wrap("[motor]", MotorParameters, **motor)
-                if "motor" in data
-                else None
-            ),
+            motor=given,
             drive=data.get("drive", {}),
             reference=data.get("reference", {}),
             name=str(head.get("name", "study")),
@@ -466,7 +470,7 @@ class Study:
         """Resolve ``motor`` to a MotorParameters; the geared actuators' drive, or None."""
         from ..model.robots import EXAMPLE_ROBOTS, load_robot
 
-        choice = self.motor
+        choice: Any = self.motor
         if choice is None:
             choice = "geared" if self.robot in EXAMPLE_ROBOTS else "direct"
         if isinstance(choice, MotorParameters):
