@@ -131,7 +131,10 @@ def lockstep_reason(
     if settings.integrator != "euler":
         return f'the lockstep loop integrates with "euler" only, not {settings.integrator!r}'
     if plant.friction == "karnopp" and any(fs > 0.0 for fs in plant.static):
-        return "the lockstep loop has no stick-slip friction (Karnopp's law with f_s > 0)"
+        return (
+            "the lockstep loop has no stick-slip friction (Karnopp's law with f_s > 0; "
+            'friction="coulomb" has none)'
+        )
     if plant.drive.current_limit is not None:
         return "the lockstep loop has no current limit"
     return None
