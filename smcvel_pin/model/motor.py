@@ -257,6 +257,7 @@ RATED_SPEED = 100.0 * math.pi
 GEAR_EFFICIENCY = 0.9
 
 
+@val.known_keywords
 def geared_actuators(
     effort_limit: Sequence[float], velocity_limit: Sequence[float]
 ) -> tuple[MotorParameters, Drive]:

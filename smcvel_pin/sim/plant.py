@@ -15,25 +15,8 @@ the nominal model used by a controller never sees. With the ideal drive the comm
 joint torque (less the joint friction). q̈ comes from ABA. The command is held over each
 integration step (zero-order hold).
 
-Dry friction (``friction=``):
-
-- ``"karnopp"`` (default): Karnopp's stick band. Out of the band |q̇| < dv it is
-  τ_f = f_c sign(q̇). In the band it is the torque that holds the joint,
-  τ_f = sat(τ_a − b_j, ±f_s), where τ_a = Km ī − B q̇ is the motor's torque on the joint and
-  b_j = RNEA(q, q̇, 0)_j the Coriolis and gravity torque it must hold; if |τ_a − b_j| <= f_s
-  the joint is *stuck*: the step ends with q̇_j = 0 (q_j unchanged), else it breaks away
-  under τ_a − f_s sign(τ_a − b_j). A sliding joint whose velocity would change sign over a
-  step stops at q̇_j = 0 instead (friction cannot reverse a motion; the next step decides
-  whether it sticks): so the band need not be wider than the velocity change of one step.
-  The decision is joint by joint: b_j is the torque that holds joint j when *no* joint
-  accelerates, so the reaction of the other joints' accelerations through M(q) is left out
-  (exact for one joint, and when every joint is stuck, as in an arm at rest; the exact
-  multi-joint answer is a complementarity problem on M(q), an O(h)-short transient here,
-  since a stuck joint's velocity is reset at every step). With RK4 the band, the stuck
-  joints and their friction torque are decided at the first stage and held over the step.
-  Joints with f_s = 0 have no dry friction at all (the same numbers as without it).
-- ``"coulomb"``: the earlier model, τ_f = f_c sign(q̇) with sign(0) = 0 and no stiction (a
-  round-off velocity draws a full ±f_c: an arm held at rest chatters).
+Dry friction (``friction=``): Karnopp's stick band (default: a held joint rests) or the
+earlier Coulomb law without stiction; see :mod:`smcvel_pin.sim.friction`.
 
 Integrators (``integrator=``):
 
@@ -61,13 +44,10 @@ from .. import _validation as val
 from ..exceptions import DimensionError, InvalidInputError, SmcvelError
 from ..model.motor import Drive, MotorArrays, MotorParameters, decay_factors
 from ..model.robot import RobotModel
+from .friction import FRICTION_LAWS, SLIDING, STICK_VELOCITY, STUCK, karnopp
 
 #: Integrators of :class:`Plant`.
 INTEGRATORS = ("euler", "rk4")
-#: Dry-friction laws of :class:`Plant` (see the module docstring).
-FRICTION_LAWS = ("karnopp", "coulomb")
-#: Default stick band dv of Karnopp's law [rad/s].
-STICK_VELOCITY = 1e-4
 
 
 @val.known_keywords
@@ -375,7 +355,7 @@ class Plant:
             vj = v[j]
             w = vj + h * aj
             mode = modes[j]
-            if mode == _STUCK or (mode == _SLIDING and w * vj < 0.0):
+            if mode == STUCK or (mode == SLIDING and w * vj < 0.0):
                 w = 0.0  # stuck, or a sliding joint that stops within the step
             y = q[j] + h * w
             v[j] = mv[j] = w
@@ -384,31 +364,16 @@ class Plant:
     def _karnopp(
         self, x: list[float], v: list[float], tau: list[float]
     ) -> tuple[list[int], dict[int, float]]:
-        """Karnopp's law at the present state (q, q̇) (module docstring): the joints in the
-        stick band get τ_j = τ_a − sat(τ_a − b_j, ±f_s) in ``tau`` (in place), with
-        τ_a = k x_j − B q̇_j. Returns each joint's mode (_FREE: no dry friction or breaking
-        away, _SLIDING: out of the band, _STUCK) and the friction torque of the band's joints."""
-        modes = [_FREE] * self.n
-        band: list[tuple[int, float]] = []
-        for j, fs, dv in self._stick:
-            if -dv < v[j] < dv:
-                band.append((j, fs))
-            else:
-                modes[j] = _SLIDING
-        held: dict[int, float] = {}
-        if band:
-            # the Coriolis and gravity torque at no acceleration (q, q̇ are the state's)
-            bias = pin.rnea(self._model, self._data, self.qa, self.va, self._zeros).tolist()
-            for j, fs in band:
-                k, b, _ = self._torque_coeffs[j]
-                ta = k * x[j] - b * v[j]
-                net = ta - bias[j]
-                f = min(max(net, -fs), fs)
-                held[j] = f
-                tau[j] = ta - f
-                if -fs <= net <= fs:
-                    modes[j] = _STUCK
-        return modes, held
+        """Karnopp's law at the present state (:func:`~smcvel_pin.sim.friction.karnopp`),
+        the Coriolis and gravity torque from RNEA(q, q̇, 0) of the true rigid body."""
+        return karnopp(
+            self._stick,
+            self._torque_coeffs,
+            x,
+            v,
+            tau,
+            lambda: pin.rnea(self._model, self._data, self.qa, self.va, self._zeros).tolist(),
+        )
 
     def _stage(
         self, u: list[float], v: list[float], cur: list[float]
@@ -474,9 +439,9 @@ class Plant:
         qn, vn = rk(q, v, v2, v3, v4), rk(v, a1, a2, a3, a4)
         if modes is not None:
             for j, mode in enumerate(modes):
-                if mode == _STUCK:
+                if mode == STUCK:
                     qn[j], vn[j] = q[j], 0.0
-                elif mode == _SLIDING and vn[j] * v[j] < 0.0:
+                elif mode == SLIDING and vn[j] * v[j] < 0.0:
                     vn[j] = 0.0
         if self.motor is not None:
             # the mean current over the step from the stage currents, i_k first: c is
@@ -491,10 +456,6 @@ class Plant:
         self.voltage[:] = V1
         self.torque[:] = [(p + 2.0 * r + 2.0 * s + w) / 6.0 for p, r, s, w in zip(t1, t2, t3, t4)]
         self._set_state(qn, vn)
-
-
-#: Karnopp modes of a joint over a step (Plant._karnopp).
-_FREE, _SLIDING, _STUCK = 0, 1, 2
 
 
 def _views(*arrays: np.ndarray) -> Any:

@@ -8,18 +8,13 @@ The file's tables (every one optional but ``[controllers]``; defaults: the paper
     [settings]         step [s], controller_period [s], duration [s], integrator,
                        max_speed [rad/s], backend (passed to simulate(); unset by default),
                        initial_current = "zero" | "holding"
-    [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V];
-                       current_limit [A] (one or one per joint; torque drive)
+    [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V]; current_limit [A]
     [motor]            the nominal motor: resistance [Ω], inductance [H], back_emf [V·s/rad],
                        torque_constant [N·m/A], rotor_inertia [kg·m²], friction [N·m·s/rad],
-                       gear_ratio, efficiency; or actuators = "geared" (sized from the
-                       URDF's limits, :func:`~smcvel_pin.model.motor.geared_actuators`,
-                       with their voltage and current limits) | "direct" (the paper's
-                       motor). Without the table: "geared" for example-robot-data arms,
-                       "direct" for the paper arm and .urdf files.
+                       gear_ratio, efficiency; or actuators = "geared" | "direct" (default:
+                       geared for example-robot-data arms; :mod:`.actuators`)
     [plant]            fixed values of plant parameters; joint_friction = true | false;
-                       friction = "karnopp" | "coulomb" (the dry-friction law);
-                       stick_velocity [rad/s] (Karnopp's stick band)
+                       friction = "karnopp" | "coulomb"; stick_velocity [rad/s]
     [sensing]          fixed values of sensing parameters; velocity = "measured" | "difference"
     [controllers.<label>]   type (default: the label) and the factory's options
     [uncertainty.grid]      parameter = [values] or {start, stop, num, scale}
@@ -44,12 +39,12 @@ from typing import Any
 from .. import _validation as val
 from .._validation import known_keywords
 from ..exceptions import SmcvelError, StudyError
-from ..model.motor import Drive, MotorParameters, geared_actuators
+from ..model.motor import MotorParameters
 from ..model.robots import robot_spec, tool_frame_name
-from ..sim.plant import FRICTION_LAWS
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import SimulationSettings
 from . import controllers as registry
+from .actuators import PLANT_OPTIONS, check_plant_options, drive_table, motor_table, resolve_motor
 from .parameters import (
     PARAMETERS,
     Distribution,
@@ -75,9 +70,6 @@ _STUDY_KEYS = ("name", "description", "robot", "tool_frame", "seed", "samples")
 _REFERENCE_KINDS = ("default", "paper", "sinusoid")
 _REFERENCE_KEYS = ("kind", "speed_fraction", "max_speed")
 _DRIVE_KEYS = ("kind", "voltage_limit", "current_limit")
-#: [plant] keys that are options of the plant, not parameters: the dry-friction law and
-#: Karnopp's stick band [rad/s] (smcvel_pin.sim.plant.Plant).
-_PLANT_OPTIONS = ("friction", "stick_velocity")
 
 
 def _unknown(table: Mapping[str, Any], known: Sequence[str], where: str) -> None:
@@ -253,9 +245,7 @@ class Study:
     settings: StudySettings = field(default_factory=StudySettings)
     plant: Mapping[str, Any] = field(default_factory=dict)
     sensing: Mapping[str, Any] = field(default_factory=dict)
-    # given as a MotorParameters, "geared", "direct" or None; a MotorParameters after
-    # __post_init__ (what every reader of a Study sees)
-    motor: MotorParameters = None  # type: ignore[assignment]
+    motor: MotorParameters = None  # type: ignore[assignment]  # resolved by __post_init__
     drive: Mapping[str, Any] = field(default_factory=dict)
     reference: Mapping[str, Any] = field(default_factory=dict)
     name: str = "study"
@@ -279,7 +269,8 @@ class Study:
                 raise StudyError(f"[study] {key} = {v!r} is not allowed: an integer >= {minimum}")
         if not isinstance(self.settings, StudySettings):
             raise StudyError(f"settings must be a StudySettings, got {self.settings!r}")
-        geared = self._resolve_motor()
+        motor, geared = resolve_motor(self.motor, self.robot, self.tool_frame)
+        object.__setattr__(self, "motor", motor)
         grid = {
             n: parse_axis(n, v, "[uncertainty.grid]")
             for n, v in _table(self.grid, "[uncertainty.grid]").items()
@@ -298,34 +289,12 @@ class Study:
         jf, vel = self.plant["joint_friction"], self.sensing["velocity"]
         if not isinstance(jf, bool):
             raise StudyError(f"[plant] joint_friction = {jf!r} is not allowed: true or false")
-        law = self.plant.get("friction", "karnopp")
-        if law not in FRICTION_LAWS:
-            raise StudyError(
-                f"[plant] friction = {law!r} is not allowed: {' or '.join(FRICTION_LAWS)}"
-            )
-        if "stick_velocity" in self.plant:
-            try:
-                val.scalar(self.plant["stick_velocity"], "stick_velocity", minimum=0.0, strict=True)
-            except SmcvelError as exc:
-                raise StudyError(f"[plant] {exc}") from None
+        check_plant_options(self.plant)
         if vel not in VELOCITY_SOURCES:
             raise StudyError(f"[sensing] velocity = {vel!r}; known: {', '.join(VELOCITY_SOURCES)}")
         drive = dict(_table(self.drive, "[drive]"))
         _unknown(drive, _DRIVE_KEYS, "[drive]")
-        drive.setdefault("kind", "torque")
-        if geared is not None:  # the sized actuators' amplifier limits, unless given
-            drive.setdefault("voltage_limit", geared.voltage_limit)
-            if drive["kind"] == "torque":
-                drive.setdefault("current_limit", list(geared.current_limit))  # type: ignore[arg-type]
-        if isinstance(drive.get("current_limit"), tuple):
-            drive["current_limit"] = list(drive["current_limit"])
-        _wrap(
-            "[drive]",
-            Drive,
-            drive["kind"],
-            drive.get("voltage_limit"),
-            current_limit=drive.get("current_limit"),
-        )
+        drive = drive_table(drive, geared)
         object.__setattr__(self, "drive", drive)
         ref = dict(_table(self.reference, "[reference]"))
         _unknown(ref, _REFERENCE_KEYS, "[reference]")
@@ -350,7 +319,7 @@ class Study:
     def _fixed(self, section: str, extra: dict[str, Any]) -> dict[str, Any]:
         table = dict(_table(getattr(self, section), f"[{section}]"))
         out: dict[str, Any] = dict(extra)
-        options = _PLANT_OPTIONS if section == "plant" else ()
+        options = PLANT_OPTIONS if section == "plant" else ()
         known = [*extra, *options, *(n for n, p in PARAMETERS.items() if p.section == section)]
         for name, value in table.items():
             if name in extra or name in options:
@@ -401,26 +370,11 @@ class Study:
         _unknown(unc, ("grid", "random"), "[uncertainty]")
         settings = dict(_table(data.get("settings"), "[settings]"))
         _unknown(settings, [f.name for f in fields(StudySettings)], "[settings]")
-        motor = dict(_table(data.get("motor"), "[motor]"))
-        _unknown(motor, [*(f.name for f in fields(MotorParameters)), "actuators"], "[motor]")
-        actuators = motor.pop("actuators", None)
-        if actuators is not None and motor:
-            raise StudyError(
-                f"[motor] actuators = {actuators!r} and the motor's data "
-                f"({', '.join(motor)}): give one or the other"
-            )
+        given = motor_table(_table(data.get("motor"), "[motor]"), "motor" in data)
         if "controllers" not in data:
             raise StudyError(
                 "the study has no [controllers]; e.g. [controllers.id] and [controllers.smc]"
             )
-        # the motor's data, a name or None (resolved by Study)
-        given: Any = (
-            actuators
-            if actuators is not None
-            else _wrap("[motor]", MotorParameters, **motor)
-            if "motor" in data
-            else None
-        )
         return cls(
             robot=head.get("robot", "dd3dof"),
             controllers=data["controllers"],
@@ -465,31 +419,6 @@ class Study:
         if "name" not in data.get("study", {}):
             study = _replace_name(study, path.stem)
         return study
-
-    def _resolve_motor(self) -> Drive | None:
-        """Resolve ``motor`` to a MotorParameters; the geared actuators' drive, or None."""
-        from ..model.robots import EXAMPLE_ROBOTS, load_robot
-
-        choice: Any = self.motor
-        if choice is None:
-            choice = "geared" if self.robot in EXAMPLE_ROBOTS else "direct"
-        if isinstance(choice, MotorParameters):
-            return None
-        if choice == "direct":
-            object.__setattr__(self, "motor", MotorParameters())
-            return None
-        if choice != "geared":
-            raise StudyError(
-                f'[motor] actuators = {choice!r} is not allowed: "geared" or "direct" '
-                "(or give the motor's data)"
-            )
-        try:
-            robot = load_robot(self.robot, tool_frame=self.tool_frame)
-            motor, drive = geared_actuators(robot.model.effortLimit, robot.model.velocityLimit)
-        except SmcvelError as exc:
-            raise StudyError(f'[motor] actuators = "geared": {exc}') from None
-        object.__setattr__(self, "motor", motor)
-        return drive
 
     def to_dict(self) -> dict[str, Any]:
         """The normalized tables (JSON-friendly); ``Study.from_dict`` reads them back."""
