@@ -10,9 +10,10 @@
 namespace smcvel
 {
   // Plant.configure's constants (smcvel_pin.sim.plant.PlantSpec, mirrored field by field).
-  struct DriveJoint // V = a·u + b·q̇ [V]
+  struct DriveJoint // V = a·sat(u, ±limit) + b·q̇ [V]
   {
     double a = 0.0, b = 0.0;
+    double limit = 0.0; // the command limit of the amplifier's current limit [N·m]; inf: none
   };
   struct MotorJoint // the exact current update and the Lawson RK4 factors
   {
@@ -23,9 +24,11 @@ namespace smcvel
     double inv_l = 0.0;       // 1/L [1/H]
     double half_decay = 0.0;  // e^(−hR/2L)
   };
-  struct TorqueJoint // τ = k·x − b·q̇ − f_c sign(q̇) [N·m]
+  struct TorqueJoint // τ = k·x − b·q̇ − f_c sign(q̇) [N·m], Karnopp's band |q̇| < dv if f_s > 0
   {
     double k = 0.0, b = 0.0, fc = 0.0;
+    double fs = 0.0; // static friction f_s [N·m] (0: none)
+    double dv = 0.0; // stick band [rad/s]
   };
   struct PlantSpec
   {
@@ -36,6 +39,7 @@ namespace smcvel
     std::vector<DriveJoint> drive;       // empty for the ideal drive
     std::vector<MotorJoint> motors;      // empty for the ideal drive
     std::vector<TorqueJoint> torque;
+    bool karnopp = false; // Karnopp's law on the joints with f_s > 0 (false: the Coulomb law)
   };
 
   class Plant
@@ -59,7 +63,9 @@ namespace smcvel
     void voltages(const double * u, const double * vel, double * V) const; // Plant._voltages
     void torques(const double * x, const double * vel, double * tau) const; // Plant._torques
     void euler_motor(const double * u);                                    // Plant._euler_motor
-    void euler_advance();                                                  // Plant._euler_advance
+    void euler_advance(const double * x);                                  // Plant._euler_advance
+    void karnopp(const double * x, const double * vel, double * tau);      // Plant._karnopp
+    void hold(const double * x, const double * vel, double * tau) const;   // Plant._hold
     void stage(const double * u, const double * vel, const double * cur, double * V, double * g,
                double * tau) const;                                        // Plant._stage
     void rk4(const double * u);                                            // Plant._rk4
@@ -69,5 +75,11 @@ namespace smcvel
     WorkspacePtr truth_;
     // RK4 scratch: stages 1..4 of q̇, q̈, current, forcing and torque
     Vector acc_, V1_, q2_, q3_, q4_, v2_, v3_, v4_, c2_, c3_, c4_, a_[4], g_[4], t_[4], E_, E2_;
+    // Karnopp: whether any joint has it; each joint's mode over the step (0 free, 1 sliding,
+    // 2 stuck), whether it is in the stick band, the band's friction torque, RNEA(q, q̇, 0)
+    // and its zero acceleration
+    bool stick_ = false;
+    std::vector<int> mode_, band_;
+    Vector held_, bias_, zeros_;
   };
 } // namespace smcvel

@@ -1,6 +1,7 @@
 """simulate_batch: each of many mixed runs (laws, plants, drives, sensors, integrators,
-controller periods, a diverging one, a failing reference, a user's Python controller) gets,
-bit for bit, the outcome simulate gives it alone."""
+controller periods, stick-slip friction and a current limit, a diverging one, a failing
+reference, a user's Python controller) gets, bit for bit, the outcome simulate gives it
+alone."""
 
 from __future__ import annotations
 
@@ -68,6 +69,11 @@ def _make(k: int, arm: RobotModel, reference: Any) -> tuple[Run, dict[str, Any]]
     """Run k of the mix (fresh objects each call), and the keywords of simulate for it."""
     true = arm.perturbed(1.0 + 0.5 * (k % 3) / 2, payload=float(k % 4), coulomb=0.5 * (k % 2))
     plant = Plant(true, drive=DRIVES[(k // 8) % 4])
+    if k % 8 == 5:  # stick-slip (f_s = 1.5 > f_c = 0.5) behind an amplifier's current limit
+        limited = Drive("torque", voltage_limit=40.0, current_limit=(1.5, 0.8, 0.3))
+        plant = Plant(true.perturbed(static=1.5), drive=limited, stick_velocity=1e-3)
+    elif k % 16 == 7:  # the old Coulomb law, no stiction
+        plant = Plant(true, drive=DRIVES[(k // 8) % 4], friction="coulomb")
     controller = _controller(k, arm)
     settings = dataclasses.replace(
         BASE,
