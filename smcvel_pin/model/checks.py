@@ -228,7 +228,8 @@ def _check_tree(root: ElementTree.Element, path: str, locked: tuple[str, ...] | 
         )
     for joint in root.iter("joint"):
         mimic, name = joint.find("mimic"), joint.get("name")
-        if mimic is not None and name not in locked:
+        # a fixed joint with a <mimic> (talos' gripper) does not move: nothing to mimic
+        if mimic is not None and name not in locked and joint.get("type") != "fixed":
             raise ModelError(
                 f"URDF file {path!r}: joint {name!r} mimics joint {mimic.get('joint')!r} "
                 "(<mimic>): mimic joints are not supported (they would move as independent, "

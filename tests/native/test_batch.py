@@ -85,6 +85,8 @@ def _make(k: int, arm: RobotModel, reference: Any) -> tuple[Run, dict[str, Any]]
     if k == 9:  # diverges: a velocity gain far too high, a speed limit of 1 rad/s
         controller = InverseDynamicsVelocityController(arm, VelocityGains(kv=5e5, ki=0.0))
         settings = dataclasses.replace(settings, max_speed=1.0)
+        # the Coulomb law, the default before Karnopp's: with Karnopp's this run completes
+        plant = Plant(true, drive=DRIVES[(k // 8) % 4], friction="coulomb")
     if k == 13:  # a user's own controller: on the Python loop, by itself
         controller = gravity_pd(arm)
     sensing = SENSORS[(k // 2) % 4]

@@ -5,11 +5,14 @@ The robots folder of example-robot-data 6.x holds 72 URDFs (``find robots -name
 '*.urdf'``). :data:`FIXED_BASE_ARMS` are the fixed-base arms among them (one or more
 serial chains bolted to the ground); :data:`NOT_ARMS` the rest, with the reason they are
 not run: a floating base (legged robots, humanoids, flying robots), a wheeled base, or no
-arm at all (a hand, a drone). An arm that is refused is listed in :data:`REFUSED` with the
+arm at all (a hand, a drone). The joints that mimic another (a gripper's second finger)
+are locked. An arm that is refused is listed in :data:`REFUSED` with the
 text its error must carry, so that the table changes only on purpose.
 """
 
 from __future__ import annotations
+
+from xml.etree import ElementTree
 
 import numpy as np
 import pytest
@@ -126,8 +129,21 @@ def _urdfs() -> list:
     return sorted(example_robot_data_dir().rglob("*.urdf"))
 
 
+def _mimic_joints(path: str) -> tuple[str, ...]:
+    """The joints of the URDF that mimic another (a gripper's second finger): refused
+    unless locked (smcvel_pin.model.checks), so the trip locks them."""
+    root = ElementTree.parse(example_robot_data_dir() / path).getroot()
+    return tuple(
+        str(j.get("name"))
+        for j in root.iter("joint")
+        if j.find("mimic") is not None and j.get("type") != "fixed"
+    )
+
+
 def _setup(path: str):  # type: ignore[no-untyped-def]
-    nominal = RobotModel.from_urdf(example_robot_data_dir() / path)
+    nominal = RobotModel.from_urdf(
+        example_robot_data_dir() / path, locked_joints=_mimic_joints(path)
+    )
     reference, q0 = SinusoidReference.for_robot(nominal)
 
     def make():  # type: ignore[no-untyped-def]

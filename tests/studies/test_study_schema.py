@@ -14,6 +14,8 @@ from smcvel_pin.exceptions import StudyError
 from smcvel_pin.model.motor import MotorParameters
 from smcvel_pin.studies import controllers as registry
 from smcvel_pin.studies import load_study, schema
+from smcvel_pin.sim.plant import STICK_VELOCITY
+from smcvel_pin.studies.actuators import PLANT_OPTIONS
 from smcvel_pin.studies.parameters import PARAMETERS
 from smcvel_pin.studies.schema import KeyDoc, key_reference
 
@@ -26,8 +28,11 @@ SAMPLES: dict[tuple[str, str], Any] = {
     ("[settings]", "controller_period"): 2e-5,
     ("[settings]", "backend"): "python",
     ("[drive]", "voltage_limit"): 100.0,
+    ("[drive]", "current_limit"): 5.0,
+    ("[motor]", "actuators"): "direct",
     ("[plant]", "viscous"): 0.1,
     ("[plant]", "coulomb"): 0.1,
+    ("[plant]", "static_ratio"): 1.2,
     ("[sensing]", "encoder_counts"): 4096,
     ("[controllers.<label>]", "type"): "smc",
     ("[controllers.<label>] baseline", "bound"): 10.0,
@@ -123,7 +128,8 @@ def test_uncertainty_entries_take_their_documented_keys() -> None:
 
 def test_models_mirror_what_they_feed() -> None:
     """A new motor field, gain or parameter needs its declared key (and the same default)."""
-    motor = schema.MotorTable.model_fields
+    motor = dict(schema.MotorTable.model_fields)
+    assert motor.pop("actuators").default is None  # instead of the data: "geared", "direct"
     assert list(motor) == [f.name for f in dataclasses.fields(MotorParameters)]
     assert {k: f.default for k, f in motor.items()} == MotorParameters().as_dict()
     smc = schema.SlidingModeOptions.model_fields
@@ -134,7 +140,12 @@ def test_models_mirror_what_they_feed() -> None:
     assert {k: f.default for k, f in smc.items()} == paper
     for section, model in (("plant", schema.PlantTable), ("sensing", schema.SensingTable)):
         names = {n for n, p in PARAMETERS.items() if p.section == section}
-        assert set(model.model_fields) - {"joint_friction", "velocity"} == names
+        options = {"joint_friction", "velocity", *PLANT_OPTIONS}
+        assert set(model.model_fields) - options == names
+    plant = schema.PlantTable.model_fields
+    assert plant["friction"].default == "karnopp" and plant["stick_velocity"].default == (
+        STICK_VELOCITY
+    )
     for name, model in registry.OPTION_MODELS.items():
         assert registry.resolve(name, "test").options == tuple(model.model_fields)
 
