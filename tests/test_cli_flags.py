@@ -176,7 +176,7 @@ def test_friction_and_actuator_flags_reach_the_experiment(tmp_path, capsys) -> N
         "--static",
         "3",
         "--friction",
-        "coulomb",
+        "karnopp",
         "--stick-velocity",
         "1e-3",
     )
@@ -184,9 +184,11 @@ def test_friction_and_actuator_flags_reach_the_experiment(tmp_path, capsys) -> N
     assert (s["coulomb"], s["static"], s["friction"], s["stick_velocity"]) == (
         2.0,
         3.0,
-        "coulomb",
+        "karnopp",
         1e-3,
     )
+    rows = sweep_rows(tmp_path, "delta", "--values", "0.01", "--friction", "coulomb")
+    assert rows[0]["settings"]["friction"] == "coulomb"
     assert s["motor"]["gear_ratio"] == 1.0 and s["drive"]["current_limit"] is None  # direct
     rows = sweep_rows(tmp_path, "delta", "--values", "0.01", "--robot", "ur5")
     s = rows[0]["settings"]

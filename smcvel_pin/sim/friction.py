@@ -30,10 +30,7 @@ joint whose new velocity has the other sign than the old ends it at q̇ = 0.
 from __future__ import annotations
 
 from collections.abc import Callable, Sequence
-from typing import TYPE_CHECKING
-
-if TYPE_CHECKING:
-    from .plant import TorqueJoint
+from typing import Any
 
 #: Dry-friction laws of :class:`~smcvel_pin.sim.plant.Plant`.
 FRICTION_LAWS = ("karnopp", "coulomb")
@@ -46,7 +43,7 @@ FREE, SLIDING, STUCK = 0, 1, 2
 
 def karnopp(
     stick: Sequence[tuple[int, float, float]],
-    coeffs: Sequence[TorqueJoint],
+    coeffs: Sequence[Any],
     x: Sequence[float],
     v: Sequence[float],
     tau: list[float],

@@ -12,9 +12,9 @@ import pytest
 from smcvel_pin.control import PAPER_SLIDING_MODE_GAINS, SlidingModeGains, VelocityGains
 from smcvel_pin.exceptions import StudyError
 from smcvel_pin.model.motor import MotorParameters
+from smcvel_pin.sim.plant import STICK_VELOCITY
 from smcvel_pin.studies import controllers as registry
 from smcvel_pin.studies import load_study, schema
-from smcvel_pin.sim.plant import STICK_VELOCITY
 from smcvel_pin.studies.actuators import PLANT_OPTIONS
 from smcvel_pin.studies.parameters import PARAMETERS
 from smcvel_pin.studies.schema import KeyDoc, key_reference
