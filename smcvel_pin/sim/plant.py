@@ -56,7 +56,9 @@ class DriveJoint(NamedTuple):
 
     a: float  # [V per unit of command]
     b: float  # [V·s/rad]
-    limit: float  # |u| clipped to it: the current limit as a command, η N Km I_max [N·m]; inf: none
+    # |u| clipped to it: the current limit as a command, η N Km I_max [N·m]; inf: none (the
+    # default also reads pickles from before the current limit)
+    limit: float = math.inf
 
 
 class MotorJoint(NamedTuple):
@@ -77,8 +79,8 @@ class TorqueJoint(NamedTuple):
     k: float  # η N Km [N·m/A] (1 for the ideal drive)
     b: float  # B + d [N·m·s/rad]
     fc: float  # Coulomb friction f_c [N·m]
-    fs: float  # static friction f_s [N·m] (0: no stick band; 0 for the Coulomb law)
-    dv: float  # stick band dv [rad/s]
+    fs: float = 0.0  # static friction f_s [N·m] (0: no stick band; 0 for the Coulomb law)
+    dv: float = STICK_VELOCITY  # stick band dv [rad/s]
 
 
 @dataclass(frozen=True)
