@@ -372,15 +372,18 @@ NB_MODULE(_native, m)
       "q"_a, "Generalized gravity [N m] (as pinocchio.computeGeneralizedGravity)");
 
 #define RW(T, f) .def_rw(#f, &T::f)
-  nb::class_<DriveJoint>(m, "DriveJoint").def(nb::init<>()) RW(DriveJoint, a) RW(DriveJoint, b);
+  nb::class_<DriveJoint>(m, "DriveJoint").def(nb::init<>()) RW(DriveJoint, a) RW(DriveJoint, b)
+    RW(DriveJoint, limit);
   nb::class_<MotorJoint>(m, "MotorJoint")
     .def(nb::init<>()) RW(MotorJoint, kb) RW(MotorJoint, inv_r) RW(MotorJoint, decay)
       RW(MotorJoint, mean_factor) RW(MotorJoint, inv_l) RW(MotorJoint, half_decay);
   nb::class_<TorqueJoint>(m, "TorqueJoint")
-    .def(nb::init<>()) RW(TorqueJoint, k) RW(TorqueJoint, b) RW(TorqueJoint, fc);
+    .def(nb::init<>()) RW(TorqueJoint, k) RW(TorqueJoint, b) RW(TorqueJoint, fc)
+      RW(TorqueJoint, fs) RW(TorqueJoint, dv);
   nb::class_<PlantSpec>(m, "PlantSpec")
     .def(nb::init<>()) RW(PlantSpec, h) RW(PlantSpec, rk4) RW(PlantSpec, motor)
-      RW(PlantSpec, voltage_limit) RW(PlantSpec, drive) RW(PlantSpec, motors) RW(PlantSpec, torque);
+      RW(PlantSpec, voltage_limit) RW(PlantSpec, drive) RW(PlantSpec, motors) RW(PlantSpec, torque)
+        RW(PlantSpec, karnopp);
   nb::class_<SensorSpec>(m, "SensorSpec")
     .def(nb::init<>()) RW(SensorSpec, resolution) RW(SensorSpec, difference) RW(SensorSpec, period)
       RW(SensorSpec, delay);

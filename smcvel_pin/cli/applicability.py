@@ -54,6 +54,10 @@ EXPERIMENT_OPTIONS = (
     "loop",
     "viscous",
     "coulomb",
+    "static",
+    "friction",
+    "stick_velocity",
+    "actuators",
     "encoder_counts",
     "velocity",
     "position_noise",
@@ -88,6 +92,11 @@ def _experiment_rules(*, gains_set_law: bool = True) -> list[Rule]:
             _no_noise,
             "it seeds the sensors' noise, and there is none (give --position-noise or "
             "--velocity-noise)",
+        ),
+        Rule(
+            ("static", "stick_velocity"),
+            lambda a: a.friction == "coulomb",
+            "it is a constant of Karnopp's stick-slip law, and --friction coulomb has no stiction",
         ),
         Rule(
             ("velocity_noise",),

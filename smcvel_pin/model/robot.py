@@ -17,7 +17,7 @@ frame, and rotor inertias on the joints. The nominal model is never touched.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -27,32 +27,8 @@ import pinocchio as pin
 from .. import _validation as val
 from ..exceptions import InvalidInputError, ModelNotFoundError, UnknownNameError
 from .checks import check_arm
+from .perturbation import Perturbation
 from .urdf import parse_urdf as _parse_urdf
-
-
-@val.known_keywords
-@dataclass(frozen=True)
-class Perturbation:
-    """How a true plant differs from the nominal model it was copied from.
-
-    Attributes:
-        inertia_scale: factor on mass and rotational inertia, one per link (moving body).
-        payload: point mass at the tool frame in [kg].
-        armature: rotor inertia per joint in [kg·m²], or None when left as it was.
-        payload_offset: where the payload sits in the tool frame [m].
-        viscous, coulomb: the joint friction set on the copy [N·m·s/rad], [N·m], or None
-            when left as it was (the URDF's ``<dynamics damping friction>``).
-    """
-
-    inertia_scale: tuple[float, ...]
-    payload: float = 0.0
-    armature: tuple[float, ...] | None = None
-    payload_offset: tuple[float, float, float] = (0.0, 0.0, 0.0)
-    viscous: tuple[float, ...] | None = None
-    coulomb: tuple[float, ...] | None = None
-
-    def as_dict(self) -> dict[str, Any]:
-        return {k: list(v) if isinstance(v, tuple) else v for k, v in asdict(self).items()}
 
 
 @dataclass(frozen=True)
@@ -239,6 +215,16 @@ class RobotModel:
         return np.array([self.model.inertias[j].mass for j in range(1, self.model.njoints)])
 
     @property
+    def static_friction(self) -> np.ndarray:
+        """Static (break-away) friction f_s per joint in [N·m] (copy): as set by
+        :meth:`perturbed`, else the Coulomb friction ``model.friction`` (the URDF's
+        ``<dynamics friction>``). The plant's Karnopp law uses it (:mod:`smcvel_pin.sim.plant`)."""
+        p = self.perturbation
+        if p is not None and p.static is not None:
+            return np.array(p.static, dtype=float)
+        return np.array(self.model.friction, dtype=float)
+
+    @property
     def armature(self) -> np.ndarray:
         """Rotor inertia on each joint in [kg·m²] (copy)."""
         return np.array(self.model.armature, dtype=float)
@@ -335,6 +321,7 @@ class RobotModel:
         payload_offset: Sequence[float] = (0.0, 0.0, 0.0),
         viscous: float | Sequence[float] | None = None,
         coulomb: float | Sequence[float] | None = None,
+        static: float | Sequence[float] | None = None,
     ) -> RobotModel:
         """A perturbed copy, for use as the true plant; this model is left untouched.
 
@@ -348,6 +335,8 @@ class RobotModel:
             viscous: joint viscous friction [N·m·s/rad] (one value or one per joint),
                 replacing the model's ``damping``; None keeps it.
             coulomb: joint Coulomb friction [N·m], replacing the model's ``friction``.
+            static: joint static friction f_s [N·m] (>= the Coulomb friction, checked by
+                the plant); None keeps the earlier one, or the Coulomb friction.
 
         The plant (:class:`~smcvel_pin.sim.plant.Plant`) applies the friction; the
         rigid-body quantities (RNEA, ABA, M, C, g) do not include it.
@@ -358,12 +347,13 @@ class RobotModel:
         offset = tuple(
             val.vector(payload_offset, 3, "payload_offset", "it is a 3-D position").tolist()
         )
-        arm, visc, coul = (
+        arm, visc, coul, stat = (
             None if x is None else val.per_joint(x, n, name, minimum=0.0, unit=unit)
             for x, name, unit in (
                 (armature, "armature", "kg m^2"),
                 (viscous, "viscous", "N m s/rad"),
                 (coulomb, "coulomb", "N m"),
+                (static, "static", "N m"),
             )
         )
         model = pin.Model(self.model)
@@ -380,7 +370,7 @@ class RobotModel:
         for values, field in ((arm, "armature"), (visc, "damping"), (coul, "friction")):
             if values is not None:
                 setattr(model, field, np.array(values, dtype=float))
-        p = Perturbation(scales, mass, arm, offset, visc, coul)
+        p = Perturbation(scales, mass, arm, offset, visc, coul, stat)
         base = self.perturbation
         if base is not None:  # compose with an earlier perturbation
             p = Perturbation(
@@ -390,6 +380,7 @@ class RobotModel:
                 offset if mass > 0.0 else base.payload_offset,
                 visc if visc is not None else base.viscous,
                 coul if coul is not None else base.coulomb,
+                stat if stat is not None else base.static,
             )
         return RobotModel(
             model,

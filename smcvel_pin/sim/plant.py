@@ -2,16 +2,21 @@
 
 Eq. (12) of the paper with the motor of :mod:`smcvel_pin.model.motor`:
 
-    L di/dt = V − R i − Kb q̇,     V = drive(command, q̇)
-    (M'(q) + Jm) q̈ + C'(q, q̇) q̇ + g'(q) = Km i − B q̇ − d q̇ − f_c sign(q̇)
+    L di/dt = V − R i − Kb N q̇,     V = drive(command, q̇)
+    (M'(q) + N² Jm) q̈ + C'(q, q̇) q̇ + g'(q) = η N Km i − B q̇ − d q̇ − τ_f
 
 M', C', g' are those of the true-plant :class:`~smcvel_pin.model.robot.RobotModel` (a
-perturbed copy of the nominal one); the motors' rotor inertias Jm are added to its
-armature; d and f_c are the joint's own viscous and Coulomb friction (the URDF's
-``<dynamics damping friction>``, Pinocchio's ``model.damping`` and ``model.friction``),
-which the nominal model used by a controller never sees. With the ideal drive the command
-is the joint torque (less the joint friction). q̈ comes from ABA. The command is held over
-each integration step (zero-order hold).
+perturbed copy of the nominal one); the motors' reflected rotor inertias N² Jm are added
+to its armature (N the gear ratio, η its efficiency, :mod:`smcvel_pin.model.motor`); d is
+the joint's own viscous friction and τ_f its dry friction (the URDF's ``<dynamics damping
+friction>``, Pinocchio's ``model.damping`` and ``model.friction`` = Coulomb f_c, and the
+static friction f_s >= f_c of :attr:`RobotModel.static_friction`, f_c unless set), which
+the nominal model used by a controller never sees. With the ideal drive the command is the
+joint torque (less the joint friction). q̈ comes from ABA. The command is held over each
+integration step (zero-order hold).
+
+Dry friction (``friction=``): Karnopp's stick band (default: a held joint rests) or the
+earlier Coulomb law without stiction; see :mod:`smcvel_pin.sim.friction`.
 
 Integrators (``integrator=``):
 
@@ -40,16 +45,20 @@ from .. import _validation as val
 from ..exceptions import DimensionError, InvalidInputError, SmcvelError
 from ..model.motor import Drive, MotorArrays, MotorParameters, decay_factors
 from ..model.robot import RobotModel
+from .friction import FRICTION_LAWS, SLIDING, STICK_VELOCITY, STUCK, karnopp
 
 #: Integrators of :class:`Plant`.
 INTEGRATORS = ("euler", "rk4")
 
 
 class DriveJoint(NamedTuple):
-    """The drive of a joint: V = a·u + b·q̇ [V]."""
+    """The drive of a joint: V = a·sat(u, ±limit) + b·q̇ [V]."""
 
     a: float  # [V per unit of command]
     b: float  # [V·s/rad]
+    # |u| clipped to it: the current limit as a command, η N Km I_max [N·m]; inf: none (the
+    # default also reads pickles from before the current limit)
+    limit: float = math.inf
 
 
 class MotorJoint(NamedTuple):
@@ -64,11 +73,14 @@ class MotorJoint(NamedTuple):
 
 
 class TorqueJoint(NamedTuple):
-    """A joint's torque law: τ = k·x − b·q̇ − f_c sign(q̇) [N·m] (x = ī, or u ideal)."""
+    """A joint's torque law: τ = k·x − b·q̇ − f_c sign(q̇) [N·m] (x = ī, or u ideal), and
+    with f_s > 0 Karnopp's stick band |q̇| < dv (:mod:`smcvel_pin.sim.friction`)."""
 
-    k: float  # Km [N·m/A] (1 for the ideal drive)
+    k: float  # η N Km [N·m/A] (1 for the ideal drive)
     b: float  # B + d [N·m·s/rad]
     fc: float  # Coulomb friction f_c [N·m]
+    fs: float = 0.0  # static friction f_s [N·m] (0: no stick band; 0 for the Coulomb law)
+    dv: float = STICK_VELOCITY  # stick band dv [rad/s]
 
 
 @dataclass(frozen=True)
@@ -83,6 +95,7 @@ class PlantSpec:
     drive: tuple[DriveJoint, ...]  # per joint (empty for the ideal drive)
     motors: tuple[MotorJoint, ...]  # per joint (empty for the ideal drive)
     torque: tuple[TorqueJoint, ...]  # per joint
+    karnopp: bool  # the friction law: Karnopp's on the joints with f_s > 0 (else Coulomb's)
 
 
 @val.known_keywords
@@ -98,8 +111,11 @@ class Plant:
         motor: motor data (default: the representative set); ignored by the ideal drive.
         drive: how commands become voltages (default: torque drive, no voltage limit).
         joint_friction: apply the robot's own joint friction (``model.damping`` viscous
-            [N·m·s/rad], ``model.friction`` Coulomb [N·m]; from the URDF's ``<dynamics>``);
-            False ignores it.
+            [N·m·s/rad], ``model.friction`` Coulomb [N·m]; from the URDF's ``<dynamics>``;
+            and its static friction ``robot.static_friction`` [N·m]); False ignores it.
+        friction: the dry-friction law, ``"karnopp"`` (default: stiction, a held arm rests)
+            or ``"coulomb"`` (f_c sign(q̇), no stiction); see the module docstring.
+        stick_velocity: Karnopp's stick band dv [rad/s] (> 0), one value or one per joint.
 
     Attributes:
         robot: the rigid-body model actually integrated (rotor inertia added to armature).
@@ -119,6 +135,8 @@ class Plant:
         drive: Drive | None = None,
         *,
         joint_friction: bool = True,
+        friction: str = "karnopp",
+        stick_velocity: float | list[float] = STICK_VELOCITY,
     ) -> None:
         if not isinstance(robot, RobotModel):
             raise InvalidInputError(f"robot must be a RobotModel, got {robot!r}")
@@ -135,10 +153,21 @@ class Plant:
         self.motor: MotorArrays | None = None
         if self.drive.uses_motor:
             self.motor = self.motor_parameters.for_joints(n)
-            robot = robot.perturbed(armature=robot.armature + self.motor.rotor_inertia)
+            robot = robot.perturbed(armature=robot.armature + self.motor.reflected_inertia)
         self.robot = robot
         self.viscous = robot.model.damping.tolist() if joint_friction else [0.0] * n
         self.coulomb = robot.model.friction.tolist() if joint_friction else [0.0] * n
+        self.static = robot.static_friction.tolist() if joint_friction else [0.0] * n
+        for name, fs, fc in zip(robot.joint_names, self.static, self.coulomb, strict=True):
+            if not fs >= fc:
+                raise InvalidInputError(
+                    f"joint {name!r}: static friction {fs} N m is below its Coulomb friction "
+                    f"{fc} N m; f_s >= f_c is required"
+                )
+        self.friction = val.choice(friction, "friction", FRICTION_LAWS)
+        self.stick_velocity = val.per_joint(
+            stick_velocity, n, "stick_velocity", minimum=0.0, strict=True, unit="rad/s"
+        )
         self.h: float | None = None
         self.integrator = "euler"
         self.q, self.v, self.i = [0.0] * n, [0.0] * n, [0.0] * n
@@ -161,6 +190,13 @@ class Plant:
 
     def __setstate__(self, state: dict[str, Any]) -> None:
         state.pop("step", None)  # an older version's integrator, where _advance is now
+        if "friction" not in state:  # pickled before stiction: the law it was made with
+            state.update(
+                friction="coulomb",
+                static=list(state["coulomb"]),
+                stick_velocity=(STICK_VELOCITY,) * state["n"],
+            )
+            state.pop("_advance", None)  # configure() again: the new coefficients
         self.__dict__.update(state)
         self._setup()
         if self.h is not None and "_advance" not in state:
@@ -189,7 +225,7 @@ class Plant:
 
     def holding_current(self) -> list[float]:
         """The armature currents [A] for which the true arm does not accelerate at its
-        present state (q, q̇): Km i = RNEA(q, q̇, 0) + (B + d) q̇ + f_c sign(q̇) per joint,
+        present state (q, q̇): η N Km i = RNEA(q, q̇, 0) + (B + d) q̇ + f_c sign(q̇) per joint,
         gravity (and at q̇ ≠ 0 Coriolis and friction) balanced by the motors.
 
         Raises:
@@ -202,7 +238,7 @@ class Plant:
         bias = pin.rnea(self._model, self._data, self.qa, self.va, np.zeros(self.n)).tolist()
         # τ = Km i + τ(0, q̇), the friction law's own torque at zero current: solve τ = bias
         loss = self._torques([0.0] * self.n, self.v)
-        return [(t - t0) / k for (k, _, _), t, t0 in zip(self._torque, bias, loss)]
+        return [(t - t0) / c.k for c, t, t0 in zip(self._torque, bias, loss)]
 
     @val.known_keywords
     def configure(self, step: float, integrator: str = "euler") -> None:
@@ -210,32 +246,48 @@ class Plant:
         self.h = val.scalar(step, "step", minimum=0.0, strict=True, unit="s")
         self.integrator = val.choice(integrator, "integrator", INTEGRATORS)
         n, h, m = self.n, self.h, self.motor
-        friction = list(zip(self.viscous, self.coulomb, strict=True))
         drive: tuple[DriveJoint, ...] = ()
         motors: tuple[MotorJoint, ...] = ()
         limit = None
+        # Karnopp's law on the joints with static friction f_s > 0 (f_s = 0: none)
+        karnopp = self.friction == "karnopp"
+        dry = [
+            (fc, fs if karnopp else 0.0, dv)
+            for fc, fs, dv in zip(self.coulomb, self.static, self.stick_velocity, strict=True)
+        ]
         if m is None:
             # τ = 1·u − d q̇ − f_c sign(q̇)
-            torque = tuple(TorqueJoint(1.0, d, fc) for d, fc in friction)
+            torque = tuple(TorqueJoint(1.0, d, *f) for d, f in zip(self.viscous, dry, strict=True))
         else:
             a_u, b_v = self.drive.voltage_coefficients(m)
-            drive = tuple(DriveJoint(*ab) for ab in zip(a_u.tolist(), b_v.tolist(), strict=True))
+            c = self.drive.command_limit(m)
+            clip = [math.inf] * n if c is None else c
+            drive = tuple(
+                DriveJoint(*abc) for abc in zip(a_u.tolist(), b_v.tolist(), clip, strict=True)
+            )
             limit = self.drive.voltage_limit
             limit = None if limit is None else float(limit)
             full, half, mean = decay_factors(h, m)
-            kb, r, ell = m.back_emf.tolist(), m.resistance.tolist(), m.inductance.tolist()
+            # the joint-side constants: back-EMF N Kb, torque constant η N Km
+            kb, r, ell = m.joint_back_emf.tolist(), m.resistance.tolist(), m.inductance.tolist()
             motors = tuple(
                 MotorJoint(kb[j], 1.0 / r[j], full[j], mean[j], 1.0 / ell[j], half[j])
                 for j in range(n)
             )
-            # τ = Km ī − (B + d) q̇ − f_c sign(q̇)
-            km, b = m.torque_constant.tolist(), m.friction.tolist()
-            torque = tuple(TorqueJoint(km[j], b[j] + d, fc) for j, (d, fc) in enumerate(friction))
+            # τ = η N Km ī − (B + d) q̇ − f_c sign(q̇)
+            km, b = m.joint_torque_constant.tolist(), m.friction.tolist()
+            torque = tuple(
+                TorqueJoint(km[j], b[j] + d, *dry[j]) for j, d in enumerate(self.viscous)
+            )
         self.constants = PlantSpec(
-            h, self.integrator == "rk4", m is not None, limit, drive, motors, torque
+            h, self.integrator == "rk4", m is not None, limit, drive, motors, torque, karnopp
         )
         # the laws below read these (the same tuples, one attribute lookup less a step)
         self._drive, self._motors, self._torque, self._limit = drive, motors, torque, limit
+        self._clipped = any(math.isfinite(d.limit) for d in drive)
+        # the joints Karnopp's law acts on: (j, f_s, dv)
+        self._stick = [(j, t.fs, t.dv) for j, t in enumerate(torque) if t.fs > 0.0]
+        self._zeros = np.zeros(n)
         if self.integrator == "euler":
             self._advance = self._euler_motor if m is not None else self._euler_ideal  # type: ignore[method-assign]
         else:
@@ -291,8 +343,12 @@ class Plant:
 
     # ------------------------------------------------------------------ the laws
     def _voltages(self, u: list[float], v: list[float]) -> list[float]:
-        """The drive: V = a·u + b·q̇ per joint, clipped to ±limit [V]."""
-        V = [a * uj + b * vj for (a, b), uj, vj in zip(self._drive, u, v)]
+        """The drive: V = a·u + b·q̇ per joint, clipped to ±limit [V]; u first clipped to
+        ±the command limit of the current limit, if any (DriveJoint.limit)."""
+        if self._clipped:
+            V = [a * min(max(uj, -c), c) + b * vj for (a, b, c), uj, vj in zip(self._drive, u, v)]
+        else:
+            V = [a * uj + b * vj for (a, b, _), uj, vj in zip(self._drive, u, v)]
         if self._limit is not None:
             lim = self._limit
             V = [min(max(x, -lim), lim) for x in V]
@@ -303,7 +359,7 @@ class Plant:
         less the joint friction d q̇ + f_c sign(q̇)."""
         return [
             k * xj - b * vj - fc * ((vj > 0.0) - (vj < 0.0))
-            for (k, b, fc), xj, vj in zip(self._torque, x, v)
+            for (k, b, fc, _, _), xj, vj in zip(self._torque, x, v)
         ]
 
     def _accel(self, q: list[float], v: list[float], tau: list[float]) -> list[float]:
@@ -327,24 +383,51 @@ class Plant:
             cur[j] = i_inf + d * decay
             mean[j] = i_inf + d * mean_factor
         self.voltage[:] = V
-        self._euler_advance(self._torques(mean, v))
+        self._euler_advance(self._torques(mean, v), mean)
 
     def _euler_ideal(self, u: list[float]) -> None:
-        self._euler_advance(self._torques(u, self.v))
+        self._euler_advance(self._torques(u, self.v), u)
 
-    def _euler_advance(self, tau: list[float]) -> None:
-        """Semi-implicit Euler update of (q, q̇) under the joint torque τ."""
+    def _euler_advance(self, tau: list[float], x: list[float]) -> None:
+        """Semi-implicit Euler update of (q, q̇) under the joint torque τ (of the motor
+        current or command x), with Karnopp's stick band where it applies."""
         h, q, v, mq, mv, mt = self.h, self.q, self.v, self._mq, self._mv, self._mt
         assert h is not None
+        modes = self._karnopp(x, v, tau)[0] if self._stick else None
         self.torque[:] = tau
-        for j, x in enumerate(tau):
-            mt[j] = x
+        for j, t in enumerate(tau):
+            mt[j] = t
         acc = pin.aba(self._model, self._data, self.qa, self.va, self._tau_a).tolist()
+        if modes is None:
+            for j, aj in enumerate(acc):
+                w = v[j] + h * aj
+                y = q[j] + h * w
+                v[j] = mv[j] = w
+                q[j] = mq[j] = y
+            return
         for j, aj in enumerate(acc):
-            w = v[j] + h * aj
-            x = q[j] + h * w
+            vj = v[j]
+            w = vj + h * aj
+            mode = modes[j]
+            if mode == STUCK or (mode == SLIDING and w * vj < 0.0):
+                w = 0.0  # stuck, or a sliding joint that stops within the step
+            y = q[j] + h * w
             v[j] = mv[j] = w
-            q[j] = mq[j] = x
+            q[j] = mq[j] = y
+
+    def _karnopp(
+        self, x: list[float], v: list[float], tau: list[float]
+    ) -> tuple[list[int], dict[int, float]]:
+        """Karnopp's law at the present state (:func:`~smcvel_pin.sim.friction.karnopp`),
+        the Coriolis and gravity torque from RNEA(q, q̇, 0) of the true rigid body."""
+        return karnopp(
+            self._stick,
+            self._torque,
+            x,
+            v,
+            tau,
+            lambda: pin.rnea(self._model, self._data, self.qa, self.va, self._zeros).tolist(),
+        )
 
     def _stage(
         self, u: list[float], v: list[float], cur: list[float]
@@ -358,6 +441,14 @@ class Plant:
         g = [(Vj - kb * vj) * inv_l for (kb, _, _, _, inv_l, _), Vj, vj in zip(self._motors, V, v)]
         return V, g, self._torques(cur, v)
 
+    def _hold(
+        self, held: dict[int, float], x: list[float], v: list[float], tau: list[float]
+    ) -> None:
+        """An RK4 stage's torque on the band's joints: τ_a − the friction of the first stage."""
+        for j, f in held.items():
+            c = self._torque[j]
+            tau[j] = c.k * x[j] - c.b * v[j] - f
+
     def _rk4(self, u: list[float]) -> None:
         """Classic RK4 on (q, q̇); integrating-factor (Lawson) RK4 on the current, exact on
         its linear part −(R/L) i (the ideal drive has no current: the factors are 1)."""
@@ -368,21 +459,30 @@ class Plant:
         E = [p.decay for p in self._motors] if self.motor is not None else [1.0] * self.n
         E2 = [p.half_decay for p in self._motors] if self.motor is not None else [1.0] * self.n
         V1, g1, t1 = self._stage(u, v, c)
+        modes: list[int] | None = None
+        if self._stick:  # decided at the first stage, held over the step
+            modes, held = self._karnopp(c if self.motor is not None else u, v, t1)
         a1 = self._accel(q, v, t1)
         q2 = [x + hh * y for x, y in zip(q, v)]
         v2 = [x + hh * y for x, y in zip(v, a1)]
         c2 = [e2 * (x + hh * y) for e2, x, y in zip(E2, c, g1)]
         _, g2, t2 = self._stage(u, v2, c2)
+        if modes is not None:
+            self._hold(held, u if self.motor is None else c2, v2, t2)
         a2 = self._accel(q2, v2, t2)
         q3 = [x + hh * y for x, y in zip(q, v2)]
         v3 = [x + hh * y for x, y in zip(v, a2)]
         c3 = [e2 * x + hh * y for e2, x, y in zip(E2, c, g2)]
         _, g3, t3 = self._stage(u, v3, c3)
+        if modes is not None:
+            self._hold(held, u if self.motor is None else c3, v3, t3)
         a3 = self._accel(q3, v3, t3)
         q4 = [x + h * y for x, y in zip(q, v3)]
         v4 = [x + h * y for x, y in zip(v, a3)]
         c4 = [e * x + h * e2 * y for e, e2, x, y in zip(E, E2, c, g3)]
         _, g4, t4 = self._stage(u, v4, c4)
+        if modes is not None:
+            self._hold(held, u if self.motor is None else c4, v4, t4)
         a4 = self._accel(q4, v4, t4)
 
         def rk(x0: list[float], *ks: list[float]) -> list[float]:
@@ -391,6 +491,12 @@ class Plant:
             ]
 
         qn, vn = rk(q, v, v2, v3, v4), rk(v, a1, a2, a3, a4)
+        if modes is not None:
+            for j, mode in enumerate(modes):
+                if mode == STUCK:
+                    qn[j], vn[j] = q[j], 0.0
+                elif mode == SLIDING and vn[j] * v[j] < 0.0:
+                    vn[j] = 0.0
         if self.motor is not None:
             # the mean current over the step from the stage currents, i_k first: c is
             # self.i, so this comes before i is advanced
@@ -412,4 +518,13 @@ def _views(*arrays: np.ndarray) -> Any:
     return tuple(memoryview(a) for a in arrays)  # type: ignore[arg-type]
 
 
-__all__ = ["INTEGRATORS", "DriveJoint", "MotorJoint", "Plant", "PlantSpec", "TorqueJoint"]
+__all__ = [
+    "FRICTION_LAWS",
+    "INTEGRATORS",
+    "STICK_VELOCITY",
+    "DriveJoint",
+    "MotorJoint",
+    "Plant",
+    "PlantSpec",
+    "TorqueJoint",
+]

@@ -27,6 +27,7 @@ from .._validation import known_keywords
 from ..control.sliding_mode import BETA_ON, LAWS, SWITCHING_FUNCTIONS
 from ..exceptions import StudyError
 from ..model.motor import DRIVE_KINDS
+from ..sim.friction import FRICTION_LAWS, STICK_VELOCITY
 from ..sim.plant import INTEGRATORS
 from ..sim.sensing import VELOCITY_SOURCES
 from ..sim.settings import INITIAL_CURRENTS
@@ -127,6 +128,12 @@ class DriveTable(_Table):
         "nominal motor), 'voltage' (the command is the voltage), 'ideal' (no motor)",
     )
     voltage_limit: Positive | None = _f(None, "the amplifier's saturation [V] (unset: none)")
+    current_limit: Positive | PositiveList | None = _f(
+        None,
+        "the amplifier's current limit I_max [A], one value or one per joint (torque drive "
+        "only): the torque command is clipped to ±η N Km I_max of the nominal motor (unset: "
+        "none; the geared actuators' own with [motor] actuators = 'geared')",
+    )
 
 
 class MotorTable(_Table):
@@ -137,6 +144,22 @@ class MotorTable(_Table):
     torque_constant: Positive | PositiveList = _f(0.26, "torque constant Km [N·m/A]")
     rotor_inertia: NonNegative | NonNegativeList = _f(2e-4, "rotor inertia on the joint Jm [kg·m²]")
     friction: NonNegative | NonNegativeList = _f(1e-3, "motor viscous friction B [N·m·s/rad]")
+    gear_ratio: Positive | PositiveList = _f(
+        1.0, "gear ratio N, motor turns per joint turn (1: the paper's direct drive)"
+    )
+    efficiency: (
+        Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]
+        | Annotated[
+            list[Annotated[float, Field(gt=0, le=1, allow_inf_nan=False)]], Field(min_length=1)
+        ]
+    ) = _f(1.0, "the gear's torque efficiency η")
+    actuators: Literal["geared", "direct"] | None = _f(
+        None,
+        "instead of the motor's data: 'geared' (representative geared actuators sized from "
+        "the URDF's effort and velocity limits, with their amplifier's voltage and current "
+        "limits) or 'direct' (the paper's direct-drive motor); unset with no [motor] table: "
+        "'geared' for example-robot-data arms, 'direct' for the others",
+    )
 
 
 _PARAMETER_TEXT = {
@@ -147,6 +170,8 @@ _PARAMETER_TEXT = {
     "payload_z": "where the payload sits in the tool frame, z [m]",
     "viscous": "joint viscous friction [N·m·s/rad] (replaces the URDF's damping)",
     "coulomb": "joint Coulomb friction [N·m] (replaces the URDF's friction)",
+    "static_ratio": "static over Coulomb friction f_s / f_c, the break-away torque of "
+    "Karnopp's law (1: f_s = f_c)",
     "resistance_scale": "factor on the motor's R in the true plant",
     "inductance_scale": "factor on the motor's L in the true plant",
     "torque_constant_scale": "factor on the motor's Km in the true plant",
@@ -188,6 +213,18 @@ PlantTable = create_model(
     joint_friction=(
         bool,
         Field(True, description="the URDF's own joint damping and friction in the true plant"),
+    ),
+    friction=(
+        _literal(FRICTION_LAWS),
+        Field(
+            "karnopp",
+            description="the dry-friction law: 'karnopp' (stick-slip: a held joint rests) or "
+            "'coulomb' (f_c sign(q̇), no stiction)",
+        ),
+    ),
+    stick_velocity=(
+        Positive,
+        Field(STICK_VELOCITY, description="Karnopp's stick band dv [rad/s]"),
     ),
     **_parameter_fields("plant"),
 )

@@ -8,10 +8,13 @@ The file's tables (every one optional but ``[controllers]``; defaults: the paper
     [settings]         step [s], controller_period [s], duration [s], integrator,
                        max_speed [rad/s], loop = "auto" | "python" | "native" | "hybrid",
                        initial_current = "zero" | "holding"
-    [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V]
+    [drive]            kind = "torque" | "voltage" | "ideal"; voltage_limit [V]; current_limit [A]
     [motor]            the nominal motor: resistance [Ω], inductance [H], back_emf [V·s/rad],
-                       torque_constant [N·m/A], rotor_inertia [kg·m²], friction [N·m·s/rad]
-    [plant]            fixed values of plant parameters; joint_friction = true | false
+                       torque_constant [N·m/A], rotor_inertia [kg·m²], friction [N·m·s/rad],
+                       gear_ratio, efficiency; or actuators = "geared" | "direct" (default:
+                       geared for example-robot-data arms; :mod:`.actuators`)
+    [plant]            fixed values of plant parameters; joint_friction = true | false;
+                       friction = "karnopp" | "coulomb"; stick_velocity [rad/s]
     [sensing]          fixed values of sensing parameters; velocity = "measured" | "difference"
     [controllers.<label>]   type (default: the label) and the factory's options
     [uncertainty.grid]      parameter = [values] or {start, stop, num, scale}
@@ -44,11 +47,12 @@ from .. import _validation as val
 from .._validation import known_keywords
 from ..data import shipped_study
 from ..exceptions import SmcvelError, StudyError
-from ..model.motor import Drive, MotorParameters
+from ..model.motor import MotorParameters
 from ..model.robots import robot_spec, tool_frame_name
 from ..sim.settings import SimulationSettings
 from . import controllers as registry
 from . import schema
+from .actuators import PLANT_OPTIONS, drive_table, motor_table, resolve_motor
 from .parameters import (
     Distribution,
     Normal,
@@ -229,8 +233,11 @@ class Study:
         plant: fixed plant parameter values, and ``joint_friction`` (the URDF's own
             damping and friction in the true plant, default True).
         sensing: fixed sensing parameter values, and ``velocity`` ("measured" or "difference").
-        motor: the nominal motor (the amplifier's belief; perturbed in the plant by scales).
-        drive: ``kind`` and ``voltage_limit`` [V] of the drive.
+        motor: the nominal motor (the amplifier's belief; perturbed in the plant by scales),
+            or "geared" / "direct" (see the module docstring), or None (default): "geared"
+            for example-robot-data arms, else "direct". Resolved to a MotorParameters.
+        drive: ``kind``, ``voltage_limit`` [V] and ``current_limit`` [A] of the drive
+            (geared actuators: their own limits unless given).
         reference: ``kind`` "default" (the paper's for dd3dof, else a sinusoid within the
             robot's limits), "paper" or "sinusoid" (``speed_fraction``, ``max_speed`` [rad/s]).
         name, description: for reports.
@@ -250,7 +257,7 @@ class Study:
     settings: StudySettings = field(default_factory=StudySettings)
     plant: Mapping[str, Any] = field(default_factory=dict)
     sensing: Mapping[str, Any] = field(default_factory=dict)
-    motor: MotorParameters = field(default_factory=MotorParameters)
+    motor: MotorParameters = None  # type: ignore[assignment]  # resolved by __post_init__
     drive: Mapping[str, Any] = field(default_factory=dict)
     reference: Mapping[str, Any] = field(default_factory=dict)
     name: str = "study"
@@ -282,8 +289,10 @@ class Study:
         object.__setattr__(self, "controllers", _controllers(self.controllers))
         if not isinstance(self.settings, StudySettings):
             raise StudyError(f"settings must be a StudySettings, got {self.settings!r}")
-        if not isinstance(self.motor, MotorParameters):
-            raise StudyError(f"motor must be a MotorParameters, got {self.motor!r}")
+        motor, geared = resolve_motor(
+            self.motor, self.robot, self.tool_frame, tuple(self.locked_joints)
+        )
+        object.__setattr__(self, "motor", motor)
         unc = _given(schema.UncertaintyTable, {"grid": self.grid, "random": self.random})
         grid = {n: _axis(n, v) for n, v in unc["grid"].items()}
         rand = {n: _distribution(n, v) for n, v in unc["random"].items()}
@@ -292,23 +301,27 @@ class Study:
         both = sorted(set(grid) & set(rand))
         if both:
             raise StudyError(f"{', '.join(both)}: both a grid axis and a distribution; pick one")
-        object.__setattr__(self, "plant", self._fixed(schema.PlantTable, "joint_friction"))
+        object.__setattr__(
+            self, "plant", self._fixed(schema.PlantTable, "joint_friction", PLANT_OPTIONS)
+        )
         object.__setattr__(self, "sensing", self._fixed(schema.SensingTable, "velocity"))
-        drive = {"kind": "torque", **_given(schema.DriveTable, self.drive)}
-        _wrap("[drive]", Drive, drive["kind"], drive.get("voltage_limit"))
+        drive = drive_table(_given(schema.DriveTable, self.drive), geared)
         object.__setattr__(self, "drive", drive)
         ref = {"kind": "default", **_given(schema.ReferenceTable, self.reference)}
         object.__setattr__(self, "reference", ref)
         if self.n_runs > 10_000_000:
             raise StudyError(f"the study has {self.n_runs} runs; at most 10 000 000")
 
-    def _fixed(self, model: type[schema.BaseModel], option: str) -> dict[str, Any]:
-        """A [plant] or [sensing] table: its ``option`` (always there) and fixed values."""
+    def _fixed(
+        self, model: type[schema.BaseModel], option: str, options: tuple[str, ...] = ()
+    ) -> dict[str, Any]:
+        """A [plant] or [sensing] table: its ``option`` (always there), its ``options``
+        (when given) and fixed values."""
         where = typing.cast(Any, model).TABLE
         table = _given(model, getattr(self, where.strip("[]")))
         out: dict[str, Any] = {option: model.model_fields[option].default}
         for name, value in table.items():
-            if name == option:
+            if name == option or name in options:
                 out[name] = value
                 continue
             if name in self.grid or name in self.random:
@@ -372,7 +385,7 @@ class Study:
             settings=_wrap("[settings]", StudySettings, **settings),
             plant=tables.plant,
             sensing=tables.sensing,
-            motor=_wrap("[motor]", MotorParameters, **motor),
+            motor=motor_table(motor, "motor" in data),
             drive=tables.drive,
             reference=tables.reference,
             name=head.get("name", "study"),

@@ -155,7 +155,13 @@ def test_compare_study_refuses_every_option_it_does_not_read() -> None:
 
 #: Per command, argument lists (after the command) that make rules hold.
 BASES = {
-    "paper": [[], ["--gains", "d.json"], ["--switching", "sign"], ["--velocity", "difference"]],
+    "paper": [
+        [],
+        ["--gains", "d.json"],
+        ["--switching", "sign"],
+        ["--velocity", "difference"],
+        ["--friction", "coulomb"],
+    ],
     "compare": [
         ["--study", "paper_robustness"],
         [],
@@ -164,6 +170,7 @@ BASES = {
         ["--gains", "d.json"],
         ["--switching", "sign"],
         ["--velocity", "difference"],
+        ["--friction", "coulomb"],
     ],
     "sweep": [
         [p]
@@ -174,6 +181,7 @@ BASES = {
         ["payload", "--gains", "d.json"],
         ["payload", "--switching", "sign"],
         ["payload", "--velocity", "difference"],
+        ["payload", "--friction", "coulomb"],
     ],
     "study run": [["s.toml"], ["s.toml", "--executor", "serial"]],
     "study report": [["results", "--no-figures"]],

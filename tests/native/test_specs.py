@@ -51,7 +51,11 @@ def _specs(arm: RobotModel) -> list[Any]:
         ctrl.reset(0.0, [0.1, 0.2, 0.3], [0.5, -0.5, 1.0], 2e-5)
         specs.append(ctrl.constants)
     assert {type(c) for c in _controllers(arm)} == set(NATIVE_CONTROLLERS)
-    for drive in (Drive("torque", voltage_limit=40.0), Drive("ideal")):
+    for drive in (
+        Drive("torque", voltage_limit=40.0),
+        Drive("torque", current_limit=3.0),
+        Drive("ideal"),
+    ):
         plant = Plant(arm.perturbed(1.5, payload=3.0, coulomb=2.0), drive=drive)
         plant.configure(1e-5, "rk4")
         specs.append(plant.constants)
