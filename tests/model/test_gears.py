@@ -7,7 +7,7 @@ import numpy as np
 import pytest
 from helpers import rotor
 
-from smcvel_pin import Drive, MotorParameters, Plant, RobotModel
+from smcvel_pin import Drive, MotorParameters, Plant, load_robot
 from smcvel_pin.exceptions import InvalidInputError
 from smcvel_pin.model.motor import BUS_VOLTAGE, RATED_SPEED, geared_actuators
 
@@ -54,7 +54,7 @@ def test_the_current_limit_clips_the_torque_command() -> None:
 
 
 def test_the_sized_actuators_follow_their_rule_on_ur5() -> None:
-    ur5 = RobotModel.example_robot("ur5")
+    ur5 = load_robot("ur5")
     effort, speed = ur5.model.effortLimit, ur5.model.velocityLimit
     motor, drive = geared_actuators(effort, speed)
     m = motor.for_joints(6)

@@ -19,7 +19,7 @@ import pytest
 from helpers import needs_native
 from native.nativeutil import assert_same
 
-from smcvel_pin import Plant, RobotModel
+from smcvel_pin import Plant, load_robot
 from smcvel_pin.control import SlidingModeCompensatedController, SlidingModeGains, VelocityGains
 from smcvel_pin.exceptions import ModelError, SimulationStoppedError
 from smcvel_pin.model.robots import example_robot_data_dir
@@ -141,9 +141,7 @@ def _mimic_joints(path: str) -> tuple[str, ...]:
 
 
 def _setup(path: str):  # type: ignore[no-untyped-def]
-    nominal = RobotModel.from_urdf(
-        example_robot_data_dir() / path, locked_joints=_mimic_joints(path)
-    )
+    nominal = load_robot(example_robot_data_dir() / path, locked_joints=_mimic_joints(path))
     reference, q0 = SinusoidReference.for_robot(nominal)
 
     def make():  # type: ignore[no-untyped-def]
@@ -176,7 +174,7 @@ def _run(make, q0, loop: str):  # type: ignore[no-untyped-def]
 def test_every_fixed_base_arm_runs_an_smc_trip_on_both_loops(path: str) -> None:
     if path in REFUSED:
         with pytest.raises(ModelError, match=REFUSED[path]):
-            RobotModel.from_urdf(example_robot_data_dir() / path)
+            load_robot(example_robot_data_dir() / path)
         return
     make, q0 = _setup(path)
     py, nat = _run(make, q0, "python"), _run(make, q0, "native")

@@ -17,7 +17,7 @@ import pytest
 from helpers import needs_native, rotor
 from native.nativeutil import assert_same
 
-from smcvel_pin import Drive, Plant, RobotModel
+from smcvel_pin import Drive, Plant, RobotModel, load_robot
 from smcvel_pin.control import (
     ConstantCommand,
     SlidingModeCompensatedController,
@@ -38,8 +38,8 @@ def _held(true: RobotModel, q0: list[float], law: str) -> tuple[Plant, ConstantC
 
 
 ARMS = {
-    "paper-fc2": (lambda: RobotModel.paper_arm().perturbed(coulomb=2.0), [0.3, -0.5, 0.8]),
-    "xarm7-urdf": (lambda: RobotModel.example_robot("xarm7"), [0.3] * 7),
+    "paper-fc2": (lambda: load_robot("paper").perturbed(coulomb=2.0), [0.3, -0.5, 0.8]),
+    "xarm7-urdf": (lambda: load_robot("xarm7"), [0.3] * 7),
 }
 
 
@@ -168,7 +168,7 @@ def test_static_friction_below_coulomb_is_refused() -> None:
 
 def test_without_static_friction_the_laws_agree_bit_for_bit() -> None:
     """f_s = f_c = 0: Karnopp's law is the frictionless plant, the same numbers."""
-    nominal = RobotModel.paper_arm()
+    nominal = load_robot("paper")
     arm = nominal.perturbed(1.5, payload=3.0, viscous=0.5)
     runs = []
     for law in ("karnopp", "coulomb"):
@@ -192,7 +192,7 @@ def test_without_static_friction_the_laws_agree_bit_for_bit() -> None:
 def test_stick_slip_in_a_tracking_trip_is_the_same_on_both_loops(integrator: str) -> None:
     """The paper's SMC trip with stiction: the joints stick where the reference turns
     round and slip again; every stick decision the same on both loops."""
-    nominal = RobotModel.paper_arm()
+    nominal = load_robot("paper")
     true = nominal.perturbed(1.5, payload=3.0, coulomb=[3.0, 2.0, 1.0], static=[4.5, 3.0, 1.2])
     settings = SimulationSettings(duration=0.3, integrator=integrator)
 
@@ -220,7 +220,7 @@ def test_a_geared_arm_at_its_current_limit_is_the_same_on_both_loops() -> None:
     current of several joints (the command is clipped); both loops agree bit for bit."""
     from smcvel_pin.model.motor import geared_actuators
 
-    nominal = RobotModel.example_robot("ur5")
+    nominal = load_robot("ur5")
     motor, drive = geared_actuators(nominal.model.effortLimit, nominal.model.velocityLimit)
     reference, q0 = SinusoidReference.for_robot(nominal)
     true = nominal.perturbed(1.2, payload=3.0)
