@@ -103,7 +103,8 @@ class Reference(ABC):
             lo, hi = edges[:, :-1], edges[:, 1:]
             half = 0.5 * (hi - lo)
             nodes = 0.5 * (hi + lo)[..., None] + half[..., None] * _GL_NODES  # (K, m, 5)
-            f = self.velocity(nodes.ravel()).reshape(*nodes.shape, self.nv)
+            # C order, as einsum's summation order follows the memory layout
+            f = np.ascontiguousarray(self.velocity(nodes.ravel())).reshape(*nodes.shape, self.nv)
             out[sel] = np.einsum("kmpj,p,km->kj", f, _GL_WEIGHTS, half)
         return out
 
@@ -127,7 +128,8 @@ class Reference(ABC):
         exact for cubics (error O(h⁵) per interval) and reuses the tabulated q̇_d, q̈_d.
         """
         t = _times(t)
-        if len(t) > 1 and not np.all(np.diff(t) > 0):
+        dt = np.diff(t)
+        if len(t) > 1 and not np.all(dt > 0):
             raise InvalidInputError("table times must be strictly increasing")
         out = np.empty((len(t), 3, self.nv))
         vel, acc = self.velocity_and_acceleration(t)
@@ -144,15 +146,23 @@ class Reference(ABC):
             start = self.integral(t[:1])[0]
         else:
             start = val.vector(psi0, self.nv, "psi0", f"the reference has nv = {self.nv}")
-        dt = np.diff(t)[:, None]
-        pieces = 0.5 * dt * (vel[:-1] + vel[1:]) + dt**2 / 12.0 * (acc[:-1] - acc[1:])
-        long = dt[:, 0] > self.max_quadrature_step
+        # the sums run along each joint's row, (nv, K): numpy's elementwise loops are then
+        # long ones (along (K, nv) they are nv long, several times slower); the same floats
+        vj, aj = np.asarray(vel, dtype=np.float64).T, np.asarray(acc, dtype=np.float64).T
+        h = dt[None, :]
+        # ψ_d from ψ0 = start, then the pieces, in one row per joint
+        psi = np.empty((self.nv, len(t)))
+        psi[:, 0] = start
+        pieces = psi[:, 1:]
+        np.multiply(0.5 * h, vj[:, :-1] + vj[:, 1:], out=pieces)
+        pieces += h**2 / 12.0 * (aj[:, :-1] - aj[:, 1:])
+        long = dt > self.max_quadrature_step
         if np.any(long):
-            pieces[long] = self._quad(t[:-1][long], t[1:][long])
+            pieces[:, long] = self._quad(t[:-1][long], t[1:][long]).T
         # summed left to right from the start, ((ψ0 + p0) + p1) + ...: a table made piece by
         # piece (the simulator's chunks) is then the same to the last bit as one made whole
-        out[0, 2] = start
-        np.cumsum(np.concatenate([start[None, :], pieces]), axis=0, out=out[:, 2])
+        np.cumsum(psi, axis=1, out=psi)
+        out[:, 2] = psi.T
         return out
 
     def describe(self) -> dict[str, Any]:
@@ -185,21 +195,24 @@ class PaperReference(Reference):
         super().__init__(3)
 
     def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
-        t = _times(t)[:, None]
+        # computed as (3, K) rows, one per joint (numpy's loops along K: several times
+        # faster than along the 3 joints of (K, 3)); returned as their (K, 3) views
+        t = _times(t)[None, :]
+        A, B, D, W = (x[:, None] for x in (self.A, self.B, self.D, self.OMEGA))
         t2 = t * t
         e = np.exp(-2.0 * t2 * t)
-        wt = self.OMEGA * t
+        wt = W * t
         s, c = np.sin(wt), np.cos(wt)
-        amp = self.A + self.B * s  # A + B sin(ωt)
-        vel = amp * t2 * e + self.D * (1.0 - e) * c
+        amp = A + B * s  # A + B sin(ωt)
+        vel = amp * t2 * e + D * (1.0 - e) * c
         de = -6.0 * t2 * e  # d/dt e^(-2t³)
         acc = (
             amp * (2.0 * t * e + t2 * de)
-            + self.B * self.OMEGA * c * t2 * e
-            - self.D * de * c
-            - self.D * (1.0 - e) * self.OMEGA * s
+            + (self.B * self.OMEGA)[:, None] * c * t2 * e
+            - D * de * c
+            - D * (1.0 - e) * W * s
         )
-        return vel, acc
+        return vel.T, acc.T
 
     def velocity(self, t: Any) -> np.ndarray:
         t = _times(t)[:, None]
@@ -273,8 +286,11 @@ class SinusoidReference(Reference):
         return cls(amp, omega), q0
 
     def velocity_and_acceleration(self, t: Any) -> tuple[np.ndarray, np.ndarray]:
-        wt = self.omega * _times(t)[:, None]
-        return self.amplitude * np.sin(wt), self.amplitude * self.omega * np.cos(wt)
+        # (nv, K) rows, one per joint (long loops for numpy), returned as (K, nv) views
+        amp, w = self.amplitude[:, None], self.omega[:, None]
+        wt = w * _times(t)[None, :]
+        vel, acc = amp * np.sin(wt), (self.amplitude * self.omega)[:, None] * np.cos(wt)
+        return vel.T, acc.T
 
     def velocity(self, t: Any) -> np.ndarray:
         return self.velocity_and_acceleration(t)[0]
