@@ -82,6 +82,38 @@ def _first_bad(
     return m, instant, j, name, value
 
 
+def abs_max(arr: np.ndarray) -> float:
+    """max |x| over an array (0 when empty, NaN when it holds a NaN), from its max and
+    min: no temporary array (the exact value of np.max(np.abs(arr)))."""
+    if not arr.size:
+        return 0.0
+    hi, lo = float(arr.max()), float(arr.min())
+    if hi != hi or lo != lo:
+        return float("nan")
+    return abs(hi) if hi >= -lo else abs(lo)
+
+
+def within_limits(
+    vs: np.ndarray,
+    cs: np.ndarray,
+    Vs: np.ndarray,
+    us: np.ndarray,
+    settings: SimulationSettings,
+    qs: np.ndarray,
+) -> tuple[bool, float, float]:
+    """Whether a chunk's records are all fine (:func:`_first_bad` finds nothing), by their
+    largest magnitudes; with max |V| and max |ī| (what the metrics need too)."""
+    V, c = abs_max(Vs), abs_max(cs)
+    fine = (
+        V <= settings.max_voltage
+        and c <= settings.max_current
+        and abs_max(vs) <= settings.max_speed
+        and abs_max(qs) <= settings.max_position
+        and (not us.size or bool(np.isfinite(us.max()) and np.isfinite(us.min())))
+    )
+    return fine, V, c
+
+
 def available_memory() -> int | None:
     """Bytes of memory available to a new allocation (MemAvailable on Linux; psutil's
     figure where it is installed; else the free physical pages), or None if unknown."""

@@ -115,9 +115,13 @@ class MetricAccumulator:
     def add_errors(self, error: np.ndarray) -> None:
         """Velocity errors at step instants, shape (m, n)."""
         if len(error):
-            e = _by_joint(error)
-            self._e2 += np.sum(e * e, axis=1)
-            self._emax = np.maximum(self._emax, np.max(np.abs(e), axis=1))
+            self.add_errors_by_joint(_by_joint(error))
+
+    def add_errors_by_joint(self, e: np.ndarray) -> None:
+        """Velocity errors at step instants as a C-contiguous (n, m) array, one row per
+        joint (what :meth:`add_errors` makes of its (m, n) argument: the same sums)."""
+        self._e2 += np.sum(e * e, axis=1)
+        self._emax = np.maximum(self._emax, np.max(np.abs(e), axis=1))
 
     def add_commands(self, command: np.ndarray) -> None:
         """Commands at successive control instants, shape (m, n)."""
@@ -125,8 +129,14 @@ class MetricAccumulator:
             self._tv_u += _variation(_by_joint(command), self._u_last)
             self._u_last = command[-1].copy()
 
-    def add_steps(self, voltage: np.ndarray, current: np.ndarray) -> None:
-        """Voltage and mean current of successive integration steps, shape (m, n)."""
+    def add_steps(
+        self,
+        voltage: np.ndarray,
+        current: np.ndarray,
+        peaks: tuple[float, float] | None = None,
+    ) -> None:
+        """Voltage and mean current of successive integration steps, shape (m, n);
+        ``peaks``: their largest magnitudes (max |V|, max |ī|) when already known."""
         m = len(voltage)
         if not m:
             return
@@ -135,9 +145,11 @@ class MetricAccumulator:
         self._tv_V += _variation(V, self._V_last)
         self._V_last = voltage[-1].copy()
         self._V2 += float(np.sum(V * V))
-        self._Vmax = max(self._Vmax, float(np.max(np.abs(V))))
+        if peaks is None:
+            peaks = float(np.max(np.abs(V))), float(np.max(np.abs(c)))
+        self._Vmax = max(self._Vmax, peaks[0])
         self._i2 += float(np.sum(c * c))
-        self._imax = max(self._imax, float(np.max(np.abs(c))))
+        self._imax = max(self._imax, peaks[1])
         self._energy += float(np.sum(V * c)) * self.h
         self._power_samples += m * self.n
 

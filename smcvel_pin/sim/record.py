@@ -21,7 +21,7 @@ import numpy as np
 
 from ..control.base import Controller
 from ..exceptions import ControllerFailedError, ReferenceFailedError, SimulationStoppedError
-from .checks import _bad_command, _Crash, _first_bad, _rows, diverged
+from .checks import _bad_command, _Crash, _first_bad, _rows, diverged, within_limits
 from .log import LOG_FIELDS, SimulationLog, SimulationResult
 from .metrics import MetricAccumulator
 from .plant import Plant
@@ -204,15 +204,20 @@ class RunRecord:
     def fold(self, chunk: ChunkRecords) -> None:
         """Check a chunk's records (raise at the first bad one), then fold them into the
         metrics and the chunk's log rows into the log."""
-        bad = _first_bad(
-            chunk.v,
-            chunk.current,
-            chunk.voltage,
-            chunk.commands,
-            chunk.control_steps,
-            self.settings,
-            chunk.q,
+        fine, V_peak, c_peak = within_limits(
+            chunk.v, chunk.current, chunk.voltage, chunk.commands, self.settings, chunk.q
         )
+        bad = None
+        if not fine:
+            bad = _first_bad(
+                chunk.v,
+                chunk.current,
+                chunk.voltage,
+                chunk.commands,
+                chunk.control_steps,
+                self.settings,
+                chunk.q,
+            )
         if bad is not None:
             m, instant = bad[:2]  # m: steps of this chunk that were fine
             h = self.settings.step
@@ -221,9 +226,12 @@ class RunRecord:
             self.drop_rows(t_bad - 0.5 * h)
             result = self.result(completed=False)
             raise diverged(self.plant, self.settings, bad, chunk.k0, t_bad, result)
-        self.acc.add_errors(chunk.table[1:, 0] - chunk.v)
+        # q̇_d − q̇ written straight into one row per joint (what add_errors would copy it to)
+        error = np.empty((self.n, len(chunk.v)))
+        np.subtract(chunk.table[1:, 0].T, chunk.v.T, out=error)
+        self.acc.add_errors_by_joint(error)
         self.acc.add_commands(chunk.commands)
-        self.acc.add_steps(chunk.voltage, chunk.current)
+        self.acc.add_steps(chunk.voltage, chunk.current, (V_peak, c_peak))
         self.compact()
 
     def keep(self, chunk: ChunkRecords, m: int) -> None:
