@@ -99,6 +99,12 @@ def signal_arrays(dicts: list[dict[str, Any]], n: int) -> dict[str, np.ndarray]:
     return {k: np.array([per_joint(d.get(k, nan)) for d in dicts]).reshape(m, n) for k in names}
 
 
+def _all_nan(a: np.ndarray) -> bool:
+    """Whether every value of a signal's rows is NaN (a look at its first value first:
+    most signals are numbers from the first row on)."""
+    return not a.size or (bool(np.isnan(a.flat[0])) and bool(np.all(np.isnan(a))))
+
+
 #: What steps the good part of a chunk before a failure: steps(k0, k1).
 Steps = Callable[[int, int], None]
 
@@ -196,8 +202,9 @@ class RunRecord:
                 None,
                 first,
             )
-        if not first:
-            self.psi_last = tab[-1, 2]
+        # ψ_d at the table's last step: where the next table starts (the first chunk's too,
+        # from the start's row: no second quadrature from t = 0, the same floats)
+        self.psi_last = tab[-1, 2]
         return tab
 
     # ------------------------------------------------------------------ a chunk
@@ -291,7 +298,7 @@ class RunRecord:
         if part is not None:
             self.pending = None
             if len(part.t):
-                signals = {k: a for k, a in part.signals.items() if not np.all(np.isnan(a))}
+                signals = {k: a for k, a in part.signals.items() if not _all_nan(a)}
                 self.parts.append(LogPart(part.t, part.fields, signals))
 
     def result(self, completed: bool) -> SimulationResult:
