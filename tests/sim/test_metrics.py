@@ -65,3 +65,20 @@ def test_a_constant_command_does_not_chatter() -> None:
     m = acc.result()
     assert m.chattering == 0.0 and m.voltage_variation == 0.0
     assert m.energy == pytest.approx(10 * 2.0 * 3.0 * 1e-3)
+
+
+def test_fast_paths_give_the_same_figures(rng: np.random.Generator) -> None:
+    """add_errors_by_joint (rows per joint) and add_steps with known peaks are add_errors
+    and add_steps to the last bit."""
+    K, n, h = 5000, 3, 1e-4
+    e, u, V, i = (rng.normal(size=(K, n)) for _ in range(4))
+    a, b = MetricAccumulator(n, h), MetricAccumulator(n, h)
+    for sl in (slice(0, 1234), slice(1234, 4096), slice(4096, K)):
+        a.add_errors(e[sl])
+        a.add_commands(u[sl])
+        a.add_steps(V[sl], i[sl])
+        rows = np.ascontiguousarray(e[sl].T)
+        b.add_errors_by_joint(rows)
+        b.add_commands(u[sl])
+        b.add_steps(V[sl], i[sl], (float(np.max(np.abs(V[sl]))), float(np.max(np.abs(i[sl])))))
+    assert a.result() == b.result()

@@ -173,3 +173,54 @@ def test_cached_reference_gives_the_same_tables_read_only_and_bounded(arm) -> No
         np.testing.assert_array_equal(again.log.v, base.log.v)
     with pytest.raises(InvalidInputError, match="must be a Reference"):
         CachedReference(lambda t: t)  # type: ignore[arg-type]
+
+
+def _table_per_instant(vel: np.ndarray, acc: np.ndarray, t: np.ndarray, psi0: np.ndarray):  # type: ignore[no-untyped-def]
+    """The table as (K, nv) arrays, instant by instant (the layout the library computed in
+    before it went per joint row): trapezoid + end-point correction, summed left to right."""
+    dt = np.diff(t)[:, None]
+    pieces = 0.5 * dt * (vel[:-1] + vel[1:]) + dt**2 / 12.0 * (acc[:-1] - acc[1:])
+    psi = np.cumsum(np.concatenate([psi0[None, :], pieces]), axis=0)
+    return np.stack([vel, acc, psi], axis=1)
+
+
+def _paper_per_instant(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """PaperReference's q̇_d and q̈_d as (K, 3) arrays, the operations in the library's order."""
+    r, tt = PaperReference, t[:, None]
+    t2 = tt * tt
+    e = np.exp(-2.0 * t2 * tt)
+    wt = r.OMEGA * tt
+    s, c = np.sin(wt), np.cos(wt)
+    amp = r.A + r.B * s
+    vel = amp * t2 * e + r.D * (1.0 - e) * c
+    de = -6.0 * t2 * e
+    acc = (
+        amp * (2.0 * tt * e + t2 * de)
+        + r.B * r.OMEGA * c * t2 * e
+        - r.D * de * c
+        - r.D * (1.0 - e) * r.OMEGA * s
+    )
+    return vel, acc
+
+
+def test_tables_per_joint_row_are_the_per_instant_floats() -> None:
+    """The tables are computed one row per joint (fast); the floats are those of the
+    formulas evaluated instant by instant, bit for bit, chunk after chunk of a trip."""
+    from smcvel_pin.sim.references import SinusoidReference
+
+    sine = SinusoidReference([0.3, 1.2, 2.0, 0.7], [1.0, 6.0, 2.5, 0.2])
+
+    def sine_per_instant(t: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+        wt = sine.omega * t[:, None]
+        return sine.amplitude * np.sin(wt), sine.amplitude * sine.omega * np.cos(wt)
+
+    h, chunk, K = 1e-5, 4096, 30_000
+    for ref, per_instant in ((PaperReference(), _paper_per_instant), (sine, sine_per_instant)):
+        psi = ref.integral(np.zeros(1))[0]
+        for k0 in range(0, K, chunk):
+            t = np.arange(k0, min(K, k0 + chunk) + 1) * h
+            got = ref.table(t, psi0=psi)
+            np.testing.assert_array_equal(got, _table_per_instant(*per_instant(t), t, psi))
+            vel, acc = ref.velocity_and_acceleration(t)
+            np.testing.assert_array_equal(np.stack([vel, acc], axis=1), got[:, :2])
+            psi = got[-1, 2]
