@@ -21,7 +21,7 @@ import numpy as np
 
 from ..control.base import Controller
 from ..exceptions import ControllerFailedError, ReferenceFailedError, SimulationStoppedError
-from .checks import _bad_command, _Crash, _first_bad, _rows, diverged
+from .checks import _bad_command, _Crash, _first_bad, _rows, diverged, within_limits
 from .log import LOG_FIELDS, SimulationLog, SimulationResult
 from .metrics import MetricAccumulator
 from .plant import Plant
@@ -97,6 +97,12 @@ def signal_arrays(dicts: list[dict[str, Any]], n: int) -> dict[str, np.ndarray]:
     for d in dicts:
         names.extend(k for k in d if k not in names)
     return {k: np.array([per_joint(d.get(k, nan)) for d in dicts]).reshape(m, n) for k in names}
+
+
+def _all_nan(a: np.ndarray) -> bool:
+    """Whether every value of a signal's rows is NaN (a look at its first value first:
+    most signals are numbers from the first row on)."""
+    return not a.size or (bool(np.isnan(a.flat[0])) and bool(np.all(np.isnan(a))))
 
 
 #: What steps the good part of a chunk before a failure: steps(k0, k1).
@@ -196,23 +202,29 @@ class RunRecord:
                 None,
                 first,
             )
-        if not first:
-            self.psi_last = tab[-1, 2]
+        # ψ_d at the table's last step: where the next table starts (the first chunk's too,
+        # from the start's row: no second quadrature from t = 0, the same floats)
+        self.psi_last = tab[-1, 2]
         return tab
 
     # ------------------------------------------------------------------ a chunk
     def fold(self, chunk: ChunkRecords) -> None:
         """Check a chunk's records (raise at the first bad one), then fold them into the
         metrics and the chunk's log rows into the log."""
-        bad = _first_bad(
-            chunk.v,
-            chunk.current,
-            chunk.voltage,
-            chunk.commands,
-            chunk.control_steps,
-            self.settings,
-            chunk.q,
+        fine, V_peak, c_peak = within_limits(
+            chunk.v, chunk.current, chunk.voltage, chunk.commands, self.settings, chunk.q
         )
+        bad = None
+        if not fine:
+            bad = _first_bad(
+                chunk.v,
+                chunk.current,
+                chunk.voltage,
+                chunk.commands,
+                chunk.control_steps,
+                self.settings,
+                chunk.q,
+            )
         if bad is not None:
             m, instant = bad[:2]  # m: steps of this chunk that were fine
             h = self.settings.step
@@ -221,9 +233,12 @@ class RunRecord:
             self.drop_rows(t_bad - 0.5 * h)
             result = self.result(completed=False)
             raise diverged(self.plant, self.settings, bad, chunk.k0, t_bad, result)
-        self.acc.add_errors(chunk.table[1:, 0] - chunk.v)
+        # q̇_d − q̇ written straight into one row per joint (what add_errors would copy it to)
+        error = np.empty((self.n, len(chunk.v)))
+        np.subtract(chunk.table[1:, 0].T, chunk.v.T, out=error)
+        self.acc.add_errors_by_joint(error)
         self.acc.add_commands(chunk.commands)
-        self.acc.add_steps(chunk.voltage, chunk.current)
+        self.acc.add_steps(chunk.voltage, chunk.current, (V_peak, c_peak))
         self.compact()
 
     def keep(self, chunk: ChunkRecords, m: int) -> None:
@@ -283,7 +298,7 @@ class RunRecord:
         if part is not None:
             self.pending = None
             if len(part.t):
-                signals = {k: a for k, a in part.signals.items() if not np.all(np.isnan(a))}
+                signals = {k: a for k, a in part.signals.items() if not _all_nan(a)}
                 self.parts.append(LogPart(part.t, part.fields, signals))
 
     def result(self, completed: bool) -> SimulationResult:
