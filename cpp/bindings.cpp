@@ -3,6 +3,7 @@
 // smcvel_pin/sim/native.py, which validates everything before it gets here: the checks
 // below only keep a wrong call from writing out of bounds.
 #include "closed_loop.hpp"
+#include "compiled_law.hpp"
 #include "python_controller.hpp"
 
 #include <nanobind/nanobind.h>
@@ -198,7 +199,9 @@ namespace smcvel
         WorkspacePtr nominal_ws;
         if (nominal != nullptr)
           nominal_ws = make_workspace(nominal->body);
-        ctrl = make_controller(cs, std::move(nominal_ws));
+        ctrl = controller == "compiled" // a user's law compiled by numba (compiled_law.hpp)
+               ? make_compiled_law(cs, std::move(nominal_ws), command)
+               : make_controller(cs, std::move(nominal_ws));
       }
 
       std::optional<Sensor> sensor;
@@ -430,5 +433,7 @@ NB_MODULE(_native, m)
     "The C++ floor of a closed-loop step: K steps of tau = rnea(nominal, q, v, a); "
     "qdd = aba(truth, q, v, tau); v += h qdd; q += h v. Returns the final (q, v).");
 
+  m.def("compiled_law_symbols", &compiled_law_symbols,
+        "Addresses of the model functions a compiled law calls (compiled_law.hpp).");
   m.def("build_info", &build_info, "Versions, flags and macros this module was compiled with.");
 }

@@ -156,6 +156,14 @@ def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     ``owner`` completes the message, e.g. "the model has nq = 3". Booleans are refused, as
     :func:`scalar` refuses them.
     """
+    if type(value) is np.ndarray and value.shape == (size,) and value.dtype == np.float64:
+        # the hot path (a model call inside a loop): finiteness checked on the values as
+        # Python floats, several times cheaper than np.isfinite on a few values; a bad
+        # value goes on to the full checks below, which name it
+        small = size <= 64
+        finite = all(map(math.isfinite, value.tolist())) if small else np.isfinite(value).all()
+        if finite and value.flags.c_contiguous:
+            return value
     if not (isinstance(value, np.ndarray) and value.dtype == np.float64):
         if has_bool(value):
             raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")

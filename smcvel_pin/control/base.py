@@ -207,16 +207,20 @@ def step_function(controller: Controller) -> StepFunction:
     adapter that calls ``compute`` with numpy arrays."""
     if isinstance(controller, FloatController):
         return controller.step
+    from ..sim.references import ReferenceSample  # once, not per step
+
     n, name = controller.nv, type(controller).__name__
+    make_sample, compute, f64 = ReferenceSample._make, controller.compute, np.float64
 
     def adapter(
         t: float, q: list[float], v: list[float], qa: Any, va: Any, ref: list[float]
     ) -> list[float]:
-        from ..sim.references import ReferenceSample
-
         r = np.array(ref)
-        sample = ReferenceSample._make((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
-        out = np.asarray(controller.compute(t, np.array(q), np.array(v), sample), dtype=np.float64)
+        sample = make_sample((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
+        # q, v: copies of the measured arrays (the controller may keep them)
+        out = compute(t, qa.copy(), va.copy(), sample)
+        if type(out) is not np.ndarray or out.dtype != f64:
+            out = np.asarray(out, dtype=f64)
         if out.shape != (n,):
             raise CommandShapeError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
         result: list[float] = out.tolist()

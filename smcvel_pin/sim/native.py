@@ -18,9 +18,11 @@ integrator), every :class:`~smcvel_pin.sim.sensing.Sensing`, any reference (Pyth
 tabulates it), and the built-in controllers by exact type: inverse dynamics (also the
 oracle, on the true model), SMC (both laws, every φ, β on the error or the velocity),
 PI + gravity, boundary-layer SMC, super-twisting, time-delay estimation and the constant
-command. A subclass or a user's own controller runs on the Python path, which stays the
-readable reference, or with ``backend="hybrid"`` (:mod:`smcvel_pin.sim.hybrid`) inside
-the C++ loop: its Python ``step`` is called from C++ every control period
+command; and a user's law compiled by numba (:mod:`smcvel_pin.control.compiled`,
+``cpp/compiled_law.hpp``). A subclass or a user's own controller runs on the Python
+path, which stays the readable reference, or with ``backend="hybrid"``
+(:mod:`smcvel_pin.sim.hybrid`) inside the C++ loop: its Python ``step`` is called from
+C++ every control period
 (``cpp/python_controller.hpp``) through the Python loop's own
 :meth:`~smcvel_pin.sim.loop._Run.command`. Each C++ law mirrors its Python ``step()``
 operation for operation, with the constants the Python controller precomputed in
@@ -46,6 +48,7 @@ import numpy as np
 from ..control import (
     Controller,
 )
+from ..control.compiled import CompiledLaw
 from ..exceptions import NativeUnavailableError
 from .checks import _Crash
 from .loop import BACKENDS, _Run
@@ -137,7 +140,8 @@ def supports(
     Every reference (tabulated by Python), every :class:`~smcvel_pin.sim.sensing.Sensing`
     and every :class:`~smcvel_pin.sim.settings.SimulationSettings` runs natively; the plant
     must be a :class:`~smcvel_pin.sim.plant.Plant` and the controller one of the built-in
-    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law. With
+    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law, or a
+    :class:`~smcvel_pin.control.compiled.CompiledLaw` that numba compiles here. With
     ``python_controller`` (the hybrid loop) any :class:`~smcvel_pin.control.Controller`
     does: its Python step is called from C++.
     """
@@ -148,6 +152,10 @@ def supports(
     if python_controller:
         if not isinstance(controller, Controller):
             return f"the controller is a {type(controller).__name__}, not a Controller"
+    elif isinstance(controller, CompiledLaw):  # a user's law compiled by numba
+        reason = controller.native_unavailable()
+        if reason is not None:
+            return reason
     else:
         kind = NATIVE_CONTROLLERS.get(type(controller))
         if kind is None:
@@ -234,8 +242,11 @@ class NativeRun(_Run):
         """The nominal native model (None: the controller has none) and the controller's
         arguments of ``_native.Run``; sets ``signal_names``."""
         controller = self.controller
-        self.signal_names = NATIVE_CONTROLLERS[type(controller)][1]
-        spec = controller_spec(controller)
+        if isinstance(controller, CompiledLaw):
+            self.signal_names, spec = controller.native_form()
+        else:
+            self.signal_names = NATIVE_CONTROLLERS[type(controller)][1]
+            spec = controller_spec(controller)
         robot = spec.pop("robot")
         if robot is None:
             return None, spec
