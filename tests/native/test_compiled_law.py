@@ -220,3 +220,37 @@ def test_it_pickles_and_runs_natively_after(arm: RobotModel) -> None:
     a = simulate(*setup(arm, lambda r: law)(), SHORT, backend="native")
     b = simulate(*setup(arm, id_smc_law)(), SHORT, backend="python")
     np.testing.assert_array_equal(a.log.command, b.log.command)
+
+
+def test_beside_the_baselines_in_the_comparison_table_and_figure(tmp_path: Any) -> None:
+    """compare's run_comparison takes built-in names; a user's law joins its runs by
+    run_controller, and write_comparison puts it in the table, the figure and the logs."""
+    import json
+
+    from smcvel_pin.experiments import PaperExperiment
+    from smcvel_pin.experiments.compare import run_comparison, write_comparison
+    from smcvel_pin.experiments.paper import run_controller
+
+    config = PaperExperiment(settings=SimulationSettings(duration=0.01))
+    runs = run_comparison(config, controllers=("id", "smc"))
+    runs["own"] = run_controller(config, "own", controller=id_smc_law(config.nominal()))
+    assert runs["own"].result.backend == "native"
+    written = write_comparison(config, runs, tmp_path / "cmp")
+    table = written["table.txt"].read_text()
+    assert re.search(r"^own\s+\d", table, re.M), table
+    summary = json.loads(written["summary.json"].read_text())
+    assert list(summary["controllers"]) == ["id", "smc", "own"]
+    assert written["compare_errors.png"].stat().st_size > 0 and written["own.npz"].is_file()
+
+
+def test_the_viewer_replays_its_saved_log(arm: RobotModel, tmp_path: Any) -> None:
+    from smcvel_pin.sim import SimulationLog
+    from smcvel_pin.viz import export_log_html
+    from smcvel_pin.viz.html import read_html_commands
+
+    result = simulate(*setup(arm, id_smc_law)(), SHORT, backend="native")
+    saved = SimulationLog.load(result.log.save_npz(tmp_path / "own.npz"))
+    np.testing.assert_array_equal(saved.signals["s"], result.log.signals["s"])
+    path = export_log_html(saved, tmp_path / "own.html", fps=10)
+    assert path.read_text(encoding="utf-8").startswith("<!DOCTYPE html>")
+    assert len(read_html_commands(path)) > 10
