@@ -150,20 +150,34 @@ def _holds(value: Any, kinds: tuple[type, ...], dtype_kinds: str) -> bool:
     return False
 
 
+_F64 = np.dtype(np.float64)
+
+
+def fast_vector(value: Any, size: int) -> bool:
+    """True when ``value`` is already what :func:`vector` returns: a contiguous float64
+    numpy vector of ``size`` finite values (then :func:`vector` returns it as is).
+
+    The hot path of the model calls made inside a loop: about 0.4 µs for a few values
+    (finiteness checked on them as Python floats, several times cheaper than np.isfinite);
+    False sends the value to the full checks, which name what is wrong.
+    """
+    if type(value) is not np.ndarray or value.shape != (size,) or value.strides != (8,):
+        return False
+    if value.dtype is not _F64 and value.dtype != _F64:
+        return False
+    if size <= 64:
+        return all(map(math.isfinite, value.tolist()))
+    return bool(np.isfinite(value).all())
+
+
 def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     """Return ``value`` as a finite float64 vector of ``size`` entries.
 
     ``owner`` completes the message, e.g. "the model has nq = 3". Booleans are refused, as
     :func:`scalar` refuses them.
     """
-    if type(value) is np.ndarray and value.shape == (size,) and value.dtype == np.float64:
-        # the hot path (a model call inside a loop): finiteness checked on the values as
-        # Python floats, several times cheaper than np.isfinite on a few values; a bad
-        # value goes on to the full checks below, which name it
-        small = size <= 64
-        finite = all(map(math.isfinite, value.tolist())) if small else np.isfinite(value).all()
-        if finite and value.flags.c_contiguous:
-            return value
+    if fast_vector(value, size):
+        return value  # type: ignore[no-any-return]
     if not (isinstance(value, np.ndarray) and value.dtype == np.float64):
         if has_bool(value):
             raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")
