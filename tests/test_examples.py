@@ -99,3 +99,33 @@ def test_design_gains_prints_what_its_docstring_says() -> None:
     assert (ident, designed) == (0.3255, 0.007386)
     assert "0.3255 rad/s (id) and 0.007386 rad/s (designed)" in " ".join(doc.split())
     assert ident > 30 * designed  # the design's goal at Tc = 1e-3 s
+
+
+def test_plot_own_law_compiles_two_laws_and_without_numba_gives_the_same_numbers(
+    tmp_path: Path,
+) -> None:
+    """Its two own laws run natively (numba there), beside the built-ins, and the figure is
+    written; with numba hidden they run on the Python loop, say so once, same L2_T."""
+    pytest.importorskip("numba")
+    from smcvel_pin.sim import native
+
+    png = tmp_path / "own.png"
+    out = run("plot_own_law.py", "--duration", "0.02", "--out", str(png))
+    lines = [line for line in out.splitlines() if "L2_T" in line]
+    assert len(lines) == 4 and png.stat().st_size > 0
+    own = "native loop" if native.available() else "python loop"
+    assert all(own in line for line in lines[:2])
+    hidden = (
+        "import runpy, sys; sys.modules['numba'] = None; "
+        f"sys.argv = ['plot_own_law.py', '--duration', '0.02']; "
+        f"runpy.run_path({str(EXAMPLES / 'plot_own_law.py')!r}, run_name='__main__')"
+    )
+    done = subprocess.run(
+        [sys.executable, "-W", "always", "-c", hidden], capture_output=True, text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("numba is not installed") == 1, done.stderr
+    slow = [line for line in done.stdout.splitlines() if "L2_T" in line]
+    assert all("python loop" in line for line in slow[:2])
+    assert l2_values(done.stdout) == l2_values(out)
