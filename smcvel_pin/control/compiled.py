@@ -14,7 +14,8 @@ The law is one function with this signature (the names are free, the order is no
   (ψ_d = ∫q̇_d, so ξ = ψ_d − (q − q0) is the integral of the velocity error);
 - ``state``: the law's own state (its integrators, a previous value), set at each
   :meth:`~CompiledLaw.reset` from the initial state (or by the ``reset`` function) and
-  carried from step to step; ``params``: its parameters (gains), fixed;
+  carried from step to step; ``params``: its parameters (gains; the ``reset`` function
+  may set some, the period Tc say);
 - ``model``: the nominal model, to pass to :func:`rnea` (τ = M(q) a + C(q, q̇) q̇ + g(q),
   eq. 4, one Pinocchio RNEA) and :func:`gravity` (g(q)); None/null without a model;
 - ``u``: the command, n values (a torque [N·m] for the torque drive, a voltage [V] for the
@@ -46,14 +47,19 @@ time and the step, as for a built-in law: a nonzero code or an exception
 :class:`~smcvel_pin.exceptions.SimulationDivergedError`.
 
 Bit for bit: the native run equals the Python run of the same law (every log field,
-``tests/control/test_compiled.py``) because numba performs the same IEEE operations in the
+``tests/native/test_compiled_law.py``) because numba performs the same IEEE operations in the
 same order: it is compiled without fastmath (refused: it reassociates sums and fuses a*b+c
-into one FMA, measured to change results) and LLVM contracts nothing without it (no FMA
+into one FMA: on this project's AMD EPYC, (1 + 2⁻³⁰)(1 − 2⁻³⁰) − 1 gives −2⁻⁶⁰ instead
+of 0) and LLVM contracts nothing without it (no FMA
 in the generated code, checked). What differs: numpy's own vectorised transcendental
 functions on arrays (``np.tanh(x)`` on an array uses numpy's SIMD code, different from the
 C library's tanh in the last bit for about 28 % of arguments; numba's calls the C
 library): write ``math.tanh(x[j])`` per element, which both forms compute with the C
 library; and reductions (``np.sum``, ``@``), which numpy sums pairwise and numba in order.
+
+The state lives in C++ during a native run (the Python object's ``state`` is not updated;
+the signals, the state's first blocks, are logged). Each run has its own state and model
+workspace, so runs may step on several threads at once; the law must keep nothing else.
 
 Without numba the same law runs on the Python loop (``backend="auto"``) or the hybrid
 loop (``backend="hybrid"``: its Python form inside the native plant loop), and says so
@@ -64,16 +70,14 @@ from __future__ import annotations
 
 import ctypes
 import inspect
-import math
 import threading
-import warnings
 from collections.abc import Callable, Sequence
 from typing import Any
 
 import numpy as np
 
 from .. import _validation as val
-from ..exceptions import DimensionError, InvalidInputError, SmcvelError
+from ..exceptions import DimensionError, InvalidInputError
 from ..model.robot import RobotModel
 from .base import Array, FloatController, Floats
 
@@ -545,4 +549,3 @@ __all__ = [
     "rnea",
 ]
 
-_ = (math, warnings, SmcvelError)

@@ -93,7 +93,10 @@ def test_numba_performs_the_same_operations() -> None:
     fused = numba.njit(fastmath=True)(lambda x, y, z: x * y + z)
     plain = numba.njit(lambda x, y, z: x * y + z)
     assert plain(a, b, -1.0) == a * b - 1.0 == 0.0
-    assert fused(a, b, -1.0) in (0.0, -(2.0**-60))  # -2^-60 where the CPU fuses
+    from llvmlite import binding
+
+    fma = binding.get_host_cpu_features().flatten().find("+fma") >= 0
+    assert fused(a, b, -1.0) == (-(2.0**-60) if fma else 0.0)  # one rounding where fused
     with pytest.raises(CompiledLawError, match="fastmath"):
         CompiledLaw(
             numba.njit(fastmath=True)(pd_gravity),
