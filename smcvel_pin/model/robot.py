@@ -297,16 +297,12 @@ class RobotModel:
 
     # ------------------------------------------------------------------ dynamics
     def _q(self, q: Any) -> np.ndarray:
-        n = self.model.nq
-        if val.fast_vector(q, n):  # checked without building the message (loops call this)
-            return q  # type: ignore[no-any-return]
-        return val.vector(q, n, "q", f"the model has nq = {n}")
+        n = self.model.nq  # a good q passes one cheap test (a loop's calls), no message built
+        return q if val.fast_vector(q, n) else val.vector(q, n, "q", f"the model has nq = {n}")
 
     def _v(self, v: Any, name: str = "v") -> np.ndarray:
         n = self.model.nv
-        if val.fast_vector(v, n):
-            return v  # type: ignore[no-any-return]
-        return val.vector(v, n, name, f"the model has nv = {n}")
+        return v if val.fast_vector(v, n) else val.vector(v, n, name, f"the model has nv = {n}")
 
     def mass_matrix(self, q: Any) -> np.ndarray:
         """M(q) of eq. (1) in [kg·m²], full and symmetric (CRBA)."""

@@ -22,8 +22,7 @@ command; and a user's law compiled by numba (:mod:`smcvel_pin.control.compiled`,
 ``cpp/compiled_law.hpp``). A subclass or a user's own controller runs on the Python
 path, which stays the readable reference, or with ``backend="hybrid"``
 (:mod:`smcvel_pin.sim.hybrid`) inside the C++ loop: its Python ``step`` is called from
-C++ every control period
-(``cpp/python_controller.hpp``) through the Python loop's own
+C++ every control period (``cpp/python_controller.hpp``) through the Python loop's own
 :meth:`~smcvel_pin.sim.loop._Run.command`. Each C++ law mirrors its Python ``step()``
 operation for operation, with the constants the Python controller precomputed in
 ``reset()`` (handed over by :mod:`smcvel_pin.sim.native_specs`); with no FMA contraction
