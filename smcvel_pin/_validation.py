@@ -177,7 +177,7 @@ def vector(value: Any, size: int, name: str, owner: str) -> np.ndarray:
     :func:`scalar` refuses them.
     """
     if fast_vector(value, size):
-        return value  # type: ignore[no-any-return]
+        return value
     if not (isinstance(value, np.ndarray) and value.dtype == np.float64):
         if has_bool(value):
             raise InvalidInputError(f"{name} must be a vector of numbers, got booleans: {value!r}")

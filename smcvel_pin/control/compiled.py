@@ -136,9 +136,8 @@ def _entry_point(law: Callable[..., Any], sizes: tuple[int, int, int], boundsche
     n, n_state, n_params = sizes
     jitted = numba.njit(law, fastmath=False, boundscheck=boundscheck, nogil=True)
     f64, ptr = types.float64, types.CPointer(types.float64)
-    args = (f64, types.Array(f64, 1, "C"), types.Array(f64, 1, "C"), types.Array(f64, 1, "C"))
-    args += (types.Array(f64, 1, "C"), types.Array(f64, 1, "C"), types.voidptr)
-    args += (types.Array(f64, 1, "C"),)
+    arr = types.Array(f64, 1, "C")
+    args = (f64, arr, arr, arr, arr, arr, types.voidptr, arr)  # the law's, as in the module doc
     try:
         jitted.compile(args)
     except Exception as exc:
@@ -157,7 +156,7 @@ def _entry_point(law: Callable[..., Any], sizes: tuple[int, int, int], boundsche
         )
     m, s_size, p_size = 3 * n, n_state, n_params
 
-    def entry(t, q, v, ref, state, params, model, u):  # type: ignore[no-untyped-def]
+    def entry(t, q, v, ref, state, params, model, u):
         try:
             r = jitted(
                 t,
@@ -426,7 +425,7 @@ def _python_form(law: Any) -> Callable[..., Any]:
             f"the law {law.__qualname__}({got}) must take the 8 arguments "
             f"({', '.join(LAW_PARAMETERS)}) in that order"
         )
-    return law  # type: ignore[no-any-return]
+    return law
 
 
 def _floats(value: Any, name: str) -> np.ndarray:

@@ -90,7 +90,7 @@ def register_numba_forms() -> None:
                     "(a slice a[i:j] is contiguous, a[::k] is not)"
                 )
 
-    @overload(rnea, jit_options={"boundscheck": False})
+    @overload(rnea)
     def _rnea(model: Any, q: Any, v: Any, a: Any, tau: Any) -> Any:
         check("rnea", q=q, v=v, a=a, tau=tau)
 
@@ -103,7 +103,7 @@ def register_numba_forms() -> None:
 
         return impl
 
-    @overload(gravity, jit_options={"boundscheck": False})
+    @overload(gravity)
     def _gravity(model: Any, q: Any, g: Any) -> Any:
         check("gravity", q=q, g=g)
 
