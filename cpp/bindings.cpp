@@ -3,6 +3,7 @@
 // smcvel_pin/sim/native.py, which validates everything before it gets here: the checks
 // below only keep a wrong call from writing out of bounds.
 #include "closed_loop.hpp"
+#include "compiled_law.hpp"
 #include "python_controller.hpp"
 
 #include <nanobind/nanobind.h>
@@ -138,7 +139,8 @@ namespace smcvel
       std::unique_ptr<ClosedLoop> loop;
       int n;
       std::optional<Chunk> pending;
-      std::string error; // what a batch's chunk of this run raised
+      std::string error; // what a batch's chunk of this run raised (a C++ error)
+      nb::object raised; // the Python exception it raised (a compiled law's error callback)
     };
 
     void check_chunk(const Run & r, const Chunk & c)
@@ -178,6 +180,7 @@ namespace smcvel
         if (!r->loop->releases_gil())
           throw std::invalid_argument("run_chunks: a run with a Python controller (hybrid) runs alone");
         r->error.clear();
+        r->raised.reset();
       }
       std::atomic<std::size_t> next{0};
       auto work = [&] {
@@ -187,6 +190,13 @@ namespace smcvel
           try
           {
             step_chunk(r, *r.pending);
+          }
+          catch (nb::python_error & e) // the typed error of a law's callback: kept as it is
+          {
+            nb::gil_scoped_acquire gil;
+            r.raised = nb::borrow(e.value());
+            e.restore(); // consumed with the GIL held
+            PyErr_Clear();
           }
           catch (const std::exception & e)
           {
@@ -228,6 +238,7 @@ namespace smcvel
         {"SuperTwistingSpec", &make_from<SuperTwistingSpec>},
         {"TimeDelaySpec", &make_from<TimeDelaySpec>},
         {"ConstantSpec", &make_from<ConstantSpec>},
+        {"CompiledLawSpec", &make_from<CompiledLawSpec>}, // a user's law (compiled_law.hpp)
       };
       return table;
     }
@@ -419,6 +430,9 @@ NB_MODULE(_native, m)
   nb::class_<TimeDelaySpec>(m, "TimeDelaySpec")
     .def(nb::init<>()) RW(TimeDelaySpec, joints) RW(TimeDelaySpec, inv_period) RW(TimeDelaySpec, v0);
   nb::class_<ConstantSpec>(m, "ConstantSpec").def(nb::init<>()) RW(ConstantSpec, command);
+  nb::class_<CompiledLawSpec>(m, "CompiledLawSpec")
+    .def(nb::init<>()) RW(CompiledLawSpec, address) RW(CompiledLawSpec, nv) RW(CompiledLawSpec, params)
+      RW(CompiledLawSpec, state) RW(CompiledLawSpec, n_signals) RW(CompiledLawSpec, on_error);
 #undef RW
 
   nb::class_<Run>(m, "Run", "One closed-loop run held in C++ between chunks (see native.py)")
@@ -466,6 +480,8 @@ NB_MODULE(_native, m)
       "As chunk(), but only noted: run_chunks steps it.")
     .def_prop_ro("error", [](const Run & r) { return r.error; },
                  "What the last run_chunks raised in this run's chunk ('' if nothing)")
+    .def_prop_ro("raised", [](const Run & r) { return r.raised.is_valid() ? r.raised : nb::none(); },
+                 "The Python exception the last run_chunks raised in this run's chunk (None: none)")
     .def(
       "final_row",
       [](Run & r, std::int64_t K, bool control, const Array1 & ref_row, const Array1 & noise,
@@ -526,5 +542,7 @@ NB_MODULE(_native, m)
     "runs"_a, "threads"_a,
     "The pending chunks (set_chunk) of many runs, on `threads` threads with the GIL released.");
 
+  m.def("compiled_law_symbols", &compiled_law_symbols,
+        "Addresses of the model functions a compiled law calls (compiled_law.hpp).");
   m.def("build_info", &build_info, "Versions, flags and macros this module was compiled with.");
 }

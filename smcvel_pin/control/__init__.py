@@ -5,6 +5,7 @@ gravity compensation, boundary-layer sliding mode, super-twisting, time-delay es
 
 from .base import ConstantCommand, Controller, FloatController
 from .boundary_layer import BoundaryLayerGains, BoundaryLayerSlidingModeController
+from .compiled import CompiledLaw
 from .conditions import GainCondition, check_gain_conditions
 from .inverse_dynamics import (
     PAPER_VELOCITY_GAINS,
@@ -32,6 +33,7 @@ __all__ = [
     "SWITCHING_FUNCTIONS",
     "BoundaryLayerGains",
     "BoundaryLayerSlidingModeController",
+    "CompiledLaw",
     "ConstantCommand",
     "Controller",
     "FloatController",

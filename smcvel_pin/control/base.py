@@ -221,27 +221,32 @@ def step_function(controller: Controller) -> StepFunction:
     adapter that calls ``compute`` with numpy arrays."""
     if isinstance(controller, FloatController):
         return controller.step
+    from ..sim.references import ReferenceSample  # once, not per step
+
     n, name = controller.nv, type(controller).__name__
+    make_sample, compute, f64 = ReferenceSample._make, controller.compute, np.float64
 
     def adapter(
         t: float, q: list[float], v: list[float], qa: Any, va: Any, ref: list[float]
     ) -> list[float]:
-        from ..sim.references import ReferenceSample
-
         r = np.array(ref)
-        sample = ReferenceSample._make((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
-        value = controller.compute(t, np.array(q), np.array(v), sample)
-        try:
-            out = np.asarray(value)
-            if out.dtype.kind not in "fiu":  # strings, booleans, objects: not a command
-                raise TypeError
-            out = out.astype(np.float64, copy=False)
-        except (TypeError, ValueError):
-            shown = repr(value) if len(repr(value)) < 80 else repr(value)[:77] + "..."
-            raise CommandValueError(
-                f"{name}.compute returned {shown}, expected {n} numbers (one per joint, "
-                "an array of floats)"
-            ) from None
+        sample = make_sample((r[:n], r[n : 2 * n], r[2 * n :]))  # per step: unchecked
+        # q, v: copies of the measured arrays (the controller may keep them)
+        value = compute(t, qa.copy(), va.copy(), sample)
+        if type(value) is np.ndarray and value.dtype == f64:  # the common case: no checks
+            out = value
+        else:
+            try:
+                out = np.asarray(value)
+                if out.dtype.kind not in "fiu":  # strings, booleans, objects: not a command
+                    raise TypeError
+                out = out.astype(f64, copy=False)
+            except (TypeError, ValueError):
+                shown = repr(value) if len(repr(value)) < 80 else repr(value)[:77] + "..."
+                raise CommandValueError(
+                    f"{name}.compute returned {shown}, expected {n} numbers (one per joint, "
+                    "an array of floats)"
+                ) from None
         if out.shape != (n,):
             raise CommandShapeError(f"{name}.compute returned shape {out.shape}, expected ({n},)")
         result: list[float] = out.tolist()

@@ -19,10 +19,12 @@ integrator), every :class:`~smcvel_pin.sim.sensing.Sensing`, any reference (Pyth
 tabulates it), and the built-in controllers by exact type: inverse dynamics (also the
 oracle, on the true model), SMC (both laws, every φ, β on the error or the velocity),
 PI + gravity, boundary-layer SMC, super-twisting, time-delay estimation and the constant
-command. A subclass or a user's own controller runs on the Python path, which stays the
-readable reference, or with ``loop="hybrid"`` (:class:`HybridLoop`) inside the C++ loop:
-its Python ``step`` is called from C++ every control period (``cpp/python_controller.hpp``)
-through the Python loop's own :func:`~smcvel_pin.sim.python_loop.call_controller`. Each
+command; and a user's law compiled by numba (:class:`~smcvel_pin.control.CompiledLaw`,
+``cpp/compiled_law.hpp``, its spec a :class:`~smcvel_pin.control.compiled.CompiledLawSpec`).
+A subclass or a user's own controller runs on the Python path, which stays the readable
+reference, or with ``loop="hybrid"`` (:class:`HybridLoop`) inside the C++ loop: its Python
+``step`` is called from C++ every control period (``cpp/python_controller.hpp``) through
+the Python loop's own :func:`~smcvel_pin.sim.python_loop.call_controller`. Each
 C++ law mirrors its Python ``step()`` operation for operation, with the constants the
 Python controller computed in ``reset()``: its ``constants``, a frozen dataclass that a C++
 struct of the same name mirrors field by field (:mod:`smcvel_pin.sim.native_specs`), as the
@@ -43,12 +45,13 @@ import importlib
 import importlib.util
 import os
 from concurrent.futures import Future, ThreadPoolExecutor
-from typing import Any
+from typing import Any, NoReturn
 
 import numpy as np
 
 from ..control import Controller
 from ..control.base import step_function
+from ..control.compiled import CompiledLaw
 from ..exceptions import NativeUnavailableError
 from .checks import _Crash
 from .native_specs import JOINT_TYPE_CODES, NATIVE_CONTROLLERS, model_arrays, to_native
@@ -130,7 +133,8 @@ def supports(
     Every reference (tabulated by Python), every :class:`~smcvel_pin.sim.sensing.Sensing`
     and every :class:`~smcvel_pin.sim.settings.SimulationSettings` runs natively; the plant
     must be a :class:`~smcvel_pin.sim.plant.Plant` and the controller one of the built-in
-    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law. With
+    ones (:data:`NATIVE_CONTROLLERS`), by exact type: a subclass may change the law, or a
+    :class:`~smcvel_pin.control.CompiledLaw` that numba compiles here. With
     ``python_controller`` (the hybrid loop) any :class:`~smcvel_pin.control.Controller`
     does: its Python step is called from C++.
     """
@@ -141,6 +145,10 @@ def supports(
     if python_controller:
         if not isinstance(controller, Controller):
             return f"the controller is a {type(controller).__name__}, not a Controller"
+    elif isinstance(controller, CompiledLaw):  # a user's law compiled by numba
+        reason = controller.native_unavailable()
+        if reason is not None:
+            return reason
     else:
         kind = NATIVE_CONTROLLERS.get(type(controller))
         if kind is None:
@@ -175,6 +183,15 @@ def supports(
         except NativeUnavailableError as exc:
             return f"{exc}: the native loop rebuilds revolute and prismatic joints only"
     return None
+
+
+def native_law(controller: Any) -> tuple[tuple[str, ...], bool]:
+    """The signal names of a controller's native law, in the order C++ logs them, and
+    whether it evaluates its nominal model: a built-in's (:data:`NATIVE_CONTROLLERS`) or a
+    compiled law's own."""
+    if isinstance(controller, CompiledLaw):
+        return controller.signal_names, controller.robot is not None
+    return NATIVE_CONTROLLERS[type(controller)]
 
 
 # ---------------------------------------------------------------------------- the loops
@@ -244,7 +261,7 @@ class NativeLoop:
         """The controller's nominal native model (None: it has none)."""
         controller = self.record.controller
         robot = getattr(controller, "robot", None)
-        if robot is None or NATIVE_CONTROLLERS[type(controller)][1] is False:
+        if robot is None or native_law(controller)[1] is False:
             return None
         if robot.model is self.record.plant.robot.model:  # the oracle: the same model
             return truth
@@ -311,17 +328,23 @@ class NativeLoop:
         try:
             self.native.chunk(*args)
         except _Crash as crash:  # a Python controller's error (hybrid), at failed_step
-            assert self.begun is not None
-            k0, tab, ctrl_idx, rec_, us, log_t, log = self.begun
-            self.begun = None
-            self.rows_to_record(log_t, log)
-            k = int(self.native.failed_step)
-            m = k - k0  # the steps before it were recorded
-            partial = ChunkRecords(
-                k0, tab, rec_[0, :m], rec_[1, :m], rec_[2, :m], rec_[3, :m], us, ctrl_idx
-            )
-            self.record.stop_at(partial, k, crash)
+            self.crashed(crash)
         self.end()
+
+    def crashed(self, crash: _Crash) -> NoReturn:
+        """The chunk stopped at ``failed_step`` by a controller's typed error (a Python
+        controller's, or a compiled law's error callback): the rows and steps before it
+        to the run record, which raises the error."""
+        assert self.begun is not None
+        k0, tab, ctrl_idx, rec_, us, log_t, log = self.begun
+        self.begun = None
+        self.rows_to_record(log_t, log)
+        k = int(self.native.failed_step)
+        m = k - k0  # the steps before it were recorded
+        partial = ChunkRecords(
+            k0, tab, rec_[0, :m], rec_[1, :m], rec_[2, :m], rec_[3, :m], us, ctrl_idx
+        )
+        self.record.stop_at(partial, k, crash)
 
     def tabulate(self, k0: int, k1: int, psi0: np.ndarray) -> np.ndarray | None:
         """The reference's table at steps k0 .. k1 from ψ_d(t_k0) = psi0 (None when it
@@ -362,7 +385,7 @@ class NativeLoop:
 
     def log_signals(self, t: np.ndarray, log: np.ndarray) -> dict[str, np.ndarray]:
         """The signals of a chunk's log rows (at times t), from the log's own columns."""
-        names = NATIVE_CONTROLLERS[type(self.record.controller)][0]
+        names = native_law(self.record.controller)[0]
         return {name: log[:, len(ROW_FIELDS) + k] for k, name in enumerate(names)}
 
     def close(self) -> None:
@@ -383,9 +406,13 @@ class NativeLoop:
             rec.controller._signals = {  # type: ignore[attr-defined]
                 name: sig[k].tolist() for k, name in enumerate(names)
             }
+        # the C++ run is done: dropped, with what it holds (the hybrid loop's command
+        # closure; in a batch, the error a compiled law's callback raised, whose frames may
+        # hold this loop): cycles through C++ the garbage collector cannot see
+        self.native = None
 
     def signal_names(self) -> tuple[str, ...]:
-        return NATIVE_CONTROLLERS[type(self.record.controller)][0]
+        return native_law(self.record.controller)[0]
 
 
 class HybridLoop(NativeLoop):
@@ -436,11 +463,6 @@ class HybridLoop(NativeLoop):
     def signal_names(self) -> tuple[str, ...]:
         return ()
 
-    def close(self) -> None:
-        super().close()
-        # the C++ run holds the command closure, a cycle the garbage collector cannot see
-        self.native = None
-
 
 __all__ = [
     "JOINT_TYPE_CODES",
@@ -451,6 +473,7 @@ __all__ = [
     "build_info",
     "describe",
     "model_arrays",
+    "native_law",
     "native_model",
     "supports",
     "to_native",
