@@ -19,7 +19,7 @@ NATIVE_SOURCES := CMakeLists.txt cmake/cmeel_prefixes.py $(wildcard cpp/*.cpp cp
 $(STAMP): pyproject.toml $(NATIVE_SOURCES)
 	test -x $(PY) || $(PYTHON) -m venv $(VENV)
 	$(PY) -m pip install --quiet --upgrade pip
-	$(PY) -m pip install --quiet -e ".[test,dev]"
+	$(PY) -m pip install --quiet -e ".[test,dev,jit]"
 	$(PY) -c "from smcvel_pin.sim import native; print(native.describe())"
 	touch $(STAMP)
 

@@ -304,9 +304,14 @@ def batch(b: Bench) -> list[Probe]:
 @scenario()
 def user_law(b: Bench) -> list[Probe]:
     """A user's compiled PD + gravity law on the native loop, beside the built-in ID law."""
-    make = getattr(smcvel_pin, "compiled_pd_gravity", None)  # the lead wires issue 27's law here
-    if make is None:
-        raise Unavailable("user law: not in this build")
+    from smcvel_pin.control.compiled import jit_unavailable_reason
+    from smcvel_pin.sim import native
+
+    reason = native.unavailable_reason() or jit_unavailable_reason()  # native loop, numba
+    if reason is not None:
+        raise Unavailable(f"user law: {reason}")
+    from .compiled_law import factory as make  # the compiled PD + gravity law (issue 27)
+
     rs = b.robot("dd3dof")
     ident = smcvel_pin.InverseDynamicsVelocityController(rs.nominal)
     return [

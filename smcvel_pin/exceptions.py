@@ -87,6 +87,16 @@ class ModelWarning(SmcvelWarning):
     ``<inertial>``, taken as massless); the message names the link."""
 
 
+class JitUnavailableWarning(SmcvelWarning):
+    """numba is not installed: a compiled law (:class:`~smcvel_pin.control.CompiledLaw`)
+    runs on the Python (or hybrid) loop."""
+
+
+class CompiledLawError(InvalidInputError):
+    """A law cannot be wrapped or compiled (its signature, sizes, fastmath, a numba typing
+    error), or it returned a nonzero code or something that is not a code."""
+
+
 class StudyError(InvalidInputError):
     """A robustness study is not valid: its file, a parameter, a range, a distribution, a
     controller, its output folder or its scheduler (see :mod:`smcvel_pin.studies`)."""
@@ -232,6 +242,7 @@ class SimulationDivergedError(SimulationStoppedError):
 __all__ = [
     "CommandShapeError",
     "CommandSizeError",
+    "CompiledLawError",
     "ControllerFailedError",
     "CommandValueError",
     "DamagedDesignError",
@@ -246,6 +257,7 @@ __all__ = [
     "InapplicableOptionError",
     "InfeasibleDesignError",
     "InvalidInputError",
+    "JitUnavailableWarning",
     "LogFormatError",
     "LogTooLargeError",
     "ModelError",

@@ -116,3 +116,35 @@ def test_gallery_script_has_a_title_and_runs_a_short_trip(script: str) -> None:
 
 def test_the_gallery_has_at_least_eight_examples() -> None:
     assert len(GALLERY) >= 8, GALLERY
+
+
+def test_plot_own_law_compiles_two_laws_and_without_numba_gives_the_same_numbers(
+    tmp_path: Path,
+) -> None:
+    """Its two own laws run natively (numba there), beside the built-ins, and the figure is
+    written; with numba hidden they run on the Python loop, say so once, same L2_T."""
+    pytest.importorskip("numba")
+    from smcvel_pin.sim import native
+
+    png = tmp_path / "own.png"
+    out = run("plot_own_law.py", "--duration", "0.02", "--out", str(png))
+    lines = [line for line in out.splitlines() if "L2_T" in line]
+    assert len(lines) == 4 and png.stat().st_size > 0
+    own = "native loop" if native.available() else "python loop"
+    assert all(own in line for line in lines[:2])
+    hidden = (
+        "import runpy, sys; sys.modules['numba'] = None; "
+        f"sys.argv = ['plot_own_law.py', '--duration', '0.02']; "
+        f"runpy.run_path({str(EXAMPLES / 'plot_own_law.py')!r}, run_name='__main__')"
+    )
+    done = subprocess.run(
+        [sys.executable, "-W", "always", "-c", hidden],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
+    assert done.returncode == 0, done.stderr
+    assert done.stderr.count("numba is not installed") == 1, done.stderr
+    slow = [line for line in done.stdout.splitlines() if "L2_T" in line]
+    assert all("python loop" in line for line in slow[:2])
+    assert l2_values(done.stdout) == l2_values(out)

@@ -23,6 +23,7 @@ from .. import _validation as val
 from ..control.base import Controller
 from ..exceptions import InvalidInputError, SimulationStoppedError
 from . import native
+from .checks import _Crash
 from .log import SimulationResult
 from .loop import Loop, finish, known_keywords_no_backend, start
 from .native import NativeLoop
@@ -192,6 +193,11 @@ def _step_together(
             k0 = next_k[i]
             next_k[i] = min(run.record.settings.n_steps, k0 + run.chunk)
             try:
+                raised = run.native.raised  # a compiled law's typed error, at failed_step
+                if isinstance(raised, _Crash):
+                    run.crashed(raised)
+                elif raised is not None:  # not ours: as simulate() would let it through
+                    raise raised
                 run.end()
             except SimulationStoppedError as exc:
                 del runs[i]

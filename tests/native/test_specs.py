@@ -5,10 +5,12 @@ C++ as they are (to_native, then read back)."""
 from __future__ import annotations
 
 import dataclasses
+import importlib.util
 from typing import Any
 
 import numpy as np
 import pytest
+from jitlaws import pd_gravity
 from nativeutil import needs_native
 
 from smcvel_pin import RobotModel
@@ -23,6 +25,7 @@ from smcvel_pin.control import (
     TimeDelayEstimationController,
     TimeDelayGains,
 )
+from smcvel_pin.control.compiled import CompiledLaw
 from smcvel_pin.model.motor import Drive
 from smcvel_pin.sim import Sensing
 from smcvel_pin.sim.native_specs import NATIVE_CONTROLLERS, spec_fields, to_native
@@ -30,6 +33,7 @@ from smcvel_pin.sim.plant import Plant
 from smcvel_pin.sim.sensing import SensorSpec
 
 pytestmark = needs_native
+_HAS_NUMBA = importlib.util.find_spec("numba") is not None  # CI installs the jit extra
 
 
 def _controllers(arm: RobotModel) -> list[Any]:
@@ -61,6 +65,10 @@ def _specs(arm: RobotModel) -> list[Any]:
         specs.append(plant.constants)
     specs.append(SensorSpec.of(Sensing(encoder_resolution=1e-4, delay=2), 1e-5))
     specs.append(SensorSpec.of(Sensing(velocity="difference"), 1e-5))
+    if _HAS_NUMBA:  # a user's law compiled by numba (cpp/compiled_law.hpp)
+        law = CompiledLaw(pd_gravity, arm, params=[40.0, 400.0], state=[0.0] * 6, signals=["xi"])
+        law.reset(0.0, [0.1, 0.2, 0.3], [0.5, -0.5, 1.0], 2e-5)
+        specs.append(law.constants)
     return specs
 
 
@@ -102,8 +110,8 @@ def test_every_spec_has_a_cpp_struct_with_its_fields(arm: RobotModel) -> None:
     for spec in _specs(arm):
         for part in _nested(spec):
             kinds[type(part).__name__] = part
-    # 7 laws (6 with joints), the plant (its spec and 3 joints), the sensors
-    assert len(kinds) == 18, sorted(kinds)
+    # 7 laws (6 with joints), the plant (its spec and 3 joints), the sensors, the compiled law
+    assert len(kinds) == 18 + _HAS_NUMBA, sorted(kinds)
     for name, part in kinds.items():
         if dataclasses.is_dataclass(part):
             assert type(part).__dataclass_params__.frozen, name  # type: ignore[attr-defined]
