@@ -52,9 +52,13 @@ TARGETS = (
     Target("user_law", "user's compiled PD+gravity law / built-in ID law, native step",
            "dd3dof/user_law", "dd3dof/native_id", 1.3, 27, "user_law"),
 )  # fmt: skip
-#: The Monte Carlo's target (issue 23), judged on its own figures when it runs.
-MONTECARLO = Target("montecarlo", "Monte Carlo run-step per busy worker / single-process C++ floor",
-                    "", "", 1.15, 23, "montecarlo")  # fmt: skip
+#: Targets judged on the "ratio" figure of a scenario that measures itself, when it runs.
+ONCE_TARGETS = (
+    Target("montecarlo", "Monte Carlo run-step per busy worker / single-process C++ floor",
+           "", "", 1.15, 23, "montecarlo"),
+    Target("user_law_study", "64-plant study, user's compiled law / built-in ID law, wall",
+           "", "", 1.3, 27, "user_law_study"),
+)  # fmt: skip
 
 
 def ratio(num: Sequence[float], den: Sequence[float]) -> float:
@@ -91,10 +95,10 @@ def evaluate(
         else:
             row["why"] = f"not measured ({num if num not in values else den} missing)"
         out.append(row)
-    mc = (figures or {}).get("montecarlo")
-    if "montecarlo" in ran and mc is not None:
-        v = mc["ratio"]
-        out.append({**asdict(MONTECARLO), "value": v, "met": v <= MONTECARLO.limit})
+    for t in ONCE_TARGETS:
+        fig = (figures or {}).get(t.scenario)
+        if t.scenario in ran and fig is not None:
+            out.append({**asdict(t), "value": fig["ratio"], "met": fig["ratio"] <= t.limit})
     return out
 
 
@@ -186,7 +190,7 @@ BARS = {
 }
 
 
-LOOPS = ("native", "batch", "hybrid", "python", "user_law", "native_id")
+LOOPS = ("native", "batch", "hybrid", "python", "user_law", "user_law_hybrid", "native_id")
 
 
 def over_floor(values: Mapping[str, Sequence[float]], robot: str, what: str) -> float | None:
@@ -207,7 +211,11 @@ def medians_us(values: Mapping[str, Sequence[float]]) -> dict[str, dict[str, flo
 def table(values: Mapping[str, Sequence[float]]) -> str:
     """Median per call or step [us] of each probe and robot, and x the C++ floor."""
     med = medians_us(values)
-    cols = [c for c in (*BARS, "user_law", "native_id") if any(c in m for m in med.values())]
+    cols = [
+        c
+        for c in (*BARS, "user_law", "user_law_hybrid", "native_id")
+        if any(c in m for m in med.values())
+    ]
     lines = ["median [us] per call (rnea, aba) or step (loops); x = / C++ floor of the same round",
              "robot   " + "".join(f"{c:>18}" for c in cols)]  # fmt: skip
     for robot, m in med.items():

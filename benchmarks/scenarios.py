@@ -39,7 +39,9 @@ from smcvel_pin import (
     SimulationSettings,
     SinusoidReference,
     SlidingModeCompensatedController,
+    Study,
     load_robot,
+    run_study,
     simulate,
 )
 
@@ -316,8 +318,42 @@ def user_law(b: Bench) -> list[Probe]:
     ident = smcvel_pin.InverseDynamicsVelocityController(rs.nominal)
     return [
         Probe("dd3dof/user_law", loop_trip(b, rs, "native", make(rs.nominal))),
+        Probe("dd3dof/user_law_hybrid", loop_trip(b, rs, "hybrid", make(rs.nominal))),
         Probe("dd3dof/native_id", loop_trip(b, rs, "native", ident)),
     ]
+
+
+@scenario(once=True, quick=False)
+def user_law_study(b: Bench) -> dict[str, Any]:
+    """64 plants (payload grid, 0.2 s trips, serial) with the compiled PD + gravity law and
+    with the built-in ID law, alternately 3 times: wall times and their median ratio."""
+    import tempfile
+
+    from smcvel_pin.control.compiled import jit_unavailable_reason
+    from smcvel_pin.sim import native
+    from smcvel_pin.studies import StudySettings
+
+    reason = native.unavailable_reason() or jit_unavailable_reason()
+    if reason is not None:
+        raise Unavailable(f"user law study: {reason}")
+
+    def wall(options: dict[str, Any], plants: int = 64, trip: float = 0.2) -> float:
+        grid = {"payload": {"start": 0.0, "stop": 6.0, "num": plants}}
+        study = Study(controllers={"c": options}, grid=grid, settings=StudySettings(duration=trip))
+        with tempfile.TemporaryDirectory() as out:
+            t0 = time.perf_counter()
+            run_study(study, Path(out) / "s", executor="serial", csv=False)
+            return time.perf_counter() - t0
+
+    mine, builtin = {"type": "benchmarks.compiled_law:factory"}, {"type": "id"}
+    wall(mine, 2, 0.002), wall(builtin, 2, 0.002)  # imports and numba's compile, once
+    pairs = [(wall(mine), wall(builtin)) for _ in range(3)]
+    med = statistics.median
+    return {
+        "compiled_s": med(c for c, _ in pairs),
+        "builtin_s": med(x for _, x in pairs),
+        "ratio": med(c / x for c, x in pairs),
+    }
 
 
 # ====================================================================== once
