@@ -170,7 +170,7 @@ def test_a_new_users_slips_say_what_was_meant() -> None:
             lambda: smcvel_pin.InverseDynamicsVelocityController.paper(load_robot("paper"), kvv=1),
             "valid names: robot",
         ),
-        (lambda: load_robot("ur5", tool_frame="x"), "valid names: name"),
+        (lambda: load_robot("ur5", tool_fram="x"), "did you mean .tool_frame."),
     ]
     for call, text in cases:
         with pytest.raises(UnknownKeywordError, match=text):

@@ -2,15 +2,24 @@
 
 from __future__ import annotations
 
+import os
 import sys
 from pathlib import Path
+
+import pytest
 
 ROOT = Path(__file__).resolve().parents[2]
 sys.path.insert(0, str(ROOT / "docs" / "_ext"))
 
 
 def test_the_reference_renders_every_key_of_the_spec() -> None:
-    import study_keys
+    try:
+        import study_keys  # the docs' extension (it needs docutils, of the docs extra)
+    except ImportError:
+        message = "the docs' extension needs docutils (the docs extra: pip install -e '.[docs]')"
+        if os.environ.get("SMCVEL_REQUIRE_BROWSER") == "1":  # CI: never skipped
+            pytest.fail(message + "; SMCVEL_REQUIRE_BROWSER=1 forbids skipping")
+        pytest.skip(message)
 
     from smcvel_pin.studies.schema import key_reference
 
