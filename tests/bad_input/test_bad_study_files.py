@@ -211,8 +211,8 @@ def test_sigterm_is_handled_as_ctrl_c_in_a_study(tmp_path: Path) -> None:
     finished rows, stops its workers, exits 143; the resume completes exactly."""
     toml = tmp_path / "s.toml"
     toml.write_text(
-        '[study]\nname = "s"\n[settings]\nduration = 0.4\n[controllers.smc]\n'
-        'law = "reduced"\n[uncertainty.grid]\npayload = {start = 0.0, stop = 5.0, num = 96}\n'
+        '[study]\nname = "s"\n[settings]\nduration = 0.01\n[controllers.smc]\n'
+        'law = "reduced"\n[uncertainty.grid]\npayload = {start = 0.0, stop = 5.0, num = 400}\n'
     )
     out = tmp_path / "out"
     argv = [
@@ -254,7 +254,8 @@ def test_sigterm_is_handled_as_ctrl_c_in_a_study(tmp_path: Path) -> None:
     assert proc.returncode == 143, err
     assert "Traceback" not in err and err.startswith("terminated: "), err
     kept = read_rows(out)["run"].tolist()
-    assert 1 <= len(kept) == len(set(kept)) < 96  # 4 batches of 24 on 2 workers
+    # 7 batches of 57-58 runs on 2 workers: at most two are running when the signal lands
+    assert 1 <= len(kept) == len(set(kept)) < 400
     assert f"{len(kept)} finished run(s) saved" in err
     time.sleep(0.5)
     import psutil
@@ -283,7 +284,7 @@ def test_sigterm_is_handled_as_ctrl_c_in_a_study(tmp_path: Path) -> None:
     run_study(toml, whole, executor="serial")
     pd.testing.assert_frame_equal(stable(out), stable(whole), check_exact=True)
     on_disk = pd.read_parquet(out / "rows")["run"]
-    assert sorted(on_disk) == list(range(96))  # none written twice
+    assert sorted(on_disk) == list(range(400))  # none written twice
 
 
 def _in_group(pid: int, pgid: int) -> bool:
