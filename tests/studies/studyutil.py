@@ -6,6 +6,8 @@ import os
 import signal
 import subprocess
 import time
+from collections.abc import Iterator
+from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
 
@@ -115,3 +117,24 @@ def ps_session(sid: int) -> list[str]:
         if len(parts) >= 3 and parts[1] == str(sid) and not parts[2].startswith("Z"):
             lines.append(line)
     return lines
+
+
+@contextmanager
+def local_cluster() -> Iterator[tuple[Any, Any]]:
+    """A 2-worker embedded Dask cluster on 127.0.0.1 (no dashboard) and its client, both
+    closed at the end."""
+    from distributed import Client, LocalCluster
+
+    with (
+        LocalCluster(
+            n_workers=2,
+            threads_per_worker=1,
+            processes=True,
+            host="127.0.0.1",
+            dashboard_address=None,
+            silence_logs=50,
+            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
+        ) as cluster,
+        Client(cluster, set_as_default=False) as client,
+    ):
+        yield cluster, client

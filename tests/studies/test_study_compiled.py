@@ -11,7 +11,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 from helpers import needs_native
-from studyutil import stable
+from studyutil import local_cluster, stable
 
 from smcvel_pin.studies import Study, StudySettings, read_rows, run_study
 
@@ -34,20 +34,7 @@ def _worker_state() -> tuple[int, int]:
 
 
 def test_a_compiled_law_on_two_dask_workers(tmp_path: Path) -> None:
-    from distributed import Client, LocalCluster
-
-    with (
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=50,
-            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-        ) as cluster,
-        Client(cluster, set_as_default=False) as client,
-    ):
+    with local_cluster() as (_, client):
         result = run_study(_study("auto"), tmp_path / "dask", client=client)
         assert result.finished == 6 and not result.python_loop  # all ran natively
         states = client.run(_worker_state)

@@ -15,7 +15,15 @@ from pathlib import Path
 
 import pandas as pd
 import pytest
-from studyutil import grid_study, group_alive, ps_session, stable, stop_group, write_tiny
+from studyutil import (
+    grid_study,
+    group_alive,
+    local_cluster,
+    ps_session,
+    stable,
+    stop_group,
+    write_tiny,
+)
 
 from smcvel_pin import cli
 from smcvel_pin.studies import read_rows, run_study
@@ -24,23 +32,10 @@ BIN = Path(sys.executable).parent
 
 
 def test_a_killed_worker_costs_no_row(tmp_path: Path) -> None:
-    from distributed import Client, LocalCluster
-
     study = grid_study(12, duration=0.05)
     killed: list[int] = []
     in_flight: list[int] = []  # runs the killed worker held when it died
-    with (
-        LocalCluster(
-            n_workers=2,
-            threads_per_worker=1,
-            processes=True,
-            host="127.0.0.1",
-            dashboard_address=None,
-            silence_logs=50,
-            scheduler_kwargs={"dashboard_address": "127.0.0.1:0"},
-        ) as cluster,
-        Client(cluster, set_as_default=False) as client,
-    ):
+    with local_cluster() as (_, client):
         pids = client.run(os.getpid)
 
         def kill_a_busy_worker(done: int, todo: int) -> None:
